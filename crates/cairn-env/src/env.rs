@@ -1,0 +1,191 @@
+//! The goal-conditioned environment trait and the values it exchanges.
+
+use serde::{Deserialize, Serialize};
+
+use crate::{ActionSpace, EnvError, Layout, RewardFunction, SparseReward};
+
+/// What an agent sees: the observation proper and the two goals.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct GoalObservation {
+    /// The state as the agent sees it (`EnvSpec::observation_layout`).
+    pub observation: Vec<f32>,
+    /// The goal the current state achieves (`EnvSpec::goal_layout`).
+    pub achieved_goal: Vec<f32>,
+    /// The goal the agent is asked to reach (`EnvSpec::goal_layout`).
+    pub desired_goal: Vec<f32>,
+}
+
+/// The outcome of one environment step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Step {
+    /// The observation after the step.
+    pub observation: GoalObservation,
+    /// `spec.reward` applied to the new achieved goal and the desired goal.
+    pub reward: f32,
+    /// The episode ended by reaching a terminal state (bootstrapping stops here).
+    pub terminated: bool,
+    /// The episode ended by its time limit (bootstrapping does not stop here).
+    pub truncated: bool,
+    /// The new achieved goal is within the threshold of the desired goal.
+    pub success: bool,
+}
+
+/// Everything fixed about an environment: sizes, layouts, reward, time limit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EnvSpec {
+    /// A short identifier, e.g. `door-key-15`.
+    pub name: String,
+    /// Named components of the observation vector.
+    pub observation_layout: Layout,
+    /// Named components of the goal vector (achieved and desired goals share it).
+    pub goal_layout: Layout,
+    /// The actions accepted by `step`.
+    pub action_space: ActionSpace,
+    /// Steps after which an episode is truncated.
+    pub max_episode_steps: usize,
+    /// The sparse reward of the task.
+    pub reward: SparseReward,
+    /// Whether reaching the desired goal ends the episode (`terminated`), as in DoorKey.
+    pub terminates_on_success: bool,
+}
+
+impl EnvSpec {
+    /// Length of the observation vector.
+    #[must_use]
+    pub fn observation_dim(&self) -> usize {
+        self.observation_layout.dim()
+    }
+
+    /// Length of a goal vector.
+    #[must_use]
+    pub fn goal_dim(&self) -> usize {
+        self.goal_layout.dim()
+    }
+
+    /// Length of an action.
+    #[must_use]
+    pub fn action_dim(&self) -> usize {
+        self.action_space.dim()
+    }
+
+    /// Checks a goal's length and that its entries are finite.
+    ///
+    /// # Errors
+    /// [`EnvError::GoalLength`] or [`EnvError::NonFiniteGoal`].
+    pub fn validate_goal(&self, goal: &[f32]) -> Result<(), EnvError> {
+        if goal.len() != self.goal_dim() {
+            return Err(EnvError::GoalLength { expected: self.goal_dim(), got: goal.len() });
+        }
+        if let Some((index, &value)) = goal.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(EnvError::NonFiniteGoal { index, value });
+        }
+        Ok(())
+    }
+}
+
+/// A goal-conditioned environment with a sparse reward.
+///
+/// The contract (checked for every env by [`crate::conformance::check_env`]):
+/// - `reset(seed)` samples the initial state and a final desired goal, deterministically from `seed`;
+/// - `step` returns the reward that `spec().reward` gives on (new achieved goal, desired goal), `success` exactly when
+///   that reward is 0, and `truncated` once `max_episode_steps` steps are taken without termination;
+/// - a bad action (wrong length, NaN, infinite, not an index) is an `Err` and changes nothing;
+/// - the desired goal can be replaced between steps with `set_desired_goal` (this is how abstract demonstrations
+///   hand a subgoal over).
+pub trait GoalEnv {
+    /// The fixed description of the environment.
+    fn spec(&self) -> &EnvSpec;
+
+    /// Starts a new episode, deterministically from `seed`, and returns its first observation.
+    fn reset(&mut self, seed: u64) -> GoalObservation;
+
+    /// Applies one action.
+    ///
+    /// # Errors
+    /// A bad action, a step before the first reset, or a step after the episode ended; the state is unchanged.
+    fn step(&mut self, action: &[f32]) -> Result<Step, EnvError>;
+
+    /// Replaces the desired goal of the running episode.
+    ///
+    /// # Errors
+    /// A goal of the wrong length or with non-finite entries, or no episode running.
+    fn set_desired_goal(&mut self, goal: &[f32]) -> Result<(), EnvError>;
+
+    /// The current observation, without stepping.
+    ///
+    /// # Errors
+    /// [`EnvError::NotReset`] before the first reset.
+    fn observe(&self) -> Result<GoalObservation, EnvError>;
+
+    /// The reward of `achieved` against `desired`, by the env's reward function.
+    fn compute_reward(&self, achieved: &[f32], desired: &[f32]) -> f32 {
+        self.spec().reward.reward(achieved, desired)
+    }
+}
+
+/// Step counting and end-of-episode bookkeeping shared by environments.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct EpisodeClock {
+    steps: usize,
+    started: bool,
+    over: bool,
+}
+
+impl EpisodeClock {
+    /// A clock before the first reset.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Marks the start of an episode.
+    pub fn reset(&mut self) {
+        *self = Self { steps: 0, started: true, over: false };
+    }
+
+    /// Steps taken in this episode.
+    #[must_use]
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Errors unless an episode is running.
+    ///
+    /// # Errors
+    /// [`EnvError::NotReset`] or [`EnvError::EpisodeOver`].
+    pub fn check_running(&self) -> Result<(), EnvError> {
+        if !self.started {
+            Err(EnvError::NotReset)
+        } else if self.over {
+            Err(EnvError::EpisodeOver { steps: self.steps })
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Errors unless an episode has been started (running or just finished).
+    ///
+    /// # Errors
+    /// [`EnvError::NotReset`].
+    pub fn check_started(&self) -> Result<(), EnvError> {
+        if self.started { Ok(()) } else { Err(EnvError::NotReset) }
+    }
+
+    /// Counts one step and returns `truncated` (the time limit was hit without termination).
+    pub fn tick(&mut self, terminated: bool, max_steps: usize) -> bool {
+        self.steps += 1;
+        let truncated = !terminated && self.steps >= max_steps;
+        self.over = terminated || truncated;
+        truncated
+    }
+}
+
+/// Builds a [`Step`] from the new observation by the spec's reward, so every env computes reward and success alike.
+#[must_use]
+pub fn make_step(spec: &EnvSpec, observation: GoalObservation, clock: &mut EpisodeClock) -> Step {
+    let success = spec.reward.is_success(&observation.achieved_goal, &observation.desired_goal);
+    let reward = if success { 0.0 } else { -1.0 };
+    let terminated = success && spec.terminates_on_success;
+    let truncated = clock.tick(terminated, spec.max_episode_steps);
+    Step { observation, reward, terminated, truncated, success }
+}
