@@ -6,8 +6,10 @@ use crate::{EnvError, EnvSpec, GoalObservation};
 
 /// One recorded episode of `len()` transitions, in flat row-major arrays.
 ///
-/// States `s_0 ..= s_T` have an observation and an achieved goal each (`T + 1` rows); transitions `0 .. T` have the
-/// desired goal pursued at that step, the action taken and the subtask index (`T` rows). `terminated` says whether
+/// States `s_0 ..= s_T` have an observation, an achieved goal and the desired goal shown in that state each (`T + 1`
+/// rows); transitions `0 .. T` have the action taken and the subtask index (`T` rows). The reward of transition `t`
+/// is the reward function on (achieved goal of `s_{t+1}`, desired goal of `s_{t+1}`): desired goals whose components
+/// follow the scene ("now" entries of a subgoal) are refreshed in every state, as the reference's envs do. `terminated` says whether
 /// the last transition ended in a terminal state (a time limit is never terminal).
 ///
 /// ```
@@ -31,7 +33,7 @@ pub struct Episode {
     pub observations: Vec<f32>,
     /// `(len + 1) x goal_dim`: achieved goals of states `s_0 ..= s_T`.
     pub achieved_goals: Vec<f32>,
-    /// `len x goal_dim`: the desired goal pursued at each transition.
+    /// `(len + 1) x goal_dim`: the desired goal shown in states `s_0 ..= s_T`.
     pub desired_goals: Vec<f32>,
     /// `len x action_dim`: the action of each transition.
     pub actions: Vec<f32>,
@@ -51,7 +53,7 @@ impl Episode {
             action_dim,
             observations: first.observation.clone(),
             achieved_goals: first.achieved_goal.clone(),
-            desired_goals: Vec::new(),
+            desired_goals: first.desired_goal.clone(),
             actions: Vec::new(),
             subtasks: Vec::new(),
             terminated: false,
@@ -76,38 +78,23 @@ impl Episode {
         self.actions.is_empty()
     }
 
-    /// Records a transition: `action` taken under `subtask`, leading to `next`, pursuing `next.desired_goal`
-    /// (the goal in force during the step; use [`Episode::push_with_goal`] when the goal changed at this step).
+    /// Records a transition: `action` taken under `subtask` in the last state, leading to `next`.
     ///
     /// # Errors
     /// [`EnvError::Contract`] when a vector has the wrong width.
     pub fn push(&mut self, action: &[f32], subtask: u16, next: &GoalObservation) -> Result<(), EnvError> {
-        self.push_with_goal(action, subtask, &next.desired_goal, next)
-    }
-
-    /// Records a transition whose pursued desired goal is given explicitly.
-    ///
-    /// # Errors
-    /// [`EnvError::Contract`] when a vector has the wrong width.
-    pub fn push_with_goal(
-        &mut self,
-        action: &[f32],
-        subtask: u16,
-        desired_goal: &[f32],
-        next: &GoalObservation,
-    ) -> Result<(), EnvError> {
         if action.len() != self.action_dim
-            || desired_goal.len() != self.goal_dim
             || next.observation.len() != self.observation_dim
             || next.achieved_goal.len() != self.goal_dim
+            || next.desired_goal.len() != self.goal_dim
         {
             return Err(EnvError::Contract("episode push: a vector has the wrong width".into()));
         }
         self.actions.extend_from_slice(action);
         self.subtasks.push(subtask);
-        self.desired_goals.extend_from_slice(desired_goal);
         self.observations.extend_from_slice(&next.observation);
         self.achieved_goals.extend_from_slice(&next.achieved_goal);
+        self.desired_goals.extend_from_slice(&next.desired_goal);
         Ok(())
     }
 
@@ -123,7 +110,7 @@ impl Episode {
         &self.achieved_goals[t * self.goal_dim..(t + 1) * self.goal_dim]
     }
 
-    /// The desired goal of transition `t`, `t` in `0 .. len()`.
+    /// The desired goal shown in state `s_t`, `t` in `0 ..= len()`.
     #[must_use]
     pub fn desired_goal(&self, t: usize) -> &[f32] {
         &self.desired_goals[t * self.goal_dim..(t + 1) * self.goal_dim]
@@ -146,7 +133,7 @@ impl Episode {
             action_dim: self.action_dim,
             observations: self.observations[..(len + 1) * self.observation_dim].to_vec(),
             achieved_goals: self.achieved_goals[..(len + 1) * self.goal_dim].to_vec(),
-            desired_goals: self.desired_goals[..len * self.goal_dim].to_vec(),
+            desired_goals: self.desired_goals[..(len + 1) * self.goal_dim].to_vec(),
             actions: self.actions[..len * self.action_dim].to_vec(),
             subtasks: self.subtasks[..len].to_vec(),
             terminated: self.terminated && len == self.len(),
@@ -162,7 +149,7 @@ impl Episode {
         let checks = [
             ("observations", self.observations.len(), (t + 1) * self.observation_dim),
             ("achieved_goals", self.achieved_goals.len(), (t + 1) * self.goal_dim),
-            ("desired_goals", self.desired_goals.len(), t * self.goal_dim),
+            ("desired_goals", self.desired_goals.len(), (t + 1) * self.goal_dim),
             ("actions", self.actions.len(), t * self.action_dim),
             ("subtasks", self.subtasks.len(), t),
         ];
