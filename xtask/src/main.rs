@@ -1,1 +1,75 @@
-fn main() {}
+//! Developer tasks for the Cairn workspace, run as `cargo xtask <task>`.
+//!
+//! - `ci`: the checks that `.ci/run` runs, in the same order, so a developer can run CI locally.
+
+use std::process::Command;
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+
+/// The checks of CI, in order. `.ci/run` runs exactly these command lines (a test keeps the two in step).
+pub const CI_STEPS: [&[&str]; 3] = [
+    &["cargo", "fmt", "--all", "--check"],
+    &["cargo", "clippy", "--workspace", "--all-targets", "--", "-D", "warnings"],
+    &["cargo", "test", "--workspace"],
+];
+
+#[derive(Debug, Parser)]
+#[command(name = "xtask", about = "Developer tasks for the Cairn workspace")]
+struct Cli {
+    #[command(subcommand)]
+    task: Task,
+}
+
+#[derive(Debug, Subcommand)]
+enum Task {
+    /// Run the checks of `.ci/run`: formatting, clippy with warnings as errors, and the whole test suite.
+    Ci,
+}
+
+fn run_step(step: &[&str]) -> Result<()> {
+    eprintln!("==> {}", step.join(" "));
+    let status = Command::new(step[0])
+        .args(&step[1..])
+        .status()
+        .with_context(|| format!("could not start `{}`", step[0]))?;
+    if !status.success() {
+        bail!("`{}` failed with {status}", step.join(" "));
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    match Cli::parse().task {
+        Task::Ci => {
+            for step in CI_STEPS {
+                run_step(step)?;
+            }
+            eprintln!("==> all CI checks passed");
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::CI_STEPS;
+
+    /// `.ci/run` and `cargo xtask ci` must run the same checks.
+    #[test]
+    fn ci_script_runs_the_same_steps() {
+        let script = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../.ci/run")).unwrap();
+        for step in CI_STEPS {
+            let line = step.join(" ");
+            assert!(script.contains(&line), "`.ci/run` does not run `{line}`");
+        }
+    }
+
+    /// The README's test command is the one CI runs.
+    #[test]
+    fn readme_names_the_ci_test_command() {
+        let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
+        let head: String = readme.lines().take(30).collect::<Vec<_>>().join("\n");
+        assert!(head.contains(&CI_STEPS[2].join(" ")), "README.md does not open with the test command");
+    }
+}
