@@ -1,0 +1,217 @@
+//! Batch sampling with goal relabelling and reward recomputation.
+
+use cairn_env::RewardFunction;
+use rand::Rng;
+
+use crate::{Batch, GoalStrategy, HerError, ReplayBuffer};
+
+impl ReplayBuffer {
+    /// Samples `batch_size` transitions into `batch`, relabelling goals by the configured strategy and recomputing
+    /// rewards with `reward` on the next achieved goal.
+    ///
+    /// Transitions are drawn uniformly over all stored transitions, with replacement. Per row, in this order, `rng`
+    /// gives the transition (one draw per try; a try that hits an episode's last state is drawn again), then, unless
+    /// the strategy is `none`, whether to relabel (probability `k / (k + 1)`), then the goal's source state. The same
+    /// buffer contents and RNG state give the same batch. Once `batch` has grown to `batch_size`, nothing is
+    /// allocated.
+    ///
+    /// # Errors
+    /// [`HerError::EmptyBuffer`] when no transition is stored; `batch` is then unchanged.
+    pub fn sample_into(
+        &self,
+        batch_size: usize,
+        rng: &mut (impl Rng + ?Sized),
+        reward: &(impl RewardFunction + ?Sized),
+        batch: &mut Batch,
+    ) -> Result<(), HerError> {
+        if self.is_empty() {
+            return Err(HerError::EmptyBuffer);
+        }
+        batch.resize(self.shapes, batch_size);
+        let (o, g, a) = (self.shapes.observation_dim, self.shapes.goal_dim, self.shapes.action_dim);
+        let (achieved, desired, action) =
+            (self.shapes.achieved_offset(), self.shapes.desired_offset(), self.shapes.action_offset());
+        let width = self.shapes.row_width();
+        let strategy = self.config.strategy;
+        let k = self.config.k;
+        let capacity = self.config.capacity;
+
+        for i in 0..batch_size {
+            let row = self.random_transition_row(rng);
+            let meta = self.meta[row];
+            let t = meta.step as usize;
+            let len = meta.episode_len as usize;
+            let next = self.ring(row + 1);
+            let relabel = strategy != GoalStrategy::None && rng.random_range(0..=k) != 0;
+            let source = if relabel { strategy.relabel_source(t, len, rng) } else { None };
+
+            let current = &self.values[row * width..(row + 1) * width];
+            let following = &self.values[next * width..(next + 1) * width];
+            batch.observations[i * o..(i + 1) * o].copy_from_slice(&current[..o]);
+            batch.next_observations[i * o..(i + 1) * o].copy_from_slice(&following[..o]);
+            batch.next_achieved_goals[i * g..(i + 1) * g].copy_from_slice(&following[achieved..achieved + g]);
+            batch.actions[i * a..(i + 1) * a].copy_from_slice(&current[action..action + a]);
+            match source {
+                Some(s) => {
+                    let start = if row >= t { row - t } else { row + capacity - t };
+                    let source_row = self.ring(start + s);
+                    let goal = &self.values[source_row * width + achieved..source_row * width + achieved + g];
+                    batch.goals[i * g..(i + 1) * g].copy_from_slice(goal);
+                    batch.next_goals[i * g..(i + 1) * g].copy_from_slice(goal);
+                }
+                None => {
+                    batch.goals[i * g..(i + 1) * g].copy_from_slice(&current[desired..desired + g]);
+                    batch.next_goals[i * g..(i + 1) * g].copy_from_slice(&following[desired..desired + g]);
+                }
+            }
+            batch.subtasks[i] = meta.subtask;
+            batch.episode_ids[i] = meta.episode_id;
+            batch.steps[i] = meta.step;
+            batch.goal_sources[i] = source.map(|s| s as u32);
+            // Termination counts only for the original goal: a relabelled goal ends nothing by itself.
+            batch.dones[i] = source.is_none() && meta.terminated && t + 1 == len;
+        }
+
+        // For both kinds of row the reward's goal is the next goal: the desired goal of s_{t+1}, or the relabelled one.
+        reward.reward_batch(&batch.next_achieved_goals, &batch.next_goals, g, &mut batch.rewards);
+        if self.config.terminal_on_success {
+            for (done, &r) in batch.dones.iter_mut().zip(&batch.rewards) {
+                *done |= r == 0.0;
+            }
+        }
+        Ok(())
+    }
+
+    /// A freshly allocated batch of `batch_size` transitions; see [`ReplayBuffer::sample_into`], which reuses one.
+    ///
+    /// # Errors
+    /// [`HerError::EmptyBuffer`] when no transition is stored.
+    pub fn sample(
+        &self,
+        batch_size: usize,
+        rng: &mut (impl Rng + ?Sized),
+        reward: &(impl RewardFunction + ?Sized),
+    ) -> Result<Batch, HerError> {
+        let mut batch = Batch::with_capacity(self.shapes, batch_size);
+        self.sample_into(batch_size, rng, reward, &mut batch)?;
+        Ok(batch)
+    }
+
+    /// A ring row uniform over the stored transitions: a uniform stored row, drawn again while it is an episode's
+    /// last state. At least half of the rows start a transition, so this takes under two draws on average
+    /// (`(T + 1) / T` for episodes of `T` transitions).
+    fn random_transition_row(&self, rng: &mut (impl Rng + ?Sized)) -> usize {
+        loop {
+            let row = self.row_at(rng.random_range(0..self.rows));
+            if self.meta[row].starts_transition() {
+                return row;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use cairn_env::{Episode, GoalObservation, SparseReward};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    use crate::{Batch, GoalStrategy, HerConfig, HerError, ReplayBuffer, Shapes};
+
+    /// An episode whose states carry (marker, index) in the observation and achieved goal.
+    fn marked(len: usize, marker: f32, terminated: bool) -> Episode {
+        let state = |t: usize| GoalObservation {
+            observation: vec![marker, t as f32],
+            achieved_goal: vec![marker, t as f32],
+            desired_goal: vec![marker, 1000.0 + t as f32],
+        };
+        let mut e = Episode::start(2, 2, 1, &state(0));
+        for t in 1..=len {
+            e.push(&[t as f32 - 1.0], (t % 3) as u16, &state(t)).unwrap();
+        }
+        e.terminated = terminated;
+        e
+    }
+
+    fn buffer(config: HerConfig) -> ReplayBuffer {
+        ReplayBuffer::new(Shapes::new(2, 2, 1), config).unwrap()
+    }
+
+    #[test]
+    fn empty_buffer_is_an_error() {
+        let b = buffer(HerConfig { capacity: 10, ..HerConfig::default() });
+        let mut batch = Batch::new();
+        let err = b.sample_into(4, &mut ChaCha8Rng::seed_from_u64(0), &SparseReward::new(0.1), &mut batch);
+        assert!(matches!(err, Err(HerError::EmptyBuffer)));
+        assert!(batch.is_empty());
+    }
+
+    #[test]
+    fn rows_are_consistent() {
+        let mut b = buffer(HerConfig { capacity: 64, ..HerConfig::default() });
+        for (i, len) in [1, 5, 12, 3, 30, 7].into_iter().enumerate() {
+            b.push(&marked(len, i as f32, i % 2 == 0)).unwrap();
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let batch = b.sample(500, &mut rng, &SparseReward::new(0.5)).unwrap();
+        for i in 0..batch.len() {
+            let t = batch.steps()[i] as f32;
+            let marker = batch.observation(i)[0];
+            assert_eq!(batch.observation(i), &[marker, t]);
+            assert_eq!(batch.next_observation(i), &[marker, t + 1.0]);
+            assert_eq!(batch.action(i), &[t]);
+            assert_eq!(batch.subtasks()[i], ((t as usize + 1) % 3) as u16);
+            match batch.goal_sources()[i] {
+                Some(s) => {
+                    assert!(s as f32 > t);
+                    assert_eq!(batch.goal(i), &[marker, s as f32]);
+                    assert_eq!(batch.next_goal(i), batch.goal(i));
+                }
+                None => {
+                    assert_eq!(batch.goal(i), &[marker, 1000.0 + t]);
+                    assert_eq!(batch.next_goal(i), &[marker, 1001.0 + t]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn strategies_pick_their_states() {
+        for strategy in [GoalStrategy::Final, GoalStrategy::Episode, GoalStrategy::None] {
+            let mut b = buffer(HerConfig { capacity: 64, strategy, ..HerConfig::default() });
+            b.push(&marked(6, 0.0, false)).unwrap();
+            let batch = b.sample(400, &mut ChaCha8Rng::seed_from_u64(1), &SparseReward::new(0.5)).unwrap();
+            let sources: Vec<Option<u32>> = batch.goal_sources().to_vec();
+            match strategy {
+                GoalStrategy::Final => assert!(sources.iter().flatten().all(|&s| s == 6)),
+                GoalStrategy::Episode => {
+                    assert!(sources.iter().flatten().all(|&s| (1..=6).contains(&s)));
+                    let early =
+                        batch.goal_sources().iter().zip(batch.steps()).filter(|(s, t)| s.is_some_and(|s| s <= **t));
+                    assert!(early.count() > 0, "episode strategy also picks earlier states");
+                }
+                _ => assert!(sources.iter().all(Option::is_none)),
+            }
+        }
+    }
+
+    #[test]
+    fn sampling_reuses_the_batch() {
+        let mut b = buffer(HerConfig { capacity: 64, ..HerConfig::default() });
+        b.push(&marked(20, 0.0, false)).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let reward = SparseReward::new(0.5);
+        let mut batch = Batch::new();
+        b.sample_into(128, &mut rng, &reward, &mut batch).unwrap();
+        let grown = batch.allocation_fingerprint();
+        for size in [128, 64, 128, 1] {
+            b.sample_into(size, &mut rng, &reward, &mut batch).unwrap();
+            assert_eq!(batch.len(), size);
+            assert_eq!(batch.allocation_fingerprint(), grown);
+        }
+        let mut presized = Batch::with_capacity(b.shapes(), 256);
+        let before = presized.allocation_fingerprint();
+        b.sample_into(256, &mut rng, &reward, &mut presized).unwrap();
+        assert_eq!(presized.allocation_fingerprint(), before);
+    }
+}
