@@ -1,0 +1,227 @@
+//! The continuous learners: one actor-critic plumbing, two policies.
+
+use std::path::Path;
+
+use burn::tensor::{Device, Tensor};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::checkpoint::{self, FORMAT, Meta, RngState, Writer};
+use crate::critic::CriticCore;
+use crate::inputs::{InputStage, column, to_vec};
+use crate::learner::check_rows;
+use crate::policy::{DeterministicPolicy, GaussianPolicy, Policy};
+use crate::{ActMode, AgentError, AgentShapes, DdpgConfig, LearnerConfig, Learner, SacConfig, TransitionBatch, UpdateStats};
+
+/// A continuous-action learner: a critic ensemble with targets, input normalisers, counters, and a policy
+/// (DDPG's deterministic actor or SAC's Gaussian). Use the aliases [`Ddpg`] and [`Sac`]; the policy trait is
+/// internal, so the set of policies is closed.
+#[allow(private_bounds)]
+pub struct ActorCritic<P: Policy> {
+    shapes: AgentShapes,
+    config: P::Config,
+    learner: LearnerConfig,
+    stage: InputStage,
+    core: CriticCore,
+    policy: P,
+    rng: ChaCha8Rng,
+    device: Device,
+    train: Device,
+    updates: u64,
+}
+
+/// DDPG with a critic ensemble (the reference's TD3-like DDPG).
+pub type Ddpg = ActorCritic<DeterministicPolicy>;
+/// Soft actor-critic with a learned temperature.
+pub type Sac = ActorCritic<GaussianPolicy>;
+
+impl Ddpg {
+    /// A DDPG learner for `shapes`, initialised from `seed`, on `device` (gradients on its autodiff twin).
+    ///
+    /// # Errors
+    /// [`AgentError::Config`] for out-of-range settings.
+    pub fn new(shapes: AgentShapes, config: DdpgConfig, seed: u64, device: &Device) -> Result<Self, AgentError> {
+        config.validate()?;
+        let (learner, critics) = (config.learner.clone(), config.critics);
+        Ok(Self::build(shapes, config, learner, critics, seed, device))
+    }
+}
+
+impl Sac {
+    /// A SAC learner for `shapes`, initialised from `seed`, on `device` (gradients on its autodiff twin).
+    ///
+    /// # Errors
+    /// [`AgentError::Config`] for out-of-range settings.
+    pub fn new(shapes: AgentShapes, config: SacConfig, seed: u64, device: &Device) -> Result<Self, AgentError> {
+        config.validate()?;
+        let (learner, critics) = (config.learner.clone(), config.critics);
+        Ok(Self::build(shapes, config, learner, critics, seed, device))
+    }
+}
+
+#[allow(private_bounds, private_interfaces)]
+impl<P: Policy> ActorCritic<P>
+where
+    P::Config: Serialize,
+{
+    fn build(shapes: AgentShapes, config: P::Config, learner: LearnerConfig, critics: usize, seed: u64, device: &Device) -> Self {
+        let device = device.clone().without_autodiff();
+        let train = device.clone().autodiff();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let input = shapes.state_dim() + shapes.action_dim;
+        let core = CriticCore::new(critics, input, &learner.hidden, learner.learning_rate, &train, &mut rng);
+        let policy = P::new(&config, &shapes, &train, &mut rng);
+        let stage = InputStage::new(shapes, learner.normalizer_clip, learner.normalizer_epsilon);
+        Self { shapes, config, learner, stage, core, policy, rng, device, train, updates: 0 }
+    }
+
+    /// The learner's configuration.
+    pub fn config(&self) -> &P::Config {
+        &self.config
+    }
+
+    /// SAC's temperature (`None` for DDPG).
+    pub fn temperature(&self) -> Option<f32> {
+        self.policy.temperature()
+    }
+
+    fn bootstrap_target(&mut self, batch: &TransitionBatch<'_>) -> Tensor<2> {
+        let next_state = self.stage.tensor(batch.next_observations, batch.next_goals, None, &self.device);
+        let (next_action, penalty) = self.policy.target_action(&next_state, &self.device, &mut self.rng);
+        let mut next_q = self.core.targets.min(&Tensor::cat(vec![next_state, next_action], 1));
+        if let Some(penalty) = penalty {
+            next_q = next_q - penalty;
+        }
+        let rewards = column(batch.rewards, &self.device);
+        let continues: Vec<f32> = batch.dones.iter().map(|d| 1.0 - d).collect();
+        let target = rewards + column(&continues, &self.device) * next_q.mul_scalar(self.learner.gamma);
+        match self.learner.target_range() {
+            Some((low, high)) => target.clamp(low, high),
+            None => target,
+        }
+    }
+}
+
+#[allow(private_bounds)]
+impl<P: Policy> Learner for ActorCritic<P>
+where
+    P::Config: Serialize + serde::de::DeserializeOwned + PartialEq,
+{
+    fn shapes(&self) -> AgentShapes {
+        self.shapes
+    }
+
+    fn act(&mut self, observations: &[f32], goals: &[f32], mode: ActMode<'_>) -> Result<Vec<f32>, AgentError> {
+        let rows = check_rows(&self.shapes, observations, goals)?;
+        let scale = match mode {
+            ActMode::Deterministic => None,
+            ActMode::Behaviour { std_scale } => {
+                crate::error::check_input("std_scale", std_scale, rows)?;
+                Some(std_scale)
+            }
+        };
+        let state = self.stage.tensor(observations, goals, None, &self.device);
+        Ok(to_vec(self.policy.act(state, scale, &self.device, &mut self.rng)))
+    }
+
+    fn observe(&mut self, observations: &[f32], goals: &[f32]) -> Result<(), AgentError> {
+        check_rows(&self.shapes, observations, goals)?;
+        self.stage.update(observations, goals);
+        Ok(())
+    }
+
+    fn update(&mut self, batch: &TransitionBatch<'_>) -> Result<UpdateStats, AgentError> {
+        batch.validate(&self.shapes, self.shapes.action_dim)?;
+        let target = self.bootstrap_target(batch);
+        let state_action = self.stage.tensor(batch.observations, batch.goals, Some((batch.actions, self.shapes.action_dim)), &self.train);
+        let critic = self.core.update(&state_action, &target)?;
+        let state = state_action.narrow(1, 0, self.shapes.state_dim());
+        let frozen = self.core.frozen();
+        let policy = self.policy.update(&state, &frozen, self.updates, &self.train, &mut self.rng);
+        self.core.soft_update(self.learner.polyak);
+        self.policy.soft_update(self.learner.polyak);
+        self.updates += 1;
+        Ok(UpdateStats {
+            critic_loss: critic.loss,
+            q_mean: critic.q_mean,
+            actor_loss: policy.map(|p| p.actor_loss),
+            temperature: self.policy.temperature(),
+            temperature_loss: policy.and_then(|p| p.temperature_loss),
+        })
+    }
+
+    fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    fn save(&self, dir: &Path) -> Result<(), AgentError> {
+        let writer = Writer::new(dir)?;
+        writer.module("critics", &self.core.critics)?;
+        writer.module("target_critics", &self.core.targets)?;
+        writer.optimizer("critics", &self.core.optimizer)?;
+        let parts = self.policy.parts();
+        writer.module("actor", parts.actor)?;
+        writer.optimizer("actor", parts.actor_optimizer)?;
+        if let Some(target) = parts.target_actor {
+            writer.module("target_actor", target)?;
+        }
+        if let Some(temperature) = parts.temperature {
+            writer.module("temperature", temperature)?;
+        }
+        if let Some(optimizer) = parts.temperature_optimizer {
+            writer.optimizer("temperature", optimizer)?;
+        }
+        writer.finish(&Meta {
+            format: FORMAT,
+            kind: P::KIND.into(),
+            shapes: self.shapes,
+            config: serde_json::to_value(&self.config).map_err(|e| checkpoint::corrupt(dir, e.to_string()))?,
+            observation_normalizer: self.stage.observation.clone(),
+            goal_normalizer: self.stage.goal.clone(),
+            updates: self.updates,
+            rng: RngState::capture(&self.rng),
+        })
+    }
+
+    fn load(&mut self, dir: &Path) -> Result<(), AgentError> {
+        let meta = checkpoint::read_meta(dir, P::KIND, &self.shapes)?;
+        let config: P::Config = serde_json::from_value(meta.config.clone())
+            .map_err(|e| checkpoint::corrupt(dir, format!("configuration unreadable: {e}")))?;
+        if config != self.config {
+            return Err(checkpoint::corrupt(dir, "was saved with another configuration"));
+        }
+        let rng = meta.rng.restore(dir)?;
+        // Load into copies, so that a failure half way leaves `self` untouched.
+        let mut critics = self.core.critics.clone();
+        let mut targets = self.core.targets.clone();
+        let mut critic_optimizer = self.core.optimizer.clone();
+        checkpoint::load_module(dir, "critics", &mut critics)?;
+        checkpoint::load_module(dir, "target_critics", &mut targets)?;
+        checkpoint::load_optimizer(dir, "critics", &mut critic_optimizer)?;
+        let mut policy = P::new(&self.config, &self.shapes, &self.train, &mut ChaCha8Rng::seed_from_u64(0));
+        {
+            let parts = policy.parts_mut();
+            checkpoint::load_module(dir, "actor", parts.actor)?;
+            checkpoint::load_optimizer(dir, "actor", parts.actor_optimizer)?;
+            if let Some(target) = parts.target_actor {
+                checkpoint::load_module(dir, "target_actor", target)?;
+            }
+            if let Some(temperature) = parts.temperature {
+                checkpoint::load_module(dir, "temperature", temperature)?;
+            }
+            if let Some(optimizer) = parts.temperature_optimizer {
+                checkpoint::load_optimizer(dir, "temperature", optimizer)?;
+            }
+        }
+        self.core.critics = critics;
+        self.core.targets = targets;
+        self.core.optimizer = critic_optimizer;
+        self.policy = policy;
+        self.stage.observation = meta.observation_normalizer;
+        self.stage.goal = meta.goal_normalizer;
+        self.updates = meta.updates;
+        self.rng = rng;
+        Ok(())
+    }
+}

@@ -1,0 +1,158 @@
+//! Saving and loading learners: modules and optimisers in burn's own burnpack format, the rest in JSON.
+//!
+//! A checkpoint is a directory: `meta.json` (learner kind, shapes, configuration, normalisers, counters, RNG state)
+//! and one burnpack file per module and optimiser. It is written to a temporary sibling directory and renamed into
+//! place, so an interrupted save leaves the previous checkpoint intact.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use burn::module::Module;
+use burn::optim::ModuleOptimizer;
+use burn::store::{BurnpackStore, ModuleSnapshot};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::{AgentError, AgentShapes, Normalizer};
+
+/// The JSON part of a checkpoint.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct Meta {
+    pub format: u32,
+    pub kind: String,
+    pub shapes: AgentShapes,
+    pub config: serde_json::Value,
+    pub observation_normalizer: Normalizer,
+    pub goal_normalizer: Normalizer,
+    pub updates: u64,
+    pub rng: RngState,
+}
+
+pub(crate) const FORMAT: u32 = 1;
+
+/// The position of a ChaCha stream, enough to continue it exactly.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(crate) struct RngState {
+    seed: [u8; 32],
+    stream: u64,
+    word_pos: String,
+}
+
+impl RngState {
+    pub fn capture(rng: &ChaCha8Rng) -> Self {
+        Self { seed: rng.get_seed(), stream: rng.get_stream(), word_pos: rng.get_word_pos().to_string() }
+    }
+
+    pub fn restore(&self, path: &Path) -> Result<ChaCha8Rng, AgentError> {
+        use rand::SeedableRng;
+        let word_pos: u128 = self.word_pos.parse().map_err(|_| corrupt(path, "bad RNG position"))?;
+        let mut rng = ChaCha8Rng::from_seed(self.seed);
+        rng.set_stream(self.stream);
+        rng.set_word_pos(word_pos);
+        Ok(rng)
+    }
+}
+
+pub(crate) fn corrupt(path: &Path, reason: impl Into<String>) -> AgentError {
+    AgentError::Checkpoint { path: path.display().to_string(), reason: reason.into() }
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> AgentError + '_ {
+    move |source| AgentError::Io { path: path.display().to_string(), source }
+}
+
+/// A checkpoint being written into a temporary directory.
+pub(crate) struct Writer {
+    target: PathBuf,
+    temporary: PathBuf,
+}
+
+impl Writer {
+    pub fn new(target: &Path) -> Result<Self, AgentError> {
+        let name = target.file_name().map_or_else(|| "checkpoint".into(), |n| n.to_string_lossy().into_owned());
+        let temporary = target.with_file_name(format!(".{name}.partial-{}", std::process::id()));
+        if temporary.exists() {
+            fs::remove_dir_all(&temporary).map_err(io(&temporary))?;
+        }
+        fs::create_dir_all(&temporary).map_err(io(&temporary))?;
+        Ok(Self { target: target.to_path_buf(), temporary })
+    }
+
+    pub fn module<M: Module>(&self, name: &str, module: &M) -> Result<(), AgentError> {
+        let path = self.temporary.join(format!("{name}.bpk"));
+        let mut store = BurnpackStore::from_file(&path).overwrite(true).auto_extension(false);
+        module.save_into(&mut store).map_err(|e| corrupt(&path, format!("saving module `{name}`: {e}")))
+    }
+
+    pub fn optimizer(&self, name: &str, optimizer: &ModuleOptimizer) -> Result<(), AgentError> {
+        let path = self.temporary.join(format!("{name}.optim.bpk"));
+        optimizer.save(&path).map_err(|e| corrupt(&path, format!("saving optimiser `{name}`: {e:?}")))
+    }
+
+    pub fn finish(self, meta: &Meta) -> Result<(), AgentError> {
+        let path = self.temporary.join("meta.json");
+        let text = serde_json::to_string_pretty(meta).map_err(|e| corrupt(&path, e.to_string()))?;
+        fs::write(&path, text).map_err(io(&path))?;
+        let old = self.target.with_file_name(format!(
+            ".{}.old-{}",
+            self.target.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+            std::process::id()
+        ));
+        if self.target.exists() {
+            fs::rename(&self.target, &old).map_err(io(&self.target))?;
+        }
+        fs::rename(&self.temporary, &self.target).map_err(io(&self.target))?;
+        if old.exists() {
+            fs::remove_dir_all(&old).map_err(io(&old))?;
+        }
+        Ok(())
+    }
+}
+
+/// Reads `meta.json` and checks the learner kind and shapes.
+pub(crate) fn read_meta(dir: &Path, kind: &str, shapes: &AgentShapes) -> Result<Meta, AgentError> {
+    let path = dir.join("meta.json");
+    let text = fs::read_to_string(&path).map_err(|e| corrupt(&path, format!("cannot read: {e}")))?;
+    let meta: Meta = serde_json::from_str(&text).map_err(|e| corrupt(&path, format!("malformed: {e}")))?;
+    if meta.format != FORMAT {
+        return Err(corrupt(&path, format!("format {} is not the supported {FORMAT}", meta.format)));
+    }
+    if meta.kind != kind {
+        return Err(corrupt(dir, format!("holds a `{}` learner, not `{kind}`", meta.kind)));
+    }
+    if meta.shapes != *shapes {
+        return Err(corrupt(
+            dir,
+            format!("was saved for shapes {:?}, this learner has {:?} (another task?)", meta.shapes, shapes),
+        ));
+    }
+    if meta.observation_normalizer.dim() != shapes.observation_dim || meta.goal_normalizer.dim() != shapes.goal_dim {
+        return Err(corrupt(&path, "normaliser sizes do not match the shapes"));
+    }
+    Ok(meta)
+}
+
+/// Loads a module's weights from `dir/name.bpk` into `module`, requiring every tensor to match.
+pub(crate) fn load_module<M: Module>(dir: &Path, name: &str, module: &mut M) -> Result<(), AgentError> {
+    let path = dir.join(format!("{name}.bpk"));
+    if !path.exists() {
+        return Err(corrupt(&path, "missing"));
+    }
+    let mut store = BurnpackStore::from_file(&path).auto_extension(false).allow_partial(false).validate(true);
+    let result = module.load_from(&mut store).map_err(|e| corrupt(&path, format!("unreadable: {e}")))?;
+    if !result.errors.is_empty() || !result.missing.is_empty() {
+        return Err(corrupt(&path, format!("does not fit the module: {} errors, {} missing", result.errors.len(), result.missing.len())));
+    }
+    Ok(())
+}
+
+/// Loads an optimiser's state from `dir/name.optim.bpk`.
+pub(crate) fn load_optimizer(dir: &Path, name: &str, optimizer: &mut ModuleOptimizer) -> Result<(), AgentError> {
+    let path = dir.join(format!("{name}.optim.bpk"));
+    if !path.exists() {
+        return Err(corrupt(&path, "missing"));
+    }
+    let loaded = optimizer.clone().load(&path).map_err(|e| corrupt(&path, format!("unreadable: {e:?}")))?;
+    *optimizer = loaded;
+    Ok(())
+}

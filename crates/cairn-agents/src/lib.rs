@@ -1,0 +1,75 @@
+//! Goal-conditioned learners on burn: DDPG (with a critic ensemble), SAC (learned temperature) and double DQN.
+//!
+//! Every learner takes flat `f32` rows of (observation, goal), normalises them with running statistics, and acts on
+//! a whole batch in one forward pass ([`Learner::act`]); it learns from [`TransitionBatch`]es sampled by a replay
+//! buffer ([`Learner::update`]) and saves itself in burn's own burnpack format plus a JSON header
+//! ([`Learner::save`], [`Learner::load`]).
+//!
+//! DDPG and SAC are one type, [`ActorCritic`], over two policies: the critic ensemble, its targets, the
+//! normalisers, the bootstrapped target (clipped to `[-1 / (1 - gamma), 0]`) and the update plumbing are shared;
+//! only the actor, its loss and SAC's temperature differ. Targets and acting run off the autodiff graph.
+//!
+//! burn 0.22 has no backend type parameter: the backend is a run-time [`burn::tensor::Device`]. The default is
+//! burn-flex, the pure-Rust CPU backend, compiled with its AVX-512 kernels; with the `ndarray` feature,
+//! `Device::ndarray()` works too.
+//!
+//! ```
+//! use burn::tensor::Device;
+//! use cairn_agents::{ActMode, AgentShapes, Ddpg, DdpgConfig, Learner, TransitionBatch};
+//!
+//! let shapes = AgentShapes { observation_dim: 2, goal_dim: 2, action_dim: 2 };
+//! let mut config = DdpgConfig::default();
+//! config.learner.hidden = vec![16, 16];
+//! let mut ddpg = Ddpg::new(shapes, config, 7, &Device::flex()).unwrap();
+//! let actions = ddpg.act(&[0.1, 0.2, 0.3, 0.4], &[1.0, 1.0, 0.0, 0.0], ActMode::Deterministic).unwrap();
+//! assert_eq!(actions.len(), 4);
+//! let batch = TransitionBatch {
+//!     len: 1,
+//!     observations: &[0.1, 0.2],
+//!     goals: &[1.0, 1.0],
+//!     actions: &[0.5, -0.5],
+//!     rewards: &[-1.0],
+//!     next_observations: &[0.15, 0.15],
+//!     next_goals: &[1.0, 1.0],
+//!     dones: &[0.0],
+//! };
+//! let stats = ddpg.update(&batch).unwrap();
+//! assert!(stats.critic_loss.is_finite());
+//! assert!(ddpg.act(&[f32::NAN, 0.0], &[0.0, 0.0], ActMode::Deterministic).is_err());
+//! ```
+
+#![warn(missing_docs)]
+
+mod actor_critic;
+mod checkpoint;
+mod config;
+mod critic;
+mod dqn;
+mod error;
+mod inputs;
+mod learner;
+mod mlp;
+mod normalizer;
+mod policy;
+mod polyak;
+
+pub use actor_critic::{ActorCritic, Ddpg, Sac};
+pub use config::{DdpgConfig, DqnConfig, LearnerConfig, SacConfig};
+pub use critic::Critics;
+pub use dqn::Dqn;
+pub use error::AgentError;
+pub use inputs::{AgentShapes, TransitionBatch};
+pub use learner::{ActMode, Learner, UpdateStats};
+pub use mlp::{Mlp, MlpConfig, orthogonal};
+pub use normalizer::Normalizer;
+pub use policy::{DeterministicPolicy, GaussianPolicy, Temperature, squashed_gaussian};
+pub use polyak::polyak_update;
+
+/// Limits burn-flex (and everything else using rayon's global pool) to one thread, once per process.
+///
+/// On a 2-core machine, burn-flex's hand-off of every large matrix product to rayon costs more than it gains
+/// (`peers.md`: 14 % of samples in the scheduler); runs are single-threaded and a second run uses the other core.
+/// Call before the first tensor operation; later calls, or a pool already set up, are ignored.
+pub fn single_threaded() {
+    let _ = rayon::ThreadPoolBuilder::new().num_threads(1).build_global();
+}

@@ -1,0 +1,197 @@
+//! Unit checks of the learners' building blocks against direct computations.
+
+use burn::module::Module;
+use burn::tensor::{Device, Tensor, TensorData};
+use cairn_agents::{ActMode, AgentShapes, Ddpg, DdpgConfig, Dqn, DqnConfig, Learner, MlpConfig, Sac, SacConfig, polyak_update, squashed_gaussian};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn device() -> Device {
+    cairn_agents::single_threaded();
+    Device::flex()
+}
+
+fn weights<M: Module>(m: &M) -> Vec<f32> {
+    let mut out = Vec::new();
+    struct V<'a>(&'a mut Vec<f32>);
+    impl burn::module::ModuleVisitor for V<'_> {
+        fn visit_float<const D: usize>(&mut self, p: &burn::module::Param<Tensor<D>>) {
+            self.0.extend(p.val().into_data().try_to_vec::<f32>().unwrap());
+        }
+    }
+    m.visit(&mut V(&mut out));
+    out
+}
+
+#[test]
+fn polyak_with_tau_zero_keeps_and_one_copies() {
+    let d = device();
+    let config = MlpConfig { input: 3, hidden: vec![5], output: 2, output_gain: 1.0 };
+    let online = config.init(&d, &mut ChaCha8Rng::seed_from_u64(1));
+    let target = config.init(&d, &mut ChaCha8Rng::seed_from_u64(2));
+    let before = weights(&target);
+    assert_eq!(weights(&polyak_update(target.clone(), &online, 0.0)), before);
+    assert_eq!(weights(&polyak_update(target.clone(), &online, 1.0)), weights(&online));
+    let mixed = weights(&polyak_update(target, &online, 0.25));
+    for ((m, t), o) in mixed.iter().zip(&before).zip(weights(&online)) {
+        assert!((m - (0.75 * t + 0.25 * o)).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn squashed_gaussian_log_probability_matches_the_closed_form() {
+    let d = device();
+    let points = [(0.0f32, 0.0f32, 0.0f32), (0.5, -1.0, 1.3), (-2.0, 0.7, -0.4), (1.0, -6.0, 2.0), (3.0, 1.0, 1.5)];
+    let col = |f: fn(&(f32, f32, f32)) -> f32| {
+        Tensor::<2>::from_data(TensorData::new(points.iter().map(f).collect::<Vec<_>>(), [points.len(), 1]), &d)
+    };
+    let (action, log_prob) = squashed_gaussian(col(|p| p.0), col(|p| p.1), col(|p| p.2));
+    let action = action.into_data().try_to_vec::<f32>().unwrap();
+    let log_prob = log_prob.into_data().try_to_vec::<f32>().unwrap();
+    for (i, &(mean, log_std, noise)) in points.iter().enumerate() {
+        let (mean, log_std, noise) = (f64::from(mean), f64::from(log_std), f64::from(noise));
+        let u = mean + log_std.exp() * noise;
+        let gaussian = -0.5 * noise * noise - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln();
+        let expected = gaussian - (1.0 - u.tanh().powi(2)).ln();
+        assert!((f64::from(action[i]) - u.tanh()).abs() < 1e-6);
+        assert!((f64::from(log_prob[i]) - expected).abs() < 1e-3 * expected.abs().max(1.0), "{i}: {} vs {expected}", log_prob[i]);
+    }
+}
+
+fn small_ddpg() -> DdpgConfig {
+    let mut c = DdpgConfig::default();
+    c.learner.hidden = vec![32, 32];
+    c
+}
+
+fn batch_data(shapes: AgentShapes, rows: usize, discrete: bool) -> [Vec<f32>; 7] {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    use rand::Rng;
+    let mut v = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
+    let actions = if discrete { (0..rows).map(|i| (i % shapes.action_dim) as f32).collect() } else { v(rows * shapes.action_dim) };
+    [
+        v(rows * shapes.observation_dim),
+        v(rows * shapes.goal_dim),
+        actions,
+        vec![-1.0; rows],
+        v(rows * shapes.observation_dim),
+        v(rows * shapes.goal_dim),
+        vec![0.0; rows],
+    ]
+}
+
+fn batch(data: &[Vec<f32>; 7], rows: usize) -> cairn_agents::TransitionBatch<'_> {
+    cairn_agents::TransitionBatch {
+        len: rows,
+        observations: &data[0],
+        goals: &data[1],
+        actions: &data[2],
+        rewards: &data[3],
+        next_observations: &data[4],
+        next_goals: &data[5],
+        dones: &data[6],
+    }
+}
+
+fn save_load_gives_identical_actions<L: Learner>(mut a: L, mut b: L, discrete: bool) {
+    let shapes = a.shapes();
+    let data = batch_data(shapes, 16, discrete);
+    a.observe(&data[0], &data[1]).unwrap();
+    for _ in 0..3 {
+        a.update(&batch(&data, 16)).unwrap();
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("agent");
+    a.save(&path).unwrap();
+    b.load(&path).unwrap();
+    assert_eq!(b.updates(), 3);
+    let act_a = a.act(&data[0], &data[1], ActMode::Deterministic).unwrap();
+    let act_b = b.act(&data[0], &data[1], ActMode::Deterministic).unwrap();
+    assert_eq!(act_a, act_b);
+    // Training continues identically too.
+    let sa = a.update(&batch(&data, 16)).unwrap();
+    let sb = b.update(&batch(&data, 16)).unwrap();
+    assert_eq!(sa, sb);
+}
+
+#[test]
+fn ddpg_save_then_load_gives_identical_actions() {
+    let d = device();
+    let shapes = AgentShapes { observation_dim: 5, goal_dim: 3, action_dim: 2 };
+    save_load_gives_identical_actions(Ddpg::new(shapes, small_ddpg(), 1, &d).unwrap(), Ddpg::new(shapes, small_ddpg(), 2, &d).unwrap(), false);
+}
+
+#[test]
+fn sac_save_then_load_gives_identical_actions() {
+    let d = device();
+    let shapes = AgentShapes { observation_dim: 5, goal_dim: 3, action_dim: 2 };
+    let mut c = SacConfig::default();
+    c.learner.hidden = vec![32, 32];
+    save_load_gives_identical_actions(Sac::new(shapes, c.clone(), 1, &d).unwrap(), Sac::new(shapes, c, 2, &d).unwrap(), false);
+}
+
+#[test]
+fn dqn_save_then_load_gives_identical_actions() {
+    let d = device();
+    let shapes = AgentShapes { observation_dim: 5, goal_dim: 3, action_dim: 3 };
+    save_load_gives_identical_actions(
+        Dqn::new(shapes, DqnConfig::default(), 1, &d).unwrap(),
+        Dqn::new(shapes, DqnConfig::default(), 2, &d).unwrap(),
+        true,
+    );
+}
+
+#[test]
+fn loading_another_tasks_or_a_corrupt_checkpoint_is_an_error() {
+    let d = device();
+    let shapes = AgentShapes { observation_dim: 5, goal_dim: 3, action_dim: 2 };
+    let a = Ddpg::new(shapes, small_ddpg(), 1, &d).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("agent");
+    a.save(&path).unwrap();
+    let other = AgentShapes { observation_dim: 6, ..shapes };
+    let err = Ddpg::new(other, small_ddpg(), 1, &d).unwrap().load(&path).unwrap_err().to_string();
+    assert!(err.contains("shapes"), "{err}");
+    let mut sac = Sac::new(shapes, SacConfig::default(), 1, &d).unwrap();
+    assert!(sac.load(&path).unwrap_err().to_string().contains("ddpg"));
+    // Truncate a weight file: a clear error, and the learner is unchanged.
+    let file = path.join("actor.bpk");
+    let bytes = std::fs::read(&file).unwrap();
+    std::fs::write(&file, &bytes[..bytes.len() / 2]).unwrap();
+    let mut b = Ddpg::new(shapes, small_ddpg(), 9, &d).unwrap();
+    let obs = vec![0.1; 5];
+    let goal = vec![0.2; 3];
+    let before = b.act(&obs, &goal, ActMode::Deterministic).unwrap();
+    assert!(b.load(&path).is_err());
+    assert_eq!(b.act(&obs, &goal, ActMode::Deterministic).unwrap(), before);
+    std::fs::write(path.join("meta.json"), "{ not json").unwrap();
+    assert!(b.load(&path).unwrap_err().to_string().contains("malformed"));
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let d = device();
+    let shapes = AgentShapes { observation_dim: 5, goal_dim: 3, action_dim: 2 };
+    let mut a = Ddpg::new(shapes, small_ddpg(), 1, &d).unwrap();
+    assert!(a.act(&[0.0; 4], &[0.0; 3], ActMode::Deterministic).is_err());
+    assert!(a.act(&[0.0; 5], &[0.0, f32::NAN, 0.0], ActMode::Deterministic).is_err());
+    let mut data = batch_data(shapes, 4, false);
+    data[2][1] = f32::INFINITY;
+    assert!(a.update(&batch(&data, 4)).is_err());
+    assert_eq!(a.updates(), 0);
+}
+
+#[test]
+fn sac_behaviour_std_scale_zero_is_the_deterministic_action() {
+    let d = device();
+    let shapes = AgentShapes { observation_dim: 5, goal_dim: 3, action_dim: 2 };
+    let mut sac = Sac::new(shapes, SacConfig::default(), 1, &d).unwrap();
+    let data = batch_data(shapes, 4, false);
+    let det = sac.act(&data[0], &data[1], ActMode::Deterministic).unwrap();
+    let zero = sac.act(&data[0], &data[1], ActMode::Behaviour { std_scale: &[0.0; 4] }).unwrap();
+    let one = sac.act(&data[0], &data[1], ActMode::Behaviour { std_scale: &[1.0; 4] }).unwrap();
+    for (a, b) in det.iter().zip(&zero) {
+        assert!((a - b).abs() < 1e-6);
+    }
+    assert!(det.iter().zip(&one).any(|(a, b)| (a - b).abs() > 1e-3));
+}
