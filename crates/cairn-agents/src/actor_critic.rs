@@ -9,7 +9,7 @@ use serde::Serialize;
 
 use crate::checkpoint::{self, FORMAT, Meta, RngState, Writer};
 use crate::critic::CriticCore;
-use crate::inputs::{InputStage, column, to_vec};
+use crate::inputs::{InputStage, column, continues, to_vec};
 use crate::learner::check_rows;
 use crate::policy::{DeterministicPolicy, GaussianPolicy, Policy};
 use crate::{ActMode, AgentError, AgentShapes, DdpgConfig, LearnerConfig, Learner, SacConfig, TransitionBatch, UpdateStats};
@@ -94,8 +94,7 @@ where
             next_q = next_q - penalty;
         }
         let rewards = column(batch.rewards, &self.device);
-        let continues: Vec<f32> = batch.dones.iter().map(|d| 1.0 - d).collect();
-        let target = rewards + column(&continues, &self.device) * next_q.mul_scalar(self.learner.gamma);
+        let target = rewards + continues(batch.dones, &self.device) * next_q.mul_scalar(self.learner.gamma);
         match self.learner.target_range() {
             Some((low, high)) => target.clamp(low, high),
             None => target,

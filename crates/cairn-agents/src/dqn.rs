@@ -9,7 +9,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::checkpoint::{self, FORMAT, Meta, RngState, Writer};
-use crate::inputs::{InputStage, column, scalar};
+use crate::inputs::{InputStage, column, continues, scalar};
 use crate::learner::check_rows;
 use crate::{ActMode, AgentError, AgentShapes, DqnConfig, Learner, Mlp, MlpConfig, TransitionBatch, UpdateStats, polyak_update};
 
@@ -106,9 +106,8 @@ impl Learner for Dqn {
         } else {
             next_target.max_dim(1)
         };
-        let continues: Vec<f32> = batch.dones.iter().map(|d| 1.0 - d).collect();
         let mut target = column(batch.rewards, &self.device)
-            + column(&continues, &self.device) * next_q.mul_scalar(self.config.learner.gamma);
+            + continues(batch.dones, &self.device) * next_q.mul_scalar(self.config.learner.gamma);
         if let Some((low, high)) = self.config.learner.target_range() {
             target = target.clamp(low, high);
         }

@@ -43,8 +43,23 @@ pub struct TransitionBatch<'a> {
     pub next_observations: &'a [f32],
     /// `len x goal_dim`: the goal input at `s_{t+1}`.
     pub next_goals: &'a [f32],
-    /// `len`: 1 where bootstrapping stops (terminal), else 0.
-    pub dones: &'a [f32],
+    /// `len`: whether bootstrapping stops after the transition (a terminal state, never a time limit).
+    pub dones: &'a [bool],
+}
+
+impl<'a> From<&'a cairn_her::Batch> for TransitionBatch<'a> {
+    fn from(batch: &'a cairn_her::Batch) -> Self {
+        Self {
+            len: batch.len(),
+            observations: batch.observations(),
+            goals: batch.goals(),
+            actions: batch.actions(),
+            rewards: batch.rewards(),
+            next_observations: batch.next_observations(),
+            next_goals: batch.next_goals(),
+            dones: batch.dones(),
+        }
+    }
 }
 
 impl TransitionBatch<'_> {
@@ -60,7 +75,10 @@ impl TransitionBatch<'_> {
         check_input("batch next goals", self.next_goals, n * shapes.goal_dim)?;
         check_input("batch actions", self.actions, n * action_entries)?;
         check_input("batch rewards", self.rewards, n)?;
-        check_input("batch dones", self.dones, n)
+        if self.dones.len() != n {
+            return Err(AgentError::Shape { what: "batch dones", expected: n, got: self.dones.len() });
+        }
+        Ok(())
     }
 }
 
@@ -106,6 +124,12 @@ impl InputStage {
         self.observation.update(observations);
         self.goal.update(goals);
     }
+}
+
+/// `[rows, 1]`: 0 where the transition is terminal, 1 where bootstrapping continues.
+pub(crate) fn continues(dones: &[bool], device: &Device) -> Tensor<2> {
+    let values: Vec<f32> = dones.iter().map(|&d| if d { 0.0 } else { 1.0 }).collect();
+    Tensor::from_data(TensorData::new(values, [dones.len(), 1]), device)
 }
 
 /// A column tensor `[rows, 1]` from a slice.

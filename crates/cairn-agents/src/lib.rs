@@ -31,7 +31,7 @@
 //!     rewards: &[-1.0],
 //!     next_observations: &[0.15, 0.15],
 //!     next_goals: &[1.0, 1.0],
-//!     dones: &[0.0],
+//!     dones: &[false],
 //! };
 //! let stats = ddpg.update(&batch).unwrap();
 //! assert!(stats.critic_loss.is_finite());

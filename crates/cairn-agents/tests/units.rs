@@ -65,6 +65,7 @@ fn small_ddpg() -> DdpgConfig {
 }
 
 fn batch_data(shapes: AgentShapes, rows: usize, discrete: bool) -> [Vec<f32>; 7] {
+    // dones are the last entry, as 0/1, turned into bools by `batch`.
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     use rand::Rng;
     let mut v = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
@@ -80,7 +81,7 @@ fn batch_data(shapes: AgentShapes, rows: usize, discrete: bool) -> [Vec<f32>; 7]
     ]
 }
 
-fn batch(data: &[Vec<f32>; 7], rows: usize) -> cairn_agents::TransitionBatch<'_> {
+fn batch<'a>(data: &'a [Vec<f32>; 7], dones: &'a [bool], rows: usize) -> cairn_agents::TransitionBatch<'a> {
     cairn_agents::TransitionBatch {
         len: rows,
         observations: &data[0],
@@ -89,7 +90,7 @@ fn batch(data: &[Vec<f32>; 7], rows: usize) -> cairn_agents::TransitionBatch<'_>
         rewards: &data[3],
         next_observations: &data[4],
         next_goals: &data[5],
-        dones: &data[6],
+        dones,
     }
 }
 
@@ -98,7 +99,7 @@ fn save_load_gives_identical_actions<L: Learner>(mut a: L, mut b: L, discrete: b
     let data = batch_data(shapes, 16, discrete);
     a.observe(&data[0], &data[1]).unwrap();
     for _ in 0..3 {
-        a.update(&batch(&data, 16)).unwrap();
+        a.update(&batch(&data, &[false; 16], 16)).unwrap();
     }
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("agent");
@@ -109,8 +110,8 @@ fn save_load_gives_identical_actions<L: Learner>(mut a: L, mut b: L, discrete: b
     let act_b = b.act(&data[0], &data[1], ActMode::Deterministic).unwrap();
     assert_eq!(act_a, act_b);
     // Training continues identically too.
-    let sa = a.update(&batch(&data, 16)).unwrap();
-    let sb = b.update(&batch(&data, 16)).unwrap();
+    let sa = a.update(&batch(&data, &[false; 16], 16)).unwrap();
+    let sb = b.update(&batch(&data, &[false; 16], 16)).unwrap();
     assert_eq!(sa, sb);
 }
 
@@ -177,7 +178,7 @@ fn bad_inputs_are_errors() {
     assert!(a.act(&[0.0; 5], &[0.0, f32::NAN, 0.0], ActMode::Deterministic).is_err());
     let mut data = batch_data(shapes, 4, false);
     data[2][1] = f32::INFINITY;
-    assert!(a.update(&batch(&data, 4)).is_err());
+    assert!(a.update(&batch(&data, &[false; 4], 4)).is_err());
     assert_eq!(a.updates(), 0);
 }
 
