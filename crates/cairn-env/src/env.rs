@@ -45,7 +45,8 @@ pub struct EnvSpec {
     pub max_episode_steps: usize,
     /// The sparse reward of the task.
     pub reward: SparseReward,
-    /// Whether reaching the desired goal ends the episode (`terminated`), as in DoorKey.
+    /// Whether reaching the episode's final goal (the one sampled by `reset`) ends the episode, as in DoorKey.
+    /// A desired goal set from outside (a subgoal) never ends it: reaching a subgoal is only a success.
     pub terminates_on_success: bool,
 }
 
@@ -181,11 +182,14 @@ impl EpisodeClock {
 }
 
 /// Builds a [`Step`] from the new observation by the spec's reward, so every env computes reward and success alike.
+///
+/// `reached_final_goal` says whether the state reached the episode's final goal; with `terminates_on_success` that
+/// ends the episode (`terminated`).
 #[must_use]
-pub fn make_step(spec: &EnvSpec, observation: GoalObservation, clock: &mut EpisodeClock) -> Step {
+pub fn make_step(spec: &EnvSpec, observation: GoalObservation, reached_final_goal: bool, clock: &mut EpisodeClock) -> Step {
     let success = spec.reward.is_success(&observation.achieved_goal, &observation.desired_goal);
     let reward = if success { 0.0 } else { -1.0 };
-    let terminated = success && spec.terminates_on_success;
+    let terminated = reached_final_goal && spec.terminates_on_success;
     let truncated = clock.tick(terminated, spec.max_episode_steps);
     Step { observation, reward, terminated, truncated, success }
 }

@@ -69,7 +69,8 @@ impl DoorKeyConfig {
 /// - Goal (`cell: 2`): the agent's cell, divided by the size. The desired goal of a reset is the goal cell; the
 ///   threshold is half a cell, so success means standing on the cell.
 /// - Actions: `discrete(3)`, 0 turn left, 1 turn right, 2 forward.
-/// - Reaching the desired goal terminates the episode (as the reference does).
+/// - Reaching the goal cell terminates the episode (as the reference does); reaching a desired goal set from outside
+///   (a subgoal such as the key) is a success but does not.
 ///
 /// ```
 /// use cairn_env::GoalEnv;
@@ -191,8 +192,9 @@ impl GoalEnv for DoorKey {
         let Some(mut world) = self.world.take() else { return Err(EnvError::NotReset) };
         world.apply(GridAction::ALL[index]);
         let obs = self.current(&world);
+        let reached = world.at_goal();
         self.world = Some(world);
-        Ok(make_step(&self.spec, obs, &mut self.clock))
+        Ok(make_step(&self.spec, obs, reached, &mut self.clock))
     }
 
     fn set_desired_goal(&mut self, goal: &[f32]) -> Result<(), EnvError> {

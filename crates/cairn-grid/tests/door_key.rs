@@ -88,3 +88,25 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_subgoal_is_a_success_but_only_the_goal_cell_terminates() {
+    let mut env = DoorKey::new(DoorKeyConfig::paper(15).unwrap()).unwrap();
+    env.reset(5);
+    let w = env.world().unwrap().clone();
+    env.set_desired_goal(&env.cell_goal(w.key)).unwrap();
+    let plan = scripted::plan(&w).unwrap();
+    let mut saw_key_success = false;
+    for action in &plan {
+        let step = env.step(&[action.index() as f32]).unwrap();
+        if env.world().unwrap().agent == w.key {
+            assert!(step.success && !step.terminated);
+            saw_key_success = true;
+            env.set_desired_goal(&env.cell_goal(w.goal)).unwrap();
+        }
+        if step.terminated {
+            assert_eq!(env.world().unwrap().agent, w.goal);
+        }
+    }
+    assert!(saw_key_success);
+}

@@ -81,7 +81,7 @@ impl GoalEnv for BitFlip {
         let i = self.spec.action_space.discrete_index(action)?;
         self.clock.check_running()?;
         self.bits[i] = 1.0 - self.bits[i];
-        Ok(make_step(&self.spec, self.current(), &mut self.clock))
+        Ok(make_step(&self.spec, self.current(), false, &mut self.clock))
     }
 
     fn set_desired_goal(&mut self, goal: &[f32]) -> Result<(), EnvError> {

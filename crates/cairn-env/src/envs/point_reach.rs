@@ -85,7 +85,7 @@ impl GoalEnv for PointReach {
         for (p, a) in self.position.iter_mut().zip(action) {
             *p = (*p + STEP_SIZE * a.clamp(-1.0, 1.0)).clamp(-ARENA, ARENA);
         }
-        Ok(make_step(&self.spec, self.current(), &mut self.clock))
+        Ok(make_step(&self.spec, self.current(), false, &mut self.clock))
     }
 
     fn set_desired_goal(&mut self, goal: &[f32]) -> Result<(), EnvError> {
