@@ -41,6 +41,7 @@
 #![warn(missing_docs)]
 
 mod actor_critic;
+pub mod bench;
 mod checkpoint;
 mod config;
 mod critic;

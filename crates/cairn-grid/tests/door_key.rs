@@ -99,7 +99,7 @@ fn a_subgoal_is_a_success_but_only_the_goal_cell_terminates() {
     let mut saw_key_success = false;
     for action in &plan {
         let step = env.step(&[action.index() as f32]).unwrap();
-        if env.world().unwrap().agent == w.key {
+        if !saw_key_success && env.world().unwrap().agent == w.key {
             assert!(step.success && !step.terminated);
             saw_key_success = true;
             env.set_desired_goal(&env.cell_goal(w.goal)).unwrap();
