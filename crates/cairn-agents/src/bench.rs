@@ -1,0 +1,149 @@
+//! Timing of updates and acting, for `cairn bench learner` and the criterion bench.
+//!
+//! The shapes are those of `peers.md`'s PyTorch micro-benchmark: state (observation + goal) 40, action 4, 3 x 256
+//! hidden layers, so the two can be compared side by side as a ratio.
+
+use std::time::{Duration, Instant};
+
+use burn::tensor::Device;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::{ActMode, AgentError, AgentShapes, Ddpg, DdpgConfig, Learner, Sac, SacConfig, TransitionBatch};
+
+/// The benchmark's shapes: observation 36 + goal 4 = the peer's 40 inputs, 4 actions.
+pub const PEER_SHAPES: AgentShapes = AgentShapes { observation_dim: 36, goal_dim: 4, action_dim: 4 };
+
+/// Summary of repeated timings, in microseconds per operation.
+#[derive(Debug, Clone, Serialize)]
+pub struct Timing {
+    /// What was timed.
+    pub name: String,
+    /// Fastest round's mean.
+    pub min_us: f64,
+    /// Median round's mean.
+    pub median_us: f64,
+    /// Rounds.
+    pub rounds: usize,
+    /// Operations per round.
+    pub per_round: usize,
+}
+
+impl Timing {
+    fn from_rounds(name: String, mut rounds: Vec<Duration>, per_round: usize) -> Self {
+        rounds.sort();
+        let us = |d: Duration| d.as_secs_f64() * 1e6 / per_round as f64;
+        Self { name, min_us: us(rounds[0]), median_us: us(rounds[rounds.len() / 2]), rounds: rounds.len(), per_round }
+    }
+}
+
+/// Random transition data of `rows` rows for `shapes`.
+struct Data {
+    rows: usize,
+    values: [Vec<f32>; 6],
+    dones: Vec<bool>,
+}
+
+impl Data {
+    fn new(shapes: AgentShapes, rows: usize, rng: &mut ChaCha8Rng) -> Self {
+        let mut v = |n: usize, low: f32, high: f32| (0..n).map(|_| rng.random_range(low..high)).collect::<Vec<f32>>();
+        let values = [
+            v(rows * shapes.observation_dim, -1.0, 1.0),
+            v(rows * shapes.goal_dim, -1.0, 1.0),
+            v(rows * shapes.action_dim, -1.0, 1.0),
+            (0..rows).map(|i| if i % 2 == 0 { -1.0 } else { 0.0 }).collect(),
+            v(rows * shapes.observation_dim, -1.0, 1.0),
+            v(rows * shapes.goal_dim, -1.0, 1.0),
+        ];
+        Self { rows, values, dones: vec![false; rows] }
+    }
+
+    fn batch(&self) -> TransitionBatch<'_> {
+        TransitionBatch {
+            len: self.rows,
+            observations: &self.values[0],
+            goals: &self.values[1],
+            actions: &self.values[2],
+            rewards: &self.values[3],
+            next_observations: &self.values[4],
+            next_goals: &self.values[5],
+            dones: &self.dones,
+        }
+    }
+}
+
+/// Times `per_round` updates on one fixed batch of `batch` rows, `rounds` times, after `warmup` updates.
+///
+/// # Errors
+/// An update error.
+pub fn time_updates(learner: &mut dyn Learner, name: &str, batch: usize, rounds: usize, per_round: usize) -> Result<Timing, AgentError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let data = Data::new(learner.shapes(), batch, &mut rng);
+    learner.observe(&data.values[0], &data.values[1])?;
+    for _ in 0..per_round.min(50) {
+        learner.update(&data.batch())?;
+    }
+    let mut times = Vec::with_capacity(rounds);
+    for _ in 0..rounds {
+        let start = Instant::now();
+        for _ in 0..per_round {
+            learner.update(&data.batch())?;
+        }
+        times.push(start.elapsed());
+    }
+    Ok(Timing::from_rounds(format!("{name} update, batch {batch}"), times, per_round))
+}
+
+/// Times acting on a batch of `rows` rows.
+///
+/// # Errors
+/// An acting error.
+pub fn time_act(learner: &mut dyn Learner, name: &str, rows: usize, rounds: usize, per_round: usize) -> Result<Timing, AgentError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let data = Data::new(learner.shapes(), rows, &mut rng);
+    let scale = vec![1.0; rows];
+    let mode = ActMode::Behaviour { std_scale: &scale };
+    for _ in 0..100 {
+        learner.act(&data.values[0], &data.values[1], mode)?;
+    }
+    let mut times = Vec::with_capacity(rounds);
+    for _ in 0..rounds {
+        let start = Instant::now();
+        for _ in 0..per_round {
+            learner.act(&data.values[0], &data.values[1], mode)?;
+        }
+        times.push(start.elapsed());
+    }
+    Ok(Timing::from_rounds(format!("{name} act, batch {rows}"), times, per_round))
+}
+
+/// The learner benchmark of `cairn bench learner`: DDPG (1 critic, the peer's math; and 2, the reference's) and SAC
+/// updates at batch 128 and 256, and acting at batch 1 and 16, with the peer's shapes.
+///
+/// # Errors
+/// A learner error.
+pub fn learner_suite(device: &Device, rounds: usize, updates_per_round: usize) -> Result<Vec<Timing>, AgentError> {
+    let mut out = Vec::new();
+    for critics in [1, 2] {
+        let config = DdpgConfig { critics, ..DdpgConfig::default() };
+        let mut ddpg = Ddpg::new(PEER_SHAPES, config, 0, device)?;
+        let name = format!("DDPG ({critics} critic{})", if critics > 1 { "s" } else { "" });
+        for batch in [128, 256] {
+            out.push(time_updates(&mut ddpg, &name, batch, rounds, updates_per_round)?);
+        }
+        if critics == 2 {
+            for rows in [1, 16] {
+                out.push(time_act(&mut ddpg, "DDPG", rows, rounds, 2000)?);
+            }
+        }
+    }
+    let mut sac = Sac::new(PEER_SHAPES, SacConfig::default(), 0, device)?;
+    for batch in [128, 256] {
+        out.push(time_updates(&mut sac, "SAC (2 critics)", batch, rounds, updates_per_round)?);
+    }
+    for rows in [1, 16] {
+        out.push(time_act(&mut sac, "SAC", rows, rounds, 2000)?);
+    }
+    Ok(out)
+}
