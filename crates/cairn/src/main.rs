@@ -1,14 +1,20 @@
-//! The `cairn` command line.
+//! The `cairn` command line: train, evaluate, render and benchmark goal-conditioned agents; list tasks.
 
-use anyhow::Result;
-use clap::{Parser, Subcommand};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context, Result, bail};
+use cairn_train::{Algo, EpochMetrics, Observer, Profile, Progress, RunConfig, TrainError, Trainer, Variant, resolve, tasks};
+use clap::{Args, Parser, Subcommand};
 use serde::Serialize;
 
-mod tasks;
+mod bench;
 
 /// Cairn: goal-conditioned RL with hindsight replay, abstract demonstrations and adaptive exploration.
 #[derive(Debug, Parser)]
-#[command(name = "cairn", version, about)]
+#[command(name = "cairn", version, about, long_about = None)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -16,12 +22,254 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// List every task with its observation, action and goal sizes and its goal layout.
+    /// Train one configuration and seed into a run directory (`task__algo__variant__seed`), or resume one.
+    Train(TrainArgs),
+    /// Test a trained run's agent: success per subgoal, chained and direct.
+    Eval(EvalArgs),
+    /// Show an episode of a trained or the scripted policy (DoorKey: as text frames).
+    Render(RenderArgs),
+    /// List every task with its observation, action and goal sizes, goal layout and subgoals.
     Tasks {
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
     },
+    /// Benchmarks: the learners' update and act times, replay sampling.
+    Bench(bench::BenchArgs),
+}
+
+#[derive(Debug, Args)]
+struct TrainArgs {
+    /// Task name (see `cairn tasks`).
+    #[arg(long, required_unless_present = "resume")]
+    task: Option<String>,
+    /// Algorithm: dqn (DoorKey), ddpg or sac (continuous tasks).
+    #[arg(long, required_unless_present = "resume")]
+    algo: Option<String>,
+    /// Variant: vanilla (final goal only), ad (abstract demonstrations), adae (AD + adaptive exploration), ae.
+    #[arg(long, default_value = "adae")]
+    variant: String,
+    /// Seed of everything random in the run (the paper's seeds: 11, 22, 33, ...).
+    #[arg(long, default_value_t = 11)]
+    seed: u64,
+    /// Schedule profile: smoke (seconds, CI), quick (the README's ablation), paper (the paper's), or a .toml path.
+    #[arg(long, default_value = "paper")]
+    profile: String,
+    /// A TOML file of configuration overrides, merged after the profile.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// One override `key=value` (dotted key, TOML value), applied after --config; repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Epochs to train (default: the profile's for the task).
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// Directory under which the run directory is created.
+    #[arg(long, default_value = "runs")]
+    out: PathBuf,
+    /// A decomposition file to use instead of the task's own.
+    #[arg(long)]
+    decomposition: Option<PathBuf>,
+    /// Continue the killed or interrupted run in this directory from its last checkpoint (no other option allowed).
+    #[arg(long, conflicts_with_all = ["task", "algo", "config", "sets", "epochs", "decomposition"])]
+    resume: Option<PathBuf>,
+    /// Print only errors (no progress bar, no per-epoch lines).
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Debug, Args)]
+struct EvalArgs {
+    /// The run directory.
+    run: PathBuf,
+    /// Test episodes per subgoal and mode.
+    #[arg(long, default_value_t = 30)]
+    episodes: usize,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+struct RenderArgs {
+    /// The run directory whose agent acts (omit with --scripted).
+    run: Option<PathBuf>,
+    /// Show the scripted solver instead of a trained agent.
+    #[arg(long)]
+    scripted: bool,
+    /// Task for --scripted.
+    #[arg(long)]
+    task: Option<String>,
+    /// Reset seed of the episode.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Where to write the frames (default: standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// Progress bar and per-epoch lines.
+struct Console {
+    bar: Option<indicatif::ProgressBar>,
+    quiet: bool,
+    name: String,
+    started: std::time::Instant,
+    updates_at_start: u64,
+}
+
+impl Console {
+    fn new(trainer: &Trainer, quiet: bool) -> Self {
+        let p = trainer.progress();
+        let total = (p.epochs * p.cycles_per_epoch) as u64;
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let bar = indicatif::ProgressBar::new(total);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{prefix} [{bar:30}] {pos}/{len} cycles  {msg}  eta {eta}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+                    .progress_chars("=> "),
+            );
+            bar.set_prefix(trainer.config().run_name());
+            bar.set_position((p.epoch * p.cycles_per_epoch + p.cycle) as u64);
+            bar
+        });
+        Self { bar, quiet, name: trainer.config().run_name(), started: std::time::Instant::now(), updates_at_start: p.updates }
+    }
+}
+
+impl Observer for Console {
+    fn cycle(&mut self, p: &Progress) {
+        if let Some(bar) = &self.bar {
+            let rate = (p.updates - self.updates_at_start) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
+            bar.set_position((p.epoch * p.cycles_per_epoch + p.cycle) as u64);
+            bar.set_message(format!("epoch {}/{}  success {:.2}  {rate:.0} updates/s", p.epoch + 1, p.epochs, p.last_success));
+        }
+    }
+
+    fn epoch(&mut self, m: &EpochMetrics) {
+        if self.quiet {
+            return;
+        }
+        let line = format!(
+            "{} epoch {:>3}: final success {:.3}  chained {:?}  episodes {}  updates {}  {:.0}s",
+            self.name, m.epoch, m.final_success, m.chained, m.episodes, m.updates, m.wall_seconds
+        );
+        match &self.bar {
+            Some(bar) => bar.println(line),
+            None => eprintln!("{line}"),
+        }
+    }
+}
+
+fn train(args: TrainArgs) -> Result<()> {
+    cairn_agents::single_threaded();
+    let mut trainer = match &args.resume {
+        Some(dir) => Trainer::resume(dir)?,
+        None => {
+            let run = RunConfig {
+                task: args.task.clone().context("--task is required")?,
+                algo: args.algo.as_deref().context("--algo is required")?.parse::<Algo>()?,
+                variant: args.variant.parse::<Variant>()?,
+                seed: args.seed,
+                profile: args.profile.clone(),
+                epochs: 0,
+                decomposition: args.decomposition.as_ref().map(|p| p.display().to_string()),
+            };
+            let profile = Profile::load(&args.profile)?;
+            let config = resolve(run, &profile, args.config.as_deref(), &args.sets, args.epochs)?;
+            // The directory may exist holding only the runner's log; anything more is refused by `create`.
+            Trainer::create(config, &args.out)?
+        }
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)).context("installing the Ctrl-C handler")?;
+    let mut console = Console::new(&trainer, args.quiet);
+    let result = trainer.run(&mut console, &stop);
+    if let Some(bar) = &console.bar {
+        bar.finish_and_clear();
+    }
+    match result {
+        Ok(summary) => {
+            if !args.quiet {
+                println!(
+                    "{}: finished {} epochs, final success {:.3} (best {:.3}), {:.0}s; run directory {}",
+                    summary.name,
+                    summary.epochs_done,
+                    summary.final_success,
+                    summary.best_success,
+                    summary.wall_seconds,
+                    trainer.dir().display()
+                );
+            }
+            Ok(())
+        }
+        Err(e @ TrainError::Interrupted { .. }) => {
+            eprintln!("{e}");
+            std::process::exit(130);
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
+#[derive(Debug, Serialize)]
+struct EvalRow {
+    subgoal: String,
+    chained: f32,
+    direct: f32,
+}
+
+fn eval(args: EvalArgs) -> Result<()> {
+    cairn_agents::single_threaded();
+    if !args.run.join("checkpoints").join("latest").exists() {
+        bail!("{} has no checkpoint yet (checkpoints/latest); train it first", args.run.display());
+    }
+    let mut trainer = Trainer::resume(&args.run)?;
+    let (chained, direct) = trainer.evaluate(args.episodes)?;
+    let rows: Vec<EvalRow> = trainer
+        .subgoal_names()
+        .iter()
+        .zip(chained.iter().zip(&direct))
+        .map(|(name, (&c, &d))| EvalRow { subgoal: name.clone(), chained: c, direct: d })
+        .collect();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        println!("{} after epoch {} ({} episodes per subgoal and mode)", trainer.config().run_name(), trainer.progress().epoch, args.episodes);
+        println!("{:<4} {:<20} {:>8} {:>8}", "k", "subgoal", "chained", "direct");
+        for (k, r) in rows.iter().enumerate() {
+            println!("{k:<4} {:<20} {:>8.3} {:>8.3}", r.subgoal, r.chained, r.direct);
+        }
+    }
+    Ok(())
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    if !args.scripted {
+        bail!("rendering a trained agent's episode is not available yet; use --scripted --task door-key-15");
+    }
+    let name = args.task.context("--scripted needs --task")?;
+    let Some(size) = name.strip_prefix("door-key-").and_then(|s| s.parse::<usize>().ok()) else {
+        bail!("scripted rendering is available for the DoorKey tasks (door-key-15, door-key-25, door-key-35), not `{name}`");
+    };
+    let mut env = cairn_grid::DoorKey::new(cairn_grid::DoorKeyConfig::paper(size)?)?;
+    use cairn_env::GoalEnv;
+    env.reset(args.seed);
+    let world = env.world().context("reset")?.clone();
+    let plan = cairn_grid::scripted::plan(&world).context("no path")?;
+    let mut text = format!("step 0\n{world}\n\n");
+    for (t, action) in plan.iter().enumerate() {
+        let step = env.step(&[action.index() as f32])?;
+        text.push_str(&format!("step {} ({action:?})\n{}\n\n", t + 1, env.world().context("world")?));
+        if step.terminated || step.truncated {
+            text.push_str(if step.terminated { "reached the goal\n" } else { "out of time\n" });
+            break;
+        }
+    }
+    match args.out {
+        Some(path) => std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?,
+        None => print!("{text}"),
+    }
+    Ok(())
 }
 
 /// What `cairn tasks` reports of one task.
@@ -36,16 +284,19 @@ struct TaskInfo {
     observation_layout: String,
     max_episode_steps: usize,
     threshold: f32,
+    subgoals: Vec<String>,
 }
 
 fn task_infos() -> Result<Vec<TaskInfo>> {
     tasks::catalogue()
         .into_iter()
-        .map(|(name, description)| {
-            let env = tasks::make(&name)?;
+        .map(|task| {
+            let env = task.make_env();
             let spec = env.spec();
+            let bound = task.bind(None)?;
             Ok(TaskInfo {
-                description: description.to_string(),
+                name: task.name().to_string(),
+                description: task.description().to_string(),
                 observation: spec.observation_dim(),
                 action: spec.action_space.to_string(),
                 goal: spec.goal_dim(),
@@ -53,33 +304,45 @@ fn task_infos() -> Result<Vec<TaskInfo>> {
                 observation_layout: spec.observation_layout.to_string(),
                 max_episode_steps: spec.max_episode_steps,
                 threshold: spec.reward.threshold,
-                name,
+                subgoals: bound.labels(),
             })
         })
         .collect()
 }
 
-fn main() -> Result<()> {
-    let cli = Cli::parse();
-    match cli.command {
-        Command::Tasks { json } => {
-            let infos = task_infos()?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&infos)?);
-            } else {
-                println!("{:<14} {:>4} {:>12} {:>5} {:>6} {:>9}  goal layout", "task", "obs", "action", "goal", "steps", "threshold");
-                for t in &infos {
-                    println!(
-                        "{:<14} {:>4} {:>12} {:>5} {:>6} {:>9.4}  {}",
-                        t.name, t.observation, t.action, t.goal, t.max_episode_steps, t.threshold, t.goal_layout
-                    );
-                }
-                println!();
-                for t in &infos {
-                    println!("{}: {}", t.name, t.description);
-                }
-            }
-        }
+fn list_tasks(json: bool) -> Result<()> {
+    let infos = task_infos()?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&infos)?);
+        return Ok(());
+    }
+    println!("{:<14} {:>4} {:>12} {:>5} {:>6} {:>9}  {:<40} subgoals", "task", "obs", "action", "goal", "steps", "threshold", "goal layout");
+    for t in &infos {
+        println!(
+            "{:<14} {:>4} {:>12} {:>5} {:>6} {:>9.4}  {:<40} {}",
+            t.name,
+            t.observation,
+            t.action,
+            t.goal,
+            t.max_episode_steps,
+            t.threshold,
+            t.goal_layout,
+            t.subgoals.join(" -> ")
+        );
+    }
+    println!();
+    for t in &infos {
+        println!("{}: {}", t.name, t.description);
     }
     Ok(())
+}
+
+fn main() -> Result<()> {
+    match Cli::parse().command {
+        Command::Train(args) => train(args),
+        Command::Eval(args) => eval(args),
+        Command::Render(args) => render(args),
+        Command::Tasks { json } => list_tasks(json),
+        Command::Bench(args) => bench::run(&args),
+    }
 }

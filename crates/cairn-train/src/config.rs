@@ -1,0 +1,424 @@
+//! The run configuration: one documented struct per concern, defaults from the paper's code, resolved in layers.
+//!
+//! Resolution order, later layers winning: the defaults below (the paper's), the algorithm's and variant's
+//! defaults, the profile's `[train]` table, a `--config` file, `--set key=value` pairs, and `--epochs`. Unknown keys
+//! are errors naming the key; ranges are checked before any work starts.
+
+use cairn_agents::{DdpgConfig, DqnConfig, SacConfig};
+use cairn_demo::DemonstratorConfig;
+use cairn_explore::{ExplorationConfig, Strategy};
+use cairn_her::HerConfig;
+use serde::{Deserialize, Serialize};
+
+use crate::TrainError;
+
+/// The learning algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algo {
+    /// Double DQN (discrete actions: DoorKey).
+    Dqn,
+    /// DDPG with a critic ensemble (continuous actions).
+    Ddpg,
+    /// Soft actor-critic (continuous actions).
+    Sac,
+}
+
+impl Algo {
+    /// Every algorithm.
+    pub const ALL: [Self; 3] = [Self::Dqn, Self::Ddpg, Self::Sac];
+
+    /// The name used on the command line and in run names.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Dqn => "dqn",
+            Self::Ddpg => "ddpg",
+            Self::Sac => "sac",
+        }
+    }
+
+    /// The exploration strategy of the paper for this algorithm.
+    #[must_use]
+    pub fn exploration(self) -> Strategy {
+        match self {
+            Self::Dqn => Strategy::EpsilonGreedy,
+            Self::Ddpg => Strategy::EpsilonGaussian,
+            Self::Sac => Strategy::PolicyStd,
+        }
+    }
+}
+
+impl std::str::FromStr for Algo {
+    type Err = TrainError;
+    fn from_str(s: &str) -> Result<Self, TrainError> {
+        Self::ALL
+            .into_iter()
+            .find(|a| a.name() == s)
+            .ok_or_else(|| TrainError::Config(format!("`run.algo` = `{s}` is not one of dqn, ddpg, sac")))
+    }
+}
+
+/// Which of the paper's ideas a run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Variant {
+    /// The final goal only, fixed exploration.
+    Vanilla,
+    /// Abstract demonstrations (eta 0.75).
+    Ad,
+    /// Abstract demonstrations and adaptive exploration.
+    Adae,
+    /// Adaptive exploration alone (not in the paper; a cheap extra ablation).
+    Ae,
+}
+
+impl Variant {
+    /// Every variant.
+    pub const ALL: [Self; 4] = [Self::Vanilla, Self::Ad, Self::Adae, Self::Ae];
+
+    /// The name used on the command line and in run names.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Vanilla => "vanilla",
+            Self::Ad => "ad",
+            Self::Adae => "adae",
+            Self::Ae => "ae",
+        }
+    }
+
+    /// Whether episodes are demonstrated.
+    #[must_use]
+    pub fn demonstrates(self) -> bool {
+        matches!(self, Self::Ad | Self::Adae)
+    }
+
+    /// Whether exploration adapts per subtask.
+    #[must_use]
+    pub fn adapts(self) -> bool {
+        matches!(self, Self::Adae | Self::Ae)
+    }
+}
+
+impl std::str::FromStr for Variant {
+    type Err = TrainError;
+    fn from_str(s: &str) -> Result<Self, TrainError> {
+        Self::ALL
+            .into_iter()
+            .find(|v| v.name() == s)
+            .ok_or_else(|| TrainError::Config(format!("`run.variant` = `{s}` is not one of vanilla, ad, adae, ae")))
+    }
+}
+
+/// What is run: task, algorithm, variant, seed and length.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Task name (`cairn tasks` lists them).
+    pub task: String,
+    /// Learning algorithm.
+    pub algo: Algo,
+    /// Paper variant.
+    pub variant: Variant,
+    /// Seed of every random number in the run (the reference's seeds are 11, 22, 33, ...).
+    pub seed: u64,
+    /// The profile the schedule came from (`smoke`, `quick`, `paper`, or a file).
+    pub profile: String,
+    /// Epochs to train.
+    pub epochs: usize,
+    /// A decomposition file to use instead of the task's own (`None`: the task's).
+    #[serde(default)]
+    pub decomposition: Option<String>,
+}
+
+/// The schedule of one epoch. Defaults: the reference's (50 cycles of 16 episodes, 40 updates per episode).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ScheduleConfig {
+    /// Cycles per epoch (reference: 50). A cycle's size is `demonstrator.episodes_per_cycle` (16).
+    pub cycles_per_epoch: usize,
+    /// Updates per training episode, done after each cycle (reference: 40, so 640 per cycle).
+    pub updates_per_episode: usize,
+    /// Transitions per update batch (reference: 128).
+    pub batch_size: usize,
+    /// Transitions stored before updates start (reference: 128).
+    pub warmup_transitions: usize,
+    /// Test episodes per subgoal and mode after every epoch (reference: 30).
+    pub test_episodes: usize,
+    /// A test episode succeeds when its goal holds on at least this many steps (reference: 3); in an env that
+    /// terminates on its goal, reaching it once suffices.
+    pub success_hold_steps: usize,
+}
+
+impl Default for ScheduleConfig {
+    fn default() -> Self {
+        Self {
+            cycles_per_epoch: 50,
+            updates_per_episode: 40,
+            batch_size: 128,
+            warmup_transitions: 128,
+            test_episodes: 30,
+            success_hold_steps: 3,
+        }
+    }
+}
+
+/// Everything a run needs, fully resolved; written to the run directory as `config.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// What is run.
+    pub run: RunConfig,
+    /// The epoch schedule.
+    #[serde(default)]
+    pub schedule: ScheduleConfig,
+    /// Hindsight replay (reference: future, k = 4, 1e6 transitions).
+    #[serde(default)]
+    pub her: HerConfig,
+    /// Abstract demonstrations (reference: eta 0.75 of 16 episodes); eta is 0 for variants without demonstrations.
+    #[serde(default)]
+    pub demonstrator: DemonstratorConfig,
+    /// Exploration (the strategy follows the algorithm; adaptive follows the variant).
+    #[serde(default)]
+    pub exploration: ExplorationConfig,
+    /// DDPG's settings (used when `run.algo = "ddpg"`).
+    #[serde(default)]
+    pub ddpg: DdpgConfig,
+    /// SAC's settings (used when `run.algo = "sac"`).
+    #[serde(default)]
+    pub sac: SacConfig,
+    /// DQN's settings (used when `run.algo = "dqn"`).
+    #[serde(default)]
+    pub dqn: DqnConfig,
+}
+
+impl TrainConfig {
+    /// The paper's configuration of a run, before any profile or override.
+    #[must_use]
+    pub fn defaults(run: RunConfig) -> Self {
+        let demonstrator = DemonstratorConfig {
+            eta: if run.variant.demonstrates() { DemonstratorConfig::default().eta } else { 0.0 },
+            ..DemonstratorConfig::default()
+        };
+        let exploration =
+            ExplorationConfig { strategy: run.algo.exploration(), adaptive: run.variant.adapts(), ..ExplorationConfig::default() };
+        Self {
+            run,
+            schedule: ScheduleConfig::default(),
+            her: HerConfig::default(),
+            demonstrator,
+            exploration,
+            ddpg: DdpgConfig::default(),
+            sac: SacConfig::default(),
+            dqn: DqnConfig::default(),
+        }
+    }
+
+    /// The run's name: `task__algo__variant__seed`.
+    #[must_use]
+    pub fn run_name(&self) -> String {
+        format!("{}__{}__{}__{}", self.run.task, self.run.algo.name(), self.run.variant.name(), self.run.seed)
+    }
+
+    /// Applies a TOML table of overrides (profile `[train]`, a `--config` file): keys present replace the current
+    /// values, tables merge.
+    ///
+    /// # Errors
+    /// [`TrainError::Config`] for unknown keys or values of the wrong type, naming them.
+    pub fn merge(self, overrides: &toml::Table, source: &str) -> Result<Self, TrainError> {
+        let mut base = toml::Table::try_from(&self).map_err(|e| TrainError::Config(format!("{source}: {e}")))?;
+        merge_tables(&mut base, overrides, "", source)?;
+        toml::Value::Table(base).try_into().map_err(|e| TrainError::Config(format!("{source}: {e}")))
+    }
+
+    /// Applies one `key=value` override; `key` is dotted (`schedule.batch_size`), `value` is TOML (`256`, `true`,
+    /// `"text"`, `[64, 64]`) or a bare string.
+    ///
+    /// # Errors
+    /// [`TrainError::Config`] for a malformed pair or an unknown key.
+    pub fn set(self, assignment: &str) -> Result<Self, TrainError> {
+        let (key, value) = assignment
+            .split_once('=')
+            .ok_or_else(|| TrainError::Config(format!("`--set {assignment}` is not of the form key=value")))?;
+        let key = key.trim();
+        let value = value.trim();
+        let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .ok()
+            .and_then(|mut t| t.remove("v"))
+            .unwrap_or_else(|| toml::Value::String(value.to_string()));
+        let mut table = toml::Table::new();
+        let mut parts: Vec<&str> = key.split('.').collect();
+        let last = parts.pop().filter(|k| !k.is_empty()).ok_or_else(|| TrainError::Config(format!("`--set`: empty key in `{assignment}`")))?;
+        let mut leaf = toml::Table::new();
+        leaf.insert(last.to_string(), parsed);
+        let nested = parts.into_iter().rev().fold(leaf, |inner, part| {
+            let mut outer = toml::Table::new();
+            outer.insert(part.to_string(), toml::Value::Table(inner));
+            outer
+        });
+        table.extend(nested);
+        self.merge(&table, &format!("--set {key}"))
+    }
+
+    /// Checks every range and combination before any work starts.
+    ///
+    /// # Errors
+    /// [`TrainError::Config`] naming the key and the allowed range.
+    pub fn validate(&self) -> Result<(), TrainError> {
+        let bad = |key: &str, value: String, allowed: &str| {
+            Err(TrainError::Config(format!("`{key}` = {value} is out of range: {allowed}")))
+        };
+        if self.run.epochs == 0 {
+            return bad("run.epochs", "0".into(), ">= 1");
+        }
+        let s = &self.schedule;
+        if s.cycles_per_epoch == 0 {
+            return bad("schedule.cycles_per_epoch", "0".into(), ">= 1");
+        }
+        if s.batch_size == 0 {
+            return bad("schedule.batch_size", "0".into(), ">= 1");
+        }
+        if s.test_episodes == 0 {
+            return bad("schedule.test_episodes", "0".into(), ">= 1");
+        }
+        if s.success_hold_steps == 0 {
+            return bad("schedule.success_hold_steps", "0".into(), ">= 1");
+        }
+        if s.warmup_transitions < s.batch_size {
+            return bad("schedule.warmup_transitions", s.warmup_transitions.to_string(), "at least schedule.batch_size");
+        }
+        self.her.validate()?;
+        self.demonstrator.validate().map_err(|e| TrainError::Config(format!("demonstrator: {e}")))?;
+        self.exploration.validate()?;
+        if !self.run.variant.demonstrates() && self.demonstrator.eta != 0.0 {
+            return bad(
+                "demonstrator.eta",
+                self.demonstrator.eta.to_string(),
+                &format!("0 for variant `{}`, which demonstrates nothing", self.run.variant.name()),
+            );
+        }
+        if self.exploration.adaptive != self.run.variant.adapts() {
+            return bad(
+                "exploration.adaptive",
+                self.exploration.adaptive.to_string(),
+                &format!("{} for variant `{}`", self.run.variant.adapts(), self.run.variant.name()),
+            );
+        }
+        let discrete_strategy = self.exploration.strategy.is_discrete();
+        if discrete_strategy != (self.run.algo == Algo::Dqn) {
+            return bad(
+                "exploration.strategy",
+                format!("`{}`", self.exploration.strategy.name()),
+                &format!("a {} strategy for `{}`", if self.run.algo == Algo::Dqn { "discrete" } else { "continuous" }, self.run.algo.name()),
+            );
+        }
+        match self.run.algo {
+            Algo::Dqn => self.dqn.validate()?,
+            Algo::Ddpg => self.ddpg.validate()?,
+            Algo::Sac => self.sac.validate()?,
+        }
+        Ok(())
+    }
+
+    /// The configuration as TOML text.
+    ///
+    /// # Errors
+    /// Never for a valid configuration; serialisation errors otherwise.
+    pub fn to_toml(&self) -> Result<String, TrainError> {
+        toml::to_string(self).map_err(|e| TrainError::Config(e.to_string()))
+    }
+
+    /// Parses a resolved configuration (a run directory's `config.toml`).
+    ///
+    /// # Errors
+    /// [`TrainError::Config`] for malformed text or unknown keys.
+    pub fn from_toml(text: &str) -> Result<Self, TrainError> {
+        toml::from_str(text).map_err(|e| TrainError::Config(e.to_string()))
+    }
+}
+
+fn merge_tables(base: &mut toml::Table, overrides: &toml::Table, prefix: &str, source: &str) -> Result<(), TrainError> {
+    for (key, value) in overrides {
+        let path = if prefix.is_empty() { key.clone() } else { format!("{prefix}.{key}") };
+        match (base.get_mut(key), value) {
+            (Some(toml::Value::Table(inner)), toml::Value::Table(over)) => merge_tables(inner, over, &path, source)?,
+            (Some(slot), _) => *slot = value.clone(),
+            // Optional keys absent from the serialised defaults (e.g. `run.decomposition`, `sac.target_entropy`).
+            (None, _) if is_optional_key(&path) => {
+                base.insert(key.clone(), value.clone());
+            }
+            (None, _) => return Err(TrainError::Config(format!("{source}: unknown key `{path}`"))),
+        }
+    }
+    Ok(())
+}
+
+fn is_optional_key(path: &str) -> bool {
+    matches!(path, "run.decomposition" | "sac.target_entropy")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run() -> RunConfig {
+        RunConfig {
+            task: "door-key-15".into(),
+            algo: Algo::Dqn,
+            variant: Variant::Ad,
+            seed: 11,
+            profile: "paper".into(),
+            epochs: 3,
+            decomposition: None,
+        }
+    }
+
+    #[test]
+    fn defaults_are_the_papers_and_valid() {
+        let c = TrainConfig::defaults(run());
+        c.validate().unwrap();
+        assert_eq!(c.schedule.cycles_per_epoch, 50);
+        assert_eq!(c.demonstrator.eta, 0.75);
+        assert_eq!(c.exploration.strategy, Strategy::EpsilonGreedy);
+        assert_eq!(c.run_name(), "door-key-15__dqn__ad__11");
+        let vanilla = TrainConfig::defaults(RunConfig { variant: Variant::Vanilla, ..run() });
+        assert_eq!(vanilla.demonstrator.eta, 0.0);
+    }
+
+    #[test]
+    fn set_overrides_and_names_unknown_keys() {
+        let c = TrainConfig::defaults(run()).set("schedule.batch_size=256").unwrap();
+        assert_eq!(c.schedule.batch_size, 256);
+        let c = c.set("dqn.learner.hidden = [32, 32]").unwrap();
+        assert_eq!(c.dqn.learner.hidden, vec![32, 32]);
+        let err = TrainConfig::defaults(run()).set("schedule.batchsize=3").unwrap_err().to_string();
+        assert!(err.contains("schedule.batchsize"), "{err}");
+        assert!(TrainConfig::defaults(run()).set("no equals sign").is_err());
+        let err = TrainConfig::defaults(run()).set("schedule.batch_size=\"many\"").unwrap_err().to_string();
+        assert!(err.contains("batch_size") || err.contains("integer"), "{err}");
+    }
+
+    #[test]
+    fn out_of_range_values_name_the_key() {
+        for (assignment, key) in [
+            ("demonstrator.eta=1.5", "eta"),
+            ("schedule.batch_size=0", "schedule.batch_size"),
+            ("dqn.learner.learning_rate=-0.1", "dqn.learner.learning_rate"),
+            ("run.epochs=0", "run.epochs"),
+        ] {
+            let err = TrainConfig::defaults(run()).set(assignment).unwrap().validate().unwrap_err().to_string();
+            assert!(err.contains(key), "{assignment}: {err}");
+        }
+        let vanilla = TrainConfig::defaults(RunConfig { variant: Variant::Vanilla, ..run() });
+        let err = vanilla.set("demonstrator.eta=0.5").unwrap().validate().unwrap_err().to_string();
+        assert!(err.contains("demonstrator.eta"), "{err}");
+    }
+
+    #[test]
+    fn toml_round_trip() {
+        let c = TrainConfig::defaults(run()).set("run.decomposition=\"my.toml\"").unwrap();
+        assert_eq!(TrainConfig::from_toml(&c.to_toml().unwrap()).unwrap(), c);
+        assert!(TrainConfig::from_toml("[run]\ntask = 1").is_err());
+    }
+}

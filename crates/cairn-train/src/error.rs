@@ -1,0 +1,66 @@
+//! The trainer's error type.
+
+use std::path::PathBuf;
+
+/// What can stop a run before or during training.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// A configuration key is unknown, malformed or out of range.
+    #[error("configuration: {0}")]
+    Config(String),
+    /// A task name is not known.
+    #[error("unknown task `{name}` (known: {known})")]
+    UnknownTask {
+        /// The name given.
+        name: String,
+        /// The known names.
+        known: String,
+    },
+    /// Reading or writing the run directory failed.
+    #[error("{path}: {message}")]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// What went wrong.
+        message: String,
+    },
+    /// A checkpoint or run directory cannot be used (corrupt, truncated, another configuration).
+    #[error("cannot resume {path}: {reason}")]
+    Resume {
+        /// The run directory.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// The run was interrupted (Ctrl-C); a checkpoint was written and `--resume` continues it.
+    #[error("interrupted after epoch {epoch}, cycle {cycle}; resume with `cairn train --resume {path}`")]
+    Interrupted {
+        /// The run directory.
+        path: PathBuf,
+        /// Completed epochs.
+        epoch: usize,
+        /// Completed cycles of the running epoch.
+        cycle: usize,
+    },
+    /// An environment refused an action or a goal.
+    #[error(transparent)]
+    Env(#[from] cairn_env::EnvError),
+    /// The decomposition does not fit the task.
+    #[error(transparent)]
+    Demo(#[from] cairn_demo::DemoError),
+    /// The replay buffer refused an episode or a file.
+    #[error(transparent)]
+    Her(#[from] cairn_her::HerError),
+    /// An exploration strategy refused its input.
+    #[error(transparent)]
+    Explore(#[from] cairn_explore::ExploreError),
+    /// A learner failed (bad input, divergence, checkpoint).
+    #[error(transparent)]
+    Agent(#[from] cairn_agents::AgentError),
+}
+
+impl TrainError {
+    pub(crate) fn io(path: impl Into<PathBuf>, error: impl std::fmt::Display) -> Self {
+        Self::Io { path: path.into(), message: error.to_string() }
+    }
+}

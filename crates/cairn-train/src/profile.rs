@@ -1,0 +1,135 @@
+//! Profiles: named schedules kept as documented TOML files in the repository's `profiles/` directory.
+//!
+//! A profile has a `description`, a `[train]` table merged into every run's configuration, an `[epochs]` table
+//! giving the epochs of each task, and an optional `[ablate]` table read by `cargo xtask ablate` (its default
+//! matrix). The files of `profiles/` are compiled into the binary, so `--profile quick` works anywhere; a path to a
+//! `.toml` file works too.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::{RunConfig, TrainConfig, TrainError};
+
+/// The profiles shipped in `profiles/`, by name.
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("smoke", include_str!("../../../profiles/smoke.toml")),
+    ("quick", include_str!("../../../profiles/quick.toml")),
+    ("paper", include_str!("../../../profiles/paper.toml")),
+];
+
+/// A parsed profile.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Profile {
+    /// What the profile is for.
+    pub description: String,
+    /// Overrides merged into every run's configuration.
+    #[serde(default)]
+    pub train: toml::Table,
+    /// Epochs per task name.
+    pub epochs: BTreeMap<String, usize>,
+    /// The default matrix of `cargo xtask ablate` (not read by the trainer).
+    #[serde(default)]
+    pub ablate: toml::Table,
+    #[serde(skip)]
+    name: String,
+}
+
+impl Profile {
+    /// A profile shipped with Cairn (`smoke`, `quick`, `paper`).
+    ///
+    /// # Errors
+    /// [`TrainError::Config`] for an unknown name.
+    pub fn builtin(name: &str) -> Result<Self, TrainError> {
+        let (_, text) = BUILTIN.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+            TrainError::Config(format!(
+                "unknown profile `{name}` (built in: {}; or give a path to a .toml file)",
+                BUILTIN.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+            ))
+        })?;
+        Self::parse(text, name)
+    }
+
+    /// A profile by name or, if `spec` ends in `.toml`, from that file.
+    ///
+    /// # Errors
+    /// An unknown name, an unreadable file or a malformed profile.
+    pub fn load(spec: &str) -> Result<Self, TrainError> {
+        if Path::new(spec).extension().is_some_and(|e| e == "toml") {
+            let text = std::fs::read_to_string(spec).map_err(|e| TrainError::io(spec, e))?;
+            Self::parse(&text, spec)
+        } else {
+            Self::builtin(spec)
+        }
+    }
+
+    fn parse(text: &str, name: &str) -> Result<Self, TrainError> {
+        let mut profile: Self = toml::from_str(text).map_err(|e| TrainError::Config(format!("profile `{name}`: {e}")))?;
+        profile.name = name.to_string();
+        Ok(profile)
+    }
+
+    /// The profile's name (or path).
+    #[must_use]
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Epochs of `task` in this profile.
+    ///
+    /// # Errors
+    /// [`TrainError::Config`] when the profile does not list the task.
+    pub fn epochs(&self, task: &str) -> Result<usize, TrainError> {
+        self.epochs.get(task).copied().ok_or_else(|| {
+            TrainError::Config(format!("profile `{}` gives no epochs for task `{task}` (add it to its [epochs] table or pass --epochs)", self.name))
+        })
+    }
+}
+
+/// Resolves a run's configuration: the paper's defaults for its algorithm and variant, then the profile, then a
+/// configuration file, then `--set` assignments, then `epochs`; and validates it.
+///
+/// # Errors
+/// Unknown keys, values out of range, an unreadable configuration file.
+pub fn resolve(mut run: RunConfig, profile: &Profile, config_file: Option<&Path>, sets: &[String], epochs: Option<usize>) -> Result<TrainConfig, TrainError> {
+    run.profile = profile.name().to_string();
+    run.epochs = match epochs {
+        Some(e) => e,
+        None => profile.epochs(&run.task)?,
+    };
+    let mut config = TrainConfig::defaults(run).merge(&profile.train, &format!("profile `{}` [train]", profile.name()))?;
+    if let Some(path) = config_file {
+        let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
+        let table: toml::Table = toml::from_str(&text).map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))?;
+        config = config.merge(&table, &path.display().to_string())?;
+    }
+    for assignment in sets {
+        config = config.set(assignment)?;
+    }
+    if let Some(e) = epochs {
+        config.run.epochs = e;
+    }
+    config.validate()?;
+    Ok(config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_profile_parses_and_covers_the_papers_tasks() {
+        for (name, _) in BUILTIN {
+            let p = Profile::builtin(name).unwrap();
+            for task in ["door-key-15", "door-key-25", "door-key-35"] {
+                p.epochs(task).unwrap();
+            }
+        }
+        let paper = Profile::builtin("paper").unwrap();
+        assert_eq!(paper.epochs("door-key-15").unwrap(), 31);
+        assert_eq!(paper.epochs("door-key-35").unwrap(), 71);
+        assert!(Profile::builtin("fast").unwrap_err().to_string().contains("smoke, quick, paper"));
+    }
+}

@@ -1,0 +1,142 @@
+//! End-to-end runs of the trainer on the smoke profile, determinism, resume, and bad input.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use cairn_train::{Algo, Profile, Quiet, RunConfig, TrainConfig, TrainError, Trainer, Variant, resolve};
+
+fn config(task: &str, algo: Algo, variant: Variant, sets: &[&str]) -> TrainConfig {
+    cairn_agents::single_threaded();
+    let run = RunConfig { task: task.into(), algo, variant, seed: 11, profile: String::new(), epochs: 0, decomposition: None };
+    let sets: Vec<String> = sets.iter().map(|s| (*s).to_string()).collect();
+    resolve(run, &Profile::builtin("smoke").unwrap(), None, &sets, None).unwrap()
+}
+
+fn train(config: TrainConfig, out: &Path) -> Trainer {
+    let mut trainer = Trainer::create(config, out).unwrap();
+    let summary = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert!(summary.finished);
+    trainer
+}
+
+fn metrics_without_wall_time(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let wall = header.iter().position(|c| *c == "wall_seconds").unwrap();
+    lines
+        .map(|l| l.split(',').enumerate().filter(|(i, _)| *i != wall).map(|(_, v)| v).collect::<Vec<_>>().join(","))
+        .collect()
+}
+
+#[test]
+fn every_algo_and_variant_runs_end_to_end() {
+    let out = tempfile::tempdir().unwrap();
+    let cells = [
+        ("door-key-15", Algo::Dqn, Variant::Vanilla),
+        ("door-key-15", Algo::Dqn, Variant::Ad),
+        ("door-key-15", Algo::Dqn, Variant::Adae),
+        ("door-key-15", Algo::Dqn, Variant::Ae),
+        ("point-reach", Algo::Ddpg, Variant::Vanilla),
+        ("point-reach", Algo::Ddpg, Variant::Adae),
+        ("point-reach", Algo::Sac, Variant::Ad),
+        ("point-reach", Algo::Sac, Variant::Ae),
+    ];
+    for (task, algo, variant) in cells {
+        let trainer = train(config(task, algo, variant, &[]), out.path());
+        let dir = trainer.dir();
+        for file in ["config.toml", "metrics.csv", "events.jsonl", "summary.json", "checkpoints/latest/state.json"] {
+            assert!(dir.join(file).exists(), "{}: {file} missing", dir.display());
+        }
+        let rows = metrics_without_wall_time(dir);
+        assert_eq!(rows.len(), 2, "{}: one row per epoch", dir.display());
+        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        assert_eq!(summary["finished"], true);
+        assert_eq!(summary["name"], format!("{task}__{}__{}__11", algo.name(), variant.name()));
+        let resolved = TrainConfig::from_toml(&std::fs::read_to_string(dir.join("config.toml")).unwrap()).unwrap();
+        assert_eq!(&resolved, trainer.config());
+    }
+}
+
+#[test]
+fn one_seed_gives_identical_metrics() {
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    let c = config("door-key-15", Algo::Dqn, Variant::Adae, &[]);
+    let ta = train(c.clone(), a.path());
+    let tb = train(c, b.path());
+    assert_eq!(metrics_without_wall_time(ta.dir()), metrics_without_wall_time(tb.dir()));
+    let c = config("point-reach", Algo::Sac, Variant::Vanilla, &[]);
+    let ta = train(c.clone(), a.path());
+    let tb = train(c, b.path());
+    assert_eq!(metrics_without_wall_time(ta.dir()), metrics_without_wall_time(tb.dir()));
+}
+
+#[test]
+fn an_interrupted_run_resumes_to_the_same_metrics() {
+    let straight = tempfile::tempdir().unwrap();
+    let c = config("door-key-15", Algo::Dqn, Variant::Adae, &["run.epochs=3"]);
+    let reference = metrics_without_wall_time(train(c.clone(), straight.path()).dir());
+    let broken = tempfile::tempdir().unwrap();
+    let mut trainer = Trainer::create(c, broken.path()).unwrap();
+    let dir = trainer.dir().to_path_buf();
+    // Interrupt after the first cycle: a checkpoint in the middle of an epoch.
+    let err = trainer.run(&mut Quiet, &AtomicBool::new(true)).unwrap_err();
+    assert!(matches!(err, TrainError::Interrupted { epoch: 0, cycle: 1, .. }), "{err}");
+    drop(trainer);
+    let mut resumed = Trainer::resume(&dir).unwrap();
+    assert_eq!(resumed.progress().cycle, 1);
+    resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert_eq!(metrics_without_wall_time(&dir), reference);
+}
+
+#[test]
+fn resume_refuses_a_changed_config_and_a_corrupt_checkpoint() {
+    let out = tempfile::tempdir().unwrap();
+    let trainer = train(config("door-key-15", Algo::Dqn, Variant::Ad, &[]), out.path());
+    let dir = trainer.dir().to_path_buf();
+    drop(trainer);
+    let config_path = dir.join("config.toml");
+    let original = std::fs::read_to_string(&config_path).unwrap();
+    std::fs::write(&config_path, original.replace("batch_size = 128", "batch_size = 64")).unwrap();
+    let err = Trainer::resume(&dir).err().unwrap().to_string();
+    assert!(err.contains("differs"), "{err}");
+    std::fs::write(&config_path, &original).unwrap();
+    let state = dir.join("checkpoints/latest/state.json");
+    std::fs::write(&state, "{ truncated").unwrap();
+    let err = Trainer::resume(&dir).err().unwrap().to_string();
+    assert!(err.contains("malformed"), "{err}");
+    // The run directory is left as it was: the metrics are intact.
+    assert_eq!(metrics_without_wall_time(&dir).len(), 2);
+}
+
+#[test]
+fn bad_input_is_refused_before_any_work() {
+    let run = |task: &str, algo| RunConfig { task: task.into(), algo, variant: Variant::Ad, seed: 1, profile: String::new(), epochs: 0, decomposition: None };
+    let smoke = Profile::builtin("smoke").unwrap();
+    let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["demonstrator.eta=1.5".into()], None).unwrap_err();
+    assert!(err.to_string().contains("eta"), "{err}");
+    let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["schedule.batch_size=0".into()], None).unwrap_err();
+    assert!(err.to_string().contains("schedule.batch_size"), "{err}");
+    let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["dqn.learner.learning_rate=-1".into()], None).unwrap_err();
+    assert!(err.to_string().contains("learning_rate"), "{err}");
+    let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["schedule.bogus=1".into()], None).unwrap_err();
+    assert!(err.to_string().contains("schedule.bogus"), "{err}");
+    let out = tempfile::tempdir().unwrap();
+    let err = Trainer::create(resolve(run("door-key-99", Algo::Dqn), &smoke, None, &[], Some(1)).unwrap(), out.path()).err().unwrap();
+    assert!(err.to_string().contains("unknown task `door-key-99`"), "{err}");
+    let err = Trainer::create(resolve(run("door-key-15", Algo::Ddpg), &smoke, None, &[], None).unwrap_or_else(|e| panic!("{e}")), out.path()).err();
+    assert!(err.is_some());
+    // A decomposition that does not fit the task's goal layout.
+    let file = out.path().join("bad.toml");
+    std::fs::write(&file, "[[subgoal]]\ngoal = { door = \"final\" }\n").unwrap();
+    let mut c = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &[], None).unwrap();
+    c.run.decomposition = Some(file.display().to_string());
+    let err = Trainer::create(c, out.path()).err().unwrap().to_string();
+    assert!(err.contains("door"), "{err}");
+    // An unwritable output directory.
+    let blocker = out.path().join("file");
+    std::fs::write(&blocker, "").unwrap();
+    let err = Trainer::create(resolve(run("door-key-15", Algo::Dqn), &smoke, None, &[], None).unwrap(), &blocker).err().unwrap();
+    assert!(matches!(err, TrainError::Io { .. }), "{err}");
+}
