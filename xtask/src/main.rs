@@ -1,6 +1,11 @@
 //! Developer tasks for the Cairn workspace, run as `cargo xtask <task>`.
 //!
 //! - `ci`: the checks that `.ci/run` runs, in the same order, so a developer can run CI locally.
+//! - `ablate`: the paper's ablation matrix, as `cairn train` processes here or as a Slurm job array.
+//! - `report`: the table and figures (the paper's Fig. 3) from run directories.
+
+mod ablate;
+mod report;
 
 use std::process::Command;
 
@@ -25,6 +30,12 @@ struct Cli {
 enum Task {
     /// Run the checks of `.ci/run`: formatting, clippy with warnings as errors, and the whole test suite.
     Ci,
+    /// Run the ablation matrix (algorithms x tasks x variants x seeds) as `cairn train` processes, or write it as a
+    /// Slurm job array (`--emit slurm`); finished cells are skipped, interrupted ones resumed.
+    Ablate(Box<ablate::AblateArgs>),
+    /// Write `report.md` (tables and computed verdicts) and the figures (Fig. 3, per-run subgoal curves) from run
+    /// directories; partial results are reported as such.
+    Report(report::ReportArgs),
 }
 
 fn run_step(step: &[&str]) -> Result<()> {
@@ -47,6 +58,8 @@ fn main() -> Result<()> {
             }
             eprintln!("==> all CI checks passed");
         }
+        Task::Ablate(args) => ablate::run(*args)?,
+        Task::Report(args) => report::run(&args)?,
     }
     Ok(())
 }

@@ -33,3 +33,99 @@ fn unknown_subcommands_fail_with_help() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("Usage"));
 }
+
+fn metrics_without_wall_time(dir: &std::path::Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    text.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| *i != 4).map(|(_, v)| v).collect::<Vec<_>>().join(",")).collect()
+}
+
+const SMOKE: &[&str] = &["--task", "door-key-15", "--algo", "dqn", "--variant", "adae", "--profile", "smoke", "--epochs", "4", "--quiet"];
+
+#[test]
+fn train_writes_a_finished_run_directory() {
+    let out = tempfile::tempdir().unwrap();
+    let mut args = vec!["train"];
+    args.extend_from_slice(SMOKE);
+    args.extend_from_slice(&["--out", out.path().to_str().unwrap()]);
+    let o = cairn(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let dir = out.path().join("door-key-15__dqn__adae__11");
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["finished"], true);
+    assert_eq!(metrics_without_wall_time(&dir).len(), 5);
+    // Training it again into the same place is refused, naming --resume.
+    let again = cairn(&args);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    // Eval reads the checkpoint.
+    let eval = cairn(&["eval", dir.to_str().unwrap(), "--episodes", "3", "--json"]);
+    assert!(eval.status.success(), "{}", String::from_utf8_lossy(&eval.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&eval.stdout).unwrap();
+    assert_eq!(rows.as_array().unwrap().len(), 3);
+}
+
+/// Kill -9 at several points, resume each time: the finished metrics equal an uninterrupted run's.
+#[test]
+fn killed_runs_resume_to_the_same_metrics() {
+    let straight = tempfile::tempdir().unwrap();
+    let mut args = vec!["train"];
+    args.extend_from_slice(SMOKE);
+    args.extend_from_slice(&["--out", straight.path().to_str().unwrap()]);
+    let started = std::time::Instant::now();
+    assert!(cairn(&args).status.success());
+    let duration = started.elapsed();
+    let reference = metrics_without_wall_time(&straight.path().join("door-key-15__dqn__adae__11"));
+
+    let broken = tempfile::tempdir().unwrap();
+    let dir = broken.path().join("door-key-15__dqn__adae__11");
+    let mut args = vec!["train"];
+    args.extend_from_slice(SMOKE);
+    args.extend_from_slice(&["--out", broken.path().to_str().unwrap()]);
+    let mut kills = 0;
+    for attempt in 0..20 {
+        let mut command = Command::new(env!("CARGO_BIN_EXE_cairn"));
+        if attempt == 0 {
+            command.args(&args);
+        } else {
+            command.args(["train", "--resume", dir.to_str().unwrap(), "--quiet"]);
+        }
+        let mut child = command.stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
+        // Kill points spread over the run: 15 %, 35 %, 55 %, ... of an uninterrupted run's duration.
+        let delay = duration.mul_f64(0.15 + 0.2 * f64::from(attempt % 4));
+        std::thread::sleep(delay);
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            kills += 1;
+        }
+        let status = child.wait().unwrap();
+        let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
+        if status.success() && summary.contains("\"finished\": true") {
+            break;
+        }
+    }
+    if !std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default().contains("\"finished\": true") {
+        let o = cairn(&["train", "--resume", dir.to_str().unwrap(), "--quiet"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert!(kills >= 1, "the run was never killed; the test proves nothing");
+    assert_eq!(metrics_without_wall_time(&dir), reference, "after {kills} kills");
+}
+
+#[test]
+fn bad_options_name_the_problem() {
+    let out = tempfile::tempdir().unwrap();
+    let o = out.path().to_str().unwrap();
+    for (args, needle) in [
+        (vec!["train", "--task", "door-key-15", "--algo", "dqn", "--profile", "smoke", "--set", "demonstrator.eta=2", "--out", o], "eta"),
+        (vec!["train", "--task", "door-key-15", "--algo", "dqn", "--profile", "smoke", "--set", "schedule.batch_size=0", "--out", o], "batch_size"),
+        (vec!["train", "--task", "nowhere", "--algo", "dqn", "--profile", "smoke", "--epochs", "1", "--out", o], "unknown task"),
+        (vec!["train", "--task", "door-key-15", "--algo", "ppo", "--profile", "smoke", "--out", o], "ppo"),
+        (vec!["train", "--task", "door-key-15", "--algo", "dqn", "--profile", "fastest", "--out", o], "fastest"),
+        (vec!["train", "--resume", "/nonexistent/run"], "config.toml"),
+    ] {
+        let result = cairn(&args);
+        assert!(!result.status.success(), "{args:?} succeeded");
+        let err = String::from_utf8_lossy(&result.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}

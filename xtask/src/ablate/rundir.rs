@@ -1,0 +1,146 @@
+//! What a cell's run directory says about it (docs/run-directory.md): finished, resumable or to start afresh.
+
+use std::path::Path;
+
+use anyhow::{Result, bail};
+
+/// The files `cairn train` writes in a run directory, which a fresh start clears when no checkpoint makes them worth
+/// resuming (`train.log` is kept: the runner appends to it).
+pub const TRAINER_FILES: [&str; 4] = ["config.toml", "metrics.csv", "events.jsonl", "summary.json"];
+
+/// What to do with a cell, judged from its run directory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CellState {
+    /// `summary.json` says `"finished": true`: skip it. Holds its final success, when recorded.
+    Finished(Option<f64>),
+    /// Unfinished, with `checkpoints/`: `cairn train --resume RUN_DIR`.
+    Resume,
+    /// Neither: start afresh.
+    Fresh,
+}
+
+/// The `summary.json` of a run directory, parsed, or `None` when absent or unreadable (a run killed while writing it).
+#[must_use]
+pub fn summary(run_dir: &Path) -> Option<serde_json::Value> {
+    let text = std::fs::read_to_string(run_dir.join("summary.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// The state of the cell whose run directory is `run_dir` (which need not exist).
+#[must_use]
+pub fn state(run_dir: &Path) -> CellState {
+    let finished = summary(run_dir).filter(|s| s.get("finished").and_then(serde_json::Value::as_bool) == Some(true));
+    if let Some(s) = finished {
+        return CellState::Finished(s.get("final_success").and_then(serde_json::Value::as_f64));
+    }
+    if run_dir.join("checkpoints").is_dir() { CellState::Resume } else { CellState::Fresh }
+}
+
+/// The profile the run in `run_dir` was made with, from `summary.json` or else `config.toml`'s `[run]` table.
+#[must_use]
+pub fn recorded_profile(run_dir: &Path) -> Option<String> {
+    if let Some(p) = summary(run_dir).and_then(|s| s.get("profile")?.as_str().map(str::to_owned)) {
+        return Some(p);
+    }
+    let config: toml::Table = std::fs::read_to_string(run_dir.join("config.toml")).ok()?.parse().ok()?;
+    config.get("run")?.get("profile")?.as_str().map(str::to_owned)
+}
+
+/// Refuses to mix profiles in one output directory: a finished `smoke` cell must not pass for a `quick` one.
+///
+/// # Errors
+///
+/// When the run directory records another profile than `profile`.
+pub fn check_profile(run_dir: &Path, profile: &str) -> Result<()> {
+    match recorded_profile(run_dir) {
+        Some(p) if p != profile => bail!(
+            "{} was made with profile `{p}`, not `{profile}`: choose another --out (or remove it)",
+            run_dir.display()
+        ),
+        _ => Ok(()),
+    }
+}
+
+/// Prepares a cell's run directory for a fresh start: creates it, and removes trainer files left by a run killed
+/// before its first checkpoint (nothing there can be resumed). Keeps `train.log`.
+///
+/// # Errors
+///
+/// When the directory cannot be created or a stale file removed.
+pub fn prepare_fresh(run_dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(run_dir)?;
+    for file in TRAINER_FILES {
+        let path = run_dir.join(file);
+        if path.exists() {
+            std::fs::remove_file(&path)?;
+        }
+    }
+    Ok(())
+}
+
+/// The last `n` lines of a file (empty when it cannot be read).
+#[must_use]
+pub fn tail(path: &Path, n: usize) -> String {
+    let text = std::fs::read(path).map(|b| String::from_utf8_lossy(&b).into_owned()).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().collect();
+    lines[lines.len().saturating_sub(n)..].join("\n")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn states_from_directory_contents() {
+        let dir = tempfile::tempdir().unwrap();
+        let run = dir.path().join("door-key-15__dqn__ad__11");
+        assert_eq!(state(&run), CellState::Fresh);
+        std::fs::create_dir_all(&run).unwrap();
+        std::fs::write(run.join("train.log"), "x").unwrap();
+        assert_eq!(state(&run), CellState::Fresh);
+        std::fs::write(run.join("summary.json"), r#"{"finished": false, "profile": "smoke"}"#).unwrap();
+        assert_eq!(state(&run), CellState::Fresh);
+        std::fs::create_dir(run.join("checkpoints")).unwrap();
+        assert_eq!(state(&run), CellState::Resume);
+        std::fs::write(run.join("summary.json"), r#"{"finished": true, "final_success": 0.5}"#).unwrap();
+        assert_eq!(state(&run), CellState::Finished(Some(0.5)));
+        // A half-written summary is not a finished one.
+        std::fs::write(run.join("summary.json"), r#"{"finished": tr"#).unwrap();
+        assert_eq!(state(&run), CellState::Resume);
+    }
+
+    #[test]
+    fn profiles_are_not_mixed() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("config.toml"), "[run]\nprofile = \"smoke\"\n").unwrap();
+        assert!(check_profile(dir.path(), "smoke").is_ok());
+        let err = check_profile(dir.path(), "quick").unwrap_err().to_string();
+        assert!(err.contains("`smoke`") && err.contains("--out"), "{err}");
+        std::fs::write(dir.path().join("summary.json"), r#"{"profile": "paper"}"#).unwrap();
+        assert_eq!(recorded_profile(dir.path()).as_deref(), Some("paper"));
+        assert!(check_profile(&dir.path().join("absent"), "quick").is_ok());
+    }
+
+    #[test]
+    fn fresh_start_clears_stale_files_but_keeps_the_log() {
+        let dir = tempfile::tempdir().unwrap();
+        let run = dir.path().join("cell");
+        std::fs::create_dir_all(&run).unwrap();
+        for f in ["config.toml", "metrics.csv", "train.log"] {
+            std::fs::write(run.join(f), "x").unwrap();
+        }
+        prepare_fresh(&run).unwrap();
+        assert!(!run.join("config.toml").exists() && !run.join("metrics.csv").exists());
+        assert!(run.join("train.log").exists());
+    }
+
+    #[test]
+    fn tail_takes_the_last_lines() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("log");
+        std::fs::write(&f, "a\nb\nc\n").unwrap();
+        assert_eq!(tail(&f, 2), "b\nc");
+        assert_eq!(tail(&f, 10), "a\nb\nc");
+        assert_eq!(tail(&dir.path().join("none"), 3), "");
+    }
+}

@@ -1,0 +1,125 @@
+//! `cargo xtask ablate --emit slurm` on a real one-node Slurm: the emitted job array is submitted with
+//! `sbatch --wait` and every cell's run directory must end with a finished summary.
+//!
+//! Needs Slurm running on this machine: `bash xtask/tests/start-slurm.sh` installs (Debian's slurmctld, slurmd,
+//! slurm-client, munge) and starts it. Without it the test prints why and passes without checking anything.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
+}
+
+/// Why Slurm cannot be used here, or `None` when a node is up.
+fn slurm_unavailable() -> Option<String> {
+    let sinfo = match Command::new("sinfo").args(["-h", "-o", "%T"]).stderr(Stdio::null()).output() {
+        Ok(o) => o,
+        Err(_) => {
+            return Some("`sinfo` not found: Slurm is not installed (run `bash xtask/tests/start-slurm.sh`)".into());
+        }
+    };
+    let state = String::from_utf8_lossy(&sinfo.stdout).trim().to_owned();
+    if !sinfo.status.success() || !["idle", "mixed", "allocated"].iter().any(|s| state.starts_with(s)) {
+        return Some(format!(
+            "Slurm is installed but no node is up (sinfo: `{state}`; run `bash xtask/tests/start-slurm.sh`)"
+        ));
+    }
+    None
+}
+
+/// `sbatch --wait SCRIPT` with a deadline; its stdout and stderr.
+fn sbatch_wait(script: &Path, env: &[(&str, &str)], limit: Duration) -> (bool, String) {
+    let mut cmd = Command::new("sbatch");
+    cmd.arg("--wait").arg(script).stdout(Stdio::piped()).stderr(Stdio::piped());
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let mut child = cmd.spawn().unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = Command::new("scancel").args(["--name", "cairn-ablate-smoke"]).status();
+            panic!("sbatch --wait did not end within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let out = child.wait_with_output().unwrap();
+    (out.status.success(), format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
+}
+
+fn summary(run_dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(run_dir.join("summary.json")).unwrap_or_else(|e| {
+        let log = std::fs::read_to_string(run_dir.join("train.log")).unwrap_or_default();
+        panic!("{}: no summary.json ({e}); train.log:\n{log}", run_dir.display())
+    });
+    serde_json::from_str(&text).unwrap()
+}
+
+fn check_array(out: &Path, env: &[(&str, &str)]) {
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("slurm/manifest.json")).unwrap()).unwrap();
+    let (ok, text) = sbatch_wait(&out.join("slurm/ablate.sbatch"), env, Duration::from_secs(120));
+    let logs = std::fs::read_dir(out.join("slurm/logs"))
+        .map(|d| d.filter_map(|e| std::fs::read_to_string(e.ok()?.path()).ok()).collect::<Vec<_>>().join("\n"))
+        .unwrap_or_default();
+    assert!(ok, "sbatch --wait failed: {text}\narray logs:\n{logs}");
+    for cell in manifest["cells"].as_array().unwrap() {
+        let run_dir = Path::new(cell["run_dir"].as_str().unwrap());
+        assert_eq!(summary(run_dir)["finished"], true, "{}", run_dir.display());
+        let log = std::fs::read_to_string(run_dir.join("train.log")).unwrap();
+        assert!(log.contains("==> slurm job"), "{log}");
+    }
+}
+
+#[test]
+fn emitted_array_runs_on_slurm() {
+    if let Some(why) = slurm_unavailable() {
+        eprintln!("SKIPPED emitted_array_runs_on_slurm: {why}");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("runs");
+    let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .arg("ablate")
+        .arg("--cairn")
+        .arg(fixtures().join("fake-cairn.sh"))
+        .arg("--profiles-dir")
+        .arg(fixtures().join("profiles"))
+        .args(["--profile", "smoke", "--emit", "slurm", "--time", "0:05:00", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    check_array(&out, &[("FAKE_CAIRN_SLEEP", "0"), ("FAKE_CAIRN_FAIL", "")]);
+    // Resubmitted, the finished cells are skipped.
+    check_array(&out, &[("FAKE_CAIRN_FAIL", "")]);
+    let logs: String = std::fs::read_dir(out.join("slurm/logs"))
+        .unwrap()
+        .filter_map(|e| std::fs::read_to_string(e.ok()?.path()).ok())
+        .collect();
+    assert_eq!(logs.matches("skipped (finished)").count(), 3, "{logs}");
+}
+
+/// The real smoke matrix through the real `cairn` on Slurm.
+// Ignored until `cairn train` lands (it is being written in parallel); then run with
+// `cargo test -p xtask --test slurm -- --ignored` and remove the `#[ignore]`.
+#[test]
+#[ignore = "needs the real `cairn train`, not written yet"]
+fn real_smoke_matrix_on_slurm() {
+    if let Some(why) = slurm_unavailable() {
+        eprintln!("SKIPPED real_smoke_matrix_on_slurm: {why}");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("runs");
+    let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["ablate", "--profile", "smoke", "--build-profile", "dev", "--emit", "slurm", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    check_array(&out, &[]);
+}
