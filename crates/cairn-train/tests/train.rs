@@ -41,6 +41,9 @@ fn every_algo_and_variant_runs_end_to_end() {
         ("point-reach", Algo::Ddpg, Variant::Adae),
         ("point-reach", Algo::Sac, Variant::Ad),
         ("point-reach", Algo::Sac, Variant::Ae),
+        ("chest-push", Algo::Ddpg, Variant::Adae),
+        ("chest-pick", Algo::Sac, Variant::Ad),
+        ("block-stack", Algo::Ddpg, Variant::Vanilla),
     ];
     for (task, algo, variant) in cells {
         let trainer = train(config(task, algo, variant, &[]), out.path());
