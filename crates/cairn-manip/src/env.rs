@@ -1,0 +1,360 @@
+//! [`ManipEnv`]: a task and its scene behind the [`GoalEnv`] contract.
+
+use cairn_env::{
+    EnvError, EnvSpec, EpisodeClock, GoalEnv, GoalObservation, RewardFunction, SparseReward, Step, make_step,
+};
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::{
+    ABOVE_CHEST, ACTION_SCALE, BLOCK_HALF, BLOCK_REST_Z, CHEST_BLOCK_AREA, CHEST_TARGET, DOOR_TRAVEL, GRIPPER_START,
+    GRIPPER_START_LOW, LID_TRAVEL, MAX_WIDTH, SPAWN_SEPARATION, STACK_BLOCK_AREA, TARGET_SEPARATION, WORKSPACE,
+};
+use crate::scene::{ChestKind, Scene};
+use crate::{ManipError, PhysicsConfig, Task};
+
+/// Steps of an episode (reference: 50).
+pub const EPISODE_STEPS: usize = 50;
+/// Observation entries are clipped to `[-OBSERVATION_CLIP, OBSERVATION_CLIP]` (reference: 5).
+pub const OBSERVATION_CLIP: f32 = 5.0;
+/// Finger width of a released block in ChestPick's final goal (reference: 0.06).
+pub const RELEASED_WIDTH: f32 = 0.06;
+/// Finger width of a grasped block (the block's side, 0.03).
+pub const GRASPED_WIDTH: f32 = 2.0 * BLOCK_HALF;
+
+/// A task, its physics and its episode length.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ManipConfig {
+    /// The task.
+    pub task: Task,
+    /// The physics parameters.
+    #[serde(default)]
+    pub physics: PhysicsConfig,
+    /// Steps before truncation (default 50, the reference's).
+    #[serde(default = "default_steps")]
+    pub max_steps: usize,
+}
+
+fn default_steps() -> usize {
+    EPISODE_STEPS
+}
+
+impl ManipConfig {
+    /// The task with default physics and the reference's 50 steps.
+    #[must_use]
+    pub fn new(task: Task) -> Self {
+        Self { task, physics: PhysicsConfig::default(), max_steps: EPISODE_STEPS }
+    }
+
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`ManipError::InvalidConfig`] naming the key.
+    pub fn validate(&self) -> Result<(), ManipError> {
+        self.task.validate()?;
+        self.physics.validate()?;
+        if self.max_steps == 0 {
+            return Err(ManipError::InvalidConfig {
+                key: "max_steps".into(),
+                value: "0".into(),
+                allowed: ">= 1".into(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One of the manipulation tasks as a goal-conditioned env.
+///
+/// Actions move the tip target by 5 cm per unit (entries are clipped to [-1, 1], as the reference clips them; the
+/// fourth, where there is one, sets the finger width from 0 at -1 to 0.07 m at +1). Layouts, thresholds and action
+/// spaces are the [`Task`]'s; the reward is the cairn-env sparse reward on the
+/// whole goal vector; episodes last 50 steps and never terminate early. The door coordinate is the door's (or
+/// lid's) displacement from closed in metres; the final goal asks for the open limit (0.12 / 0.10), and once the
+/// door comes within 1 cm of it the door latches there exactly, so "open" costs nothing of the threshold.
+///
+/// ```
+/// use cairn_env::GoalEnv;
+/// use cairn_manip::{ManipEnv, Task};
+/// let mut env = ManipEnv::new(Task::ChestPick).unwrap();
+/// let first = env.reset(3);
+/// assert_eq!((first.observation.len(), first.desired_goal.len()), (44, 8));
+/// assert!(env.step(&[0.0, 0.0, f32::NAN, 0.0]).is_err());
+/// let step = env.step(&[0.0, 0.0, 1.0, 1.0]).unwrap();
+/// assert_eq!(step.reward, -1.0);
+/// ```
+pub struct ManipEnv {
+    config: ManipConfig,
+    spec: EnvSpec,
+    scene: Option<Scene>,
+    /// Physical block index of each role (role 0 goes down first).
+    order: Vec<usize>,
+    final_goal: Vec<f32>,
+    desired_goal: Vec<f32>,
+    clock: EpisodeClock,
+}
+
+impl std::fmt::Debug for ManipEnv {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ManipEnv")
+            .field("task", &self.config.task)
+            .field("steps", &self.clock.steps())
+            .field("scene", &self.scene)
+            .finish_non_exhaustive()
+    }
+}
+
+fn sample_xy(rng: &mut ChaCha8Rng, area: [[f32; 2]; 2]) -> [f32; 2] {
+    [rng.random_range(area[0][0]..area[0][1]), rng.random_range(area[1][0]..area[1][1])]
+}
+
+fn far_from(p: [f32; 2], others: &[[f32; 2]], d: f32) -> bool {
+    others.iter().all(|o| (p[0] - o[0]).hypot(p[1] - o[1]) >= d)
+}
+
+/// Rejection sampling with a bounded number of tries (the areas are large enough that it never runs out; the
+/// last candidate is taken if it does).
+fn sample_apart(rng: &mut ChaCha8Rng, area: [[f32; 2]; 2], others: &[[f32; 2]], d: f32) -> [f32; 2] {
+    let mut p = sample_xy(rng, area);
+    for _ in 0..1000 {
+        if far_from(p, others, d) {
+            break;
+        }
+        p = sample_xy(rng, area);
+    }
+    p
+}
+
+impl ManipEnv {
+    /// The task with default physics.
+    ///
+    /// # Errors
+    /// [`ManipError::InvalidConfig`] for a bad block count.
+    pub fn new(task: Task) -> Result<Self, ManipError> {
+        Self::with_config(ManipConfig::new(task))
+    }
+
+    /// The env of a task name (see [`crate::TASK_NAMES`]).
+    ///
+    /// # Errors
+    /// [`ManipError::UnknownTask`].
+    pub fn from_name(name: &str) -> Result<Self, ManipError> {
+        Self::new(Task::from_name(name)?)
+    }
+
+    /// An env from a full configuration.
+    ///
+    /// # Errors
+    /// [`ManipError::InvalidConfig`] naming the key.
+    pub fn with_config(config: ManipConfig) -> Result<Self, ManipError> {
+        config.validate()?;
+        let task = config.task;
+        let spec = EnvSpec {
+            name: task.name(),
+            observation_layout: task.observation_layout()?,
+            goal_layout: task.goal_layout()?,
+            action_space: task.action_space(),
+            max_episode_steps: config.max_steps,
+            reward: SparseReward::new(task.threshold()),
+            terminates_on_success: false,
+        };
+        Ok(Self {
+            config,
+            spec,
+            scene: None,
+            order: Vec::new(),
+            final_goal: Vec::new(),
+            desired_goal: Vec::new(),
+            clock: EpisodeClock::new(),
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &ManipConfig {
+        &self.config
+    }
+
+    /// The task.
+    #[must_use]
+    pub fn task(&self) -> Task {
+        self.config.task
+    }
+
+    /// The scene, after a reset.
+    #[must_use]
+    pub fn scene(&self) -> Option<&Scene> {
+        self.scene.as_ref()
+    }
+
+    /// The final goal sampled by the last reset (the desired goal may since have been replaced by a subgoal).
+    #[must_use]
+    pub fn final_goal(&self) -> &[f32] {
+        &self.final_goal
+    }
+
+    /// The desired goal now.
+    #[must_use]
+    pub fn desired_goal(&self) -> &[f32] {
+        &self.desired_goal
+    }
+
+    /// Physical block index of each role, in role order (BlockStack's stacking order; `[0]` otherwise).
+    #[must_use]
+    pub fn block_order(&self) -> &[usize] {
+        &self.order
+    }
+
+    /// Steps taken in this episode.
+    #[must_use]
+    pub fn steps(&self) -> usize {
+        self.clock.steps()
+    }
+
+    fn sample(&mut self, seed: u64) -> Scene {
+        let task = self.config.task;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (start, width) = match task {
+            Task::ChestPush | Task::Push => (GRIPPER_START_LOW, 0.0),
+            Task::Reach => (GRIPPER_START, 0.0),
+            Task::ChestPick | Task::BlockStack { .. } => (GRIPPER_START, MAX_WIDTH),
+        };
+        let area = if matches!(task, Task::BlockStack { .. }) { STACK_BLOCK_AREA } else { CHEST_BLOCK_AREA };
+        let mut taken = vec![[start[0], start[1]]];
+        let mut blocks = Vec::new();
+        for _ in 0..task.num_blocks() {
+            let p = sample_apart(&mut rng, area, &taken, SPAWN_SEPARATION);
+            taken.push(p);
+            blocks.push([p[0], p[1], BLOCK_REST_Z]);
+        }
+        self.order = (0..blocks.len()).collect();
+        let goal = match task {
+            Task::ChestPush => vec![DOOR_TRAVEL, CHEST_TARGET[0], CHEST_TARGET[1], CHEST_TARGET[2]]
+                .into_iter()
+                .chain([CHEST_TARGET[0] + 0.03, CHEST_TARGET[1], CHEST_TARGET[2]])
+                .collect(),
+            Task::ChestPick => {
+                let mut g = vec![LID_TRAVEL];
+                g.extend(CHEST_TARGET);
+                g.extend(ABOVE_CHEST);
+                g.push(RELEASED_WIDTH);
+                g
+            }
+            Task::BlockStack { blocks: n } => {
+                self.order.shuffle(&mut rng);
+                let t = sample_apart(&mut rng, area, &taken[1..], TARGET_SEPARATION);
+                let mut g = Vec::new();
+                for k in 0..n {
+                    g.extend([t[0], t[1], BLOCK_REST_Z + 2.0 * BLOCK_HALF * k as f32]);
+                }
+                let top = &g[g.len() - 3..].to_vec();
+                g.extend_from_slice(top);
+                g.push(GRASPED_WIDTH);
+                g
+            }
+            Task::Reach => (0..3).map(|i| rng.random_range(WORKSPACE[i][0]..WORKSPACE[i][1])).collect(),
+            Task::Push => {
+                let t = sample_apart(&mut rng, CHEST_BLOCK_AREA, &taken[1..], 0.05);
+                vec![t[0], t[1], BLOCK_REST_Z]
+            }
+        };
+        self.final_goal = goal.clone();
+        self.desired_goal = goal;
+        Scene::new(self.config.physics, task.chest(), start, width, &blocks)
+    }
+
+    /// The achieved goal of a scene, by the task's layout.
+    fn achieved(&self, scene: &Scene) -> Vec<f32> {
+        let task = self.config.task;
+        let mut g = Vec::with_capacity(self.spec.goal_dim());
+        if task.chest() != ChestKind::None {
+            g.push(scene.door_coordinate());
+        }
+        for &b in &self.order {
+            g.extend(scene.block(b));
+        }
+        if task != Task::Push {
+            g.extend(scene.tip());
+        }
+        if task.uses_fingers() {
+            g.push(scene.finger_width());
+        }
+        g
+    }
+
+    fn current(&self, scene: &Scene) -> GoalObservation {
+        let mut o = Vec::with_capacity(self.spec.observation_dim());
+        let tip = scene.tip();
+        let tip_v = scene.tip_velocity();
+        o.extend(tip);
+        o.push(scene.finger_width());
+        o.extend(tip_v);
+        o.push(scene.finger_velocity());
+        for &b in &self.order {
+            let p = scene.block(b);
+            let (v, w) = scene.block_velocity(b);
+            o.extend(p);
+            o.extend([0, 1, 2].map(|i| p[i] - tip[i]));
+            o.extend(scene.block_rotation(b));
+            o.extend([0, 1, 2].map(|i| v[i] - tip_v[i]));
+            o.extend(w);
+        }
+        if scene.chest_kind() != ChestKind::None {
+            o.push(scene.door_coordinate());
+            o.push(scene.door_velocity());
+            let (points, v) = scene.door_keypoints();
+            for p in points {
+                o.extend(p);
+                o.extend(v);
+            }
+        }
+        for x in &mut o {
+            // A NaN stays a NaN (and fails the robustness checks) rather than being hidden.
+            *x = x.clamp(-OBSERVATION_CLIP, OBSERVATION_CLIP);
+        }
+        GoalObservation { observation: o, achieved_goal: self.achieved(scene), desired_goal: self.desired_goal.clone() }
+    }
+}
+
+impl GoalEnv for ManipEnv {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset(&mut self, seed: u64) -> GoalObservation {
+        let scene = self.sample(seed);
+        let obs = self.current(&scene);
+        self.scene = Some(scene);
+        self.clock.reset();
+        obs
+    }
+
+    fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
+        self.spec.action_space.validate(action)?;
+        self.clock.check_running()?;
+        let Some(scene) = self.scene.as_mut() else { return Err(EnvError::NotReset) };
+        let tip = scene.tip();
+        let target = [0, 1, 2].map(|i| tip[i] + action[i].clamp(-1.0, 1.0) * ACTION_SCALE);
+        let width =
+            if self.config.task.uses_fingers() { (action[3].clamp(-1.0, 1.0) + 1.0) / 2.0 * MAX_WIDTH } else { 0.0 };
+        scene.advance(target, width);
+        let Some(scene) = self.scene.as_ref() else { return Err(EnvError::NotReset) };
+        let obs = self.current(scene);
+        let reached_final = self.spec.reward.is_success(&obs.achieved_goal, &self.final_goal);
+        Ok(make_step(&self.spec, obs, reached_final, &mut self.clock))
+    }
+
+    fn set_desired_goal(&mut self, goal: &[f32]) -> Result<(), EnvError> {
+        self.spec.validate_goal(goal)?;
+        self.clock.check_started()?;
+        self.desired_goal.copy_from_slice(goal);
+        Ok(())
+    }
+
+    fn observe(&self) -> Result<GoalObservation, EnvError> {
+        self.scene.as_ref().map(|s| self.current(s)).ok_or(EnvError::NotReset)
+    }
+}
