@@ -40,10 +40,8 @@ enum Task {
 
 fn run_step(step: &[&str]) -> Result<()> {
     eprintln!("==> {}", step.join(" "));
-    let status = Command::new(step[0])
-        .args(&step[1..])
-        .status()
-        .with_context(|| format!("could not start `{}`", step[0]))?;
+    let status =
+        Command::new(step[0]).args(&step[1..]).status().with_context(|| format!("could not start `{}`", step[0]))?;
     if !status.success() {
         bail!("`{}` failed with {status}", step.join(" "));
     }

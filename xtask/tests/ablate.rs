@@ -294,7 +294,11 @@ fn real_smoke_matrix_through_cairn() {
         .arg(&out));
     assert!(ok && text.matches("skipped (finished)").count() == 3, "{text}");
     let report_dir = dir.path().join("report");
-    let (ok, text) = run(Command::new(env!("CARGO_BIN_EXE_xtask")).args(["report", "--runs"]).arg(&out).arg("--out").arg(&report_dir));
+    let (ok, text) = run(Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .args(["report", "--runs"])
+        .arg(&out)
+        .arg("--out")
+        .arg(&report_dir));
     assert!(ok, "{text}");
     let report = read(&report_dir.join("report.md"));
     for section in ["Final success", "Per-subgoal success", "Which variant wins"] {

@@ -12,7 +12,9 @@ use crate::critic::CriticCore;
 use crate::inputs::{InputStage, column, continues, to_vec};
 use crate::learner::check_rows;
 use crate::policy::{DeterministicPolicy, GaussianPolicy, Policy};
-use crate::{ActMode, AgentError, AgentShapes, DdpgConfig, LearnerConfig, Learner, SacConfig, TransitionBatch, UpdateStats};
+use crate::{
+    ActMode, AgentError, AgentShapes, DdpgConfig, Learner, LearnerConfig, SacConfig, TransitionBatch, UpdateStats,
+};
 
 /// A continuous-action learner: a critic ensemble with targets, input normalisers, counters, and a policy
 /// (DDPG's deterministic actor or SAC's Gaussian). Use the aliases [`Ddpg`] and [`Sac`]; the policy trait is
@@ -65,7 +67,14 @@ impl<P: Policy> ActorCritic<P>
 where
     P::Config: Serialize,
 {
-    fn build(shapes: AgentShapes, config: P::Config, learner: LearnerConfig, critics: usize, seed: u64, device: &Device) -> Self {
+    fn build(
+        shapes: AgentShapes,
+        config: P::Config,
+        learner: LearnerConfig,
+        critics: usize,
+        seed: u64,
+        device: &Device,
+    ) -> Self {
         let device = device.clone().without_autodiff();
         let train = device.clone().autodiff();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -133,7 +142,12 @@ where
     fn update(&mut self, batch: &TransitionBatch<'_>) -> Result<UpdateStats, AgentError> {
         batch.validate(&self.shapes, self.shapes.action_dim)?;
         let target = self.bootstrap_target(batch);
-        let state_action = self.stage.tensor(batch.observations, batch.goals, Some((batch.actions, self.shapes.action_dim)), &self.train);
+        let state_action = self.stage.tensor(
+            batch.observations,
+            batch.goals,
+            Some((batch.actions, self.shapes.action_dim)),
+            &self.train,
+        );
         let critic = self.core.update(&state_action, &target)?;
         let state = state_action.narrow(1, 0, self.shapes.state_dim());
         let frozen = self.core.frozen();

@@ -77,7 +77,13 @@ impl Data {
 ///
 /// # Errors
 /// An update error.
-pub fn time_updates(learner: &mut dyn Learner, name: &str, batch: usize, rounds: usize, per_round: usize) -> Result<Timing, AgentError> {
+pub fn time_updates(
+    learner: &mut dyn Learner,
+    name: &str,
+    batch: usize,
+    rounds: usize,
+    per_round: usize,
+) -> Result<Timing, AgentError> {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let data = Data::new(learner.shapes(), batch, &mut rng);
     learner.observe(&data.values[0], &data.values[1])?;
@@ -99,7 +105,13 @@ pub fn time_updates(learner: &mut dyn Learner, name: &str, batch: usize, rounds:
 ///
 /// # Errors
 /// An acting error.
-pub fn time_act(learner: &mut dyn Learner, name: &str, rows: usize, rounds: usize, per_round: usize) -> Result<Timing, AgentError> {
+pub fn time_act(
+    learner: &mut dyn Learner,
+    name: &str,
+    rows: usize,
+    rounds: usize,
+    per_round: usize,
+) -> Result<Timing, AgentError> {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let data = Data::new(learner.shapes(), rows, &mut rng);
     let scale = vec![1.0; rows];

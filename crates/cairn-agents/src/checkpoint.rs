@@ -141,7 +141,10 @@ pub(crate) fn load_module<M: Module>(dir: &Path, name: &str, module: &mut M) -> 
     let mut store = BurnpackStore::from_file(&path).auto_extension(false).allow_partial(false).validate(true);
     let result = module.load_from(&mut store).map_err(|e| corrupt(&path, format!("unreadable: {e}")))?;
     if !result.errors.is_empty() || !result.missing.is_empty() {
-        return Err(corrupt(&path, format!("does not fit the module: {} errors, {} missing", result.errors.len(), result.missing.len())));
+        return Err(corrupt(
+            &path,
+            format!("does not fit the module: {} errors, {} missing", result.errors.len(), result.missing.len()),
+        ));
     }
     Ok(())
 }

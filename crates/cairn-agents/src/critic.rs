@@ -55,7 +55,14 @@ pub(crate) struct CriticUpdate {
 }
 
 impl CriticCore {
-    pub fn new(count: usize, input: usize, hidden: &[usize], learning_rate: f64, train: &Device, rng: &mut impl Rng) -> Self {
+    pub fn new(
+        count: usize,
+        input: usize,
+        hidden: &[usize],
+        learning_rate: f64,
+        train: &Device,
+        rng: &mut impl Rng,
+    ) -> Self {
         let critics = Critics::new(count, input, hidden, train, rng);
         let targets = critics.valid();
         Self { critics, targets, optimizer: AdamConfig::new().init(), learning_rate }

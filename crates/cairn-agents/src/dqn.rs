@@ -11,7 +11,9 @@ use rand_chacha::ChaCha8Rng;
 use crate::checkpoint::{self, FORMAT, Meta, RngState, Writer};
 use crate::inputs::{InputStage, column, continues, scalar};
 use crate::learner::check_rows;
-use crate::{ActMode, AgentError, AgentShapes, DqnConfig, Learner, Mlp, MlpConfig, TransitionBatch, UpdateStats, polyak_update};
+use crate::{
+    ActMode, AgentError, AgentShapes, DqnConfig, Learner, Mlp, MlpConfig, TransitionBatch, UpdateStats, polyak_update,
+};
 
 /// Double DQN with a Polyak-averaged target network (`shapes.action_dim` is the number of actions).
 pub struct Dqn {
@@ -49,7 +51,18 @@ impl Dqn {
         let network = mlp.init(&train, &mut rng);
         let target = network.valid();
         let stage = InputStage::new(shapes, config.learner.normalizer_clip, config.learner.normalizer_epsilon);
-        Ok(Self { shapes, config, stage, network, target, optimizer: AdamConfig::new().init(), rng, device, train, updates: 0 })
+        Ok(Self {
+            shapes,
+            config,
+            stage,
+            network,
+            target,
+            optimizer: AdamConfig::new().init(),
+            rng,
+            device,
+            train,
+            updates: 0,
+        })
     }
 
     /// Q values of every action, `rows x actions`, off the graph.

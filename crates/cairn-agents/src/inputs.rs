@@ -102,7 +102,13 @@ impl InputStage {
     }
 
     /// `[rows, observation + goal (+ extra)]`: normalised observation, normalised goal, then `extra` rows verbatim.
-    pub fn tensor(&mut self, observations: &[f32], goals: &[f32], extra: Option<(&[f32], usize)>, device: &Device) -> Tensor<2> {
+    pub fn tensor(
+        &mut self,
+        observations: &[f32],
+        goals: &[f32],
+        extra: Option<(&[f32], usize)>,
+        device: &Device,
+    ) -> Tensor<2> {
         let s = self.shapes;
         let rows = observations.len() / s.observation_dim.max(1);
         let extra_dim = extra.map_or(0, |(_, d)| d);

@@ -30,10 +30,22 @@ pub(crate) trait Policy: Sized {
 
     /// The action at the next state and the value to subtract from the bootstrapped Q (SAC: `alpha log pi`),
     /// both off the autodiff graph.
-    fn target_action(&self, next_state: &Tensor<2>, device: &Device, rng: &mut ChaCha8Rng) -> (Tensor<2>, Option<Tensor<2>>);
+    fn target_action(
+        &self,
+        next_state: &Tensor<2>,
+        device: &Device,
+        rng: &mut ChaCha8Rng,
+    ) -> (Tensor<2>, Option<Tensor<2>>);
 
     /// One actor (and temperature) step on `state` through the frozen critics, if due at this update.
-    fn update(&mut self, state: &Tensor<2>, critics: &Critics, update: u64, train: &Device, rng: &mut ChaCha8Rng) -> Option<PolicyUpdate>;
+    fn update(
+        &mut self,
+        state: &Tensor<2>,
+        critics: &Critics,
+        update: u64,
+        train: &Device,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<PolicyUpdate>;
 
     /// Actions for acting: deterministic, or (SAC) sampled with the policy's std scaled per row.
     fn act(&self, state: Tensor<2>, std_scale: Option<&[f32]>, device: &Device, rng: &mut ChaCha8Rng) -> Tensor<2>;
@@ -104,7 +116,14 @@ impl Policy for DeterministicPolicy {
         (self.target.forward(next_state.clone()).tanh(), None)
     }
 
-    fn update(&mut self, state: &Tensor<2>, critics: &Critics, _: u64, _: &Device, _: &mut ChaCha8Rng) -> Option<PolicyUpdate> {
+    fn update(
+        &mut self,
+        state: &Tensor<2>,
+        critics: &Critics,
+        _: u64,
+        _: &Device,
+        _: &mut ChaCha8Rng,
+    ) -> Option<PolicyUpdate> {
         let action = self.actor.forward(state.clone()).tanh();
         let q = critics.min(&Tensor::cat(vec![state.clone(), action.clone()], 1));
         let mut loss = q.mean().neg();
@@ -242,7 +261,12 @@ impl Policy for GaussianPolicy {
         }
     }
 
-    fn target_action(&self, next_state: &Tensor<2>, device: &Device, rng: &mut ChaCha8Rng) -> (Tensor<2>, Option<Tensor<2>>) {
+    fn target_action(
+        &self,
+        next_state: &Tensor<2>,
+        device: &Device,
+        rng: &mut ChaCha8Rng,
+    ) -> (Tensor<2>, Option<Tensor<2>>) {
         let actor = self.actor.valid();
         let (mean, log_std) = self.mean_log_std(&actor, next_state.clone());
         let noise = self.noise(next_state.dims()[0], device, rng);
@@ -250,7 +274,14 @@ impl Policy for GaussianPolicy {
         (action, Some(log_prob.mul_scalar(self.temperature.alpha())))
     }
 
-    fn update(&mut self, state: &Tensor<2>, critics: &Critics, update: u64, train: &Device, rng: &mut ChaCha8Rng) -> Option<PolicyUpdate> {
+    fn update(
+        &mut self,
+        state: &Tensor<2>,
+        critics: &Critics,
+        update: u64,
+        train: &Device,
+        rng: &mut ChaCha8Rng,
+    ) -> Option<PolicyUpdate> {
         if update % self.actor_interval != 0 {
             return None;
         }

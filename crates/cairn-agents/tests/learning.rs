@@ -39,7 +39,14 @@ fn shapes_of(env: &dyn GoalEnv) -> AgentShapes {
 }
 
 /// Runs one episode; returns it and whether the goal was reached at any step.
-fn episode(env: &mut dyn GoalEnv, learner: &mut dyn Learner, behaviour: Option<&Behaviour>, seed: u64, steps: &mut u64, rng: &mut ChaCha8Rng) -> (Episode, bool) {
+fn episode(
+    env: &mut dyn GoalEnv,
+    learner: &mut dyn Learner,
+    behaviour: Option<&Behaviour>,
+    seed: u64,
+    steps: &mut u64,
+    rng: &mut ChaCha8Rng,
+) -> (Episode, bool) {
     let spec = env.spec().clone();
     let mut obs = env.reset(seed);
     let mut recorded = Episode::start_for(&spec, &obs);
@@ -55,7 +62,9 @@ fn episode(env: &mut dyn GoalEnv, learner: &mut dyn Learner, behaviour: Option<&
                 let n = shapes_of(env).action_dim;
                 action[0] = explorer.choose_discrete(action[0] as usize, n, 0, *steps, rng).unwrap() as f32;
             }
-            Some(Behaviour::Noise(explorer)) => explorer.perturb_continuous(&mut action, &spec.action_space, 0, rng).unwrap(),
+            Some(Behaviour::Noise(explorer)) => {
+                explorer.perturb_continuous(&mut action, &spec.action_space, 0, rng).unwrap()
+            }
             _ => {}
         }
         let step = env.step(&action).unwrap();
@@ -110,7 +119,11 @@ fn device() -> Device {
 fn dqn_on_bit_flip(her_k: u32) -> f64 {
     let mut env = BitFlip::new(10).unwrap();
     let mut dqn = Dqn::new(shapes_of(&env), DqnConfig::default(), 1, &device()).unwrap();
-    let explore = ExplorationConfig { strategy: Strategy::EpsilonGreedy, greedy_decay_steps: 3_000.0, ..ExplorationConfig::default() };
+    let explore = ExplorationConfig {
+        strategy: Strategy::EpsilonGreedy,
+        greedy_decay_steps: 3_000.0,
+        ..ExplorationConfig::default()
+    };
     let behaviour = Behaviour::Greedy(explore.init(1).unwrap());
     let setup = Setup { episodes: 800, updates_per_episode: 8, batch: 128, her_k };
     train_and_test(&mut env, &mut dqn, behaviour, &setup)

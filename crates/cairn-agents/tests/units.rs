@@ -2,7 +2,10 @@
 
 use burn::module::Module;
 use burn::tensor::{Device, Tensor, TensorData};
-use cairn_agents::{ActMode, AgentShapes, Ddpg, DdpgConfig, Dqn, DqnConfig, Learner, MlpConfig, Sac, SacConfig, polyak_update, squashed_gaussian};
+use cairn_agents::{
+    ActMode, AgentShapes, Ddpg, DdpgConfig, Dqn, DqnConfig, Learner, MlpConfig, Sac, SacConfig, polyak_update,
+    squashed_gaussian,
+};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -54,7 +57,11 @@ fn squashed_gaussian_log_probability_matches_the_closed_form() {
         let gaussian = -0.5 * noise * noise - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln();
         let expected = gaussian - (1.0 - u.tanh().powi(2)).ln();
         assert!((f64::from(action[i]) - u.tanh()).abs() < 1e-6);
-        assert!((f64::from(log_prob[i]) - expected).abs() < 1e-3 * expected.abs().max(1.0), "{i}: {} vs {expected}", log_prob[i]);
+        assert!(
+            (f64::from(log_prob[i]) - expected).abs() < 1e-3 * expected.abs().max(1.0),
+            "{i}: {} vs {expected}",
+            log_prob[i]
+        );
     }
 }
 
@@ -69,7 +76,11 @@ fn batch_data(shapes: AgentShapes, rows: usize, discrete: bool) -> [Vec<f32>; 7]
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     use rand::Rng;
     let mut v = |n: usize| (0..n).map(|_| rng.random_range(-1.0f32..1.0)).collect::<Vec<_>>();
-    let actions = if discrete { (0..rows).map(|i| (i % shapes.action_dim) as f32).collect() } else { v(rows * shapes.action_dim) };
+    let actions = if discrete {
+        (0..rows).map(|i| (i % shapes.action_dim) as f32).collect()
+    } else {
+        v(rows * shapes.action_dim)
+    };
     [
         v(rows * shapes.observation_dim),
         v(rows * shapes.goal_dim),
@@ -119,7 +130,11 @@ fn save_load_gives_identical_actions<L: Learner>(mut a: L, mut b: L, discrete: b
 fn ddpg_save_then_load_gives_identical_actions() {
     let d = device();
     let shapes = AgentShapes { observation_dim: 5, goal_dim: 3, action_dim: 2 };
-    save_load_gives_identical_actions(Ddpg::new(shapes, small_ddpg(), 1, &d).unwrap(), Ddpg::new(shapes, small_ddpg(), 2, &d).unwrap(), false);
+    save_load_gives_identical_actions(
+        Ddpg::new(shapes, small_ddpg(), 1, &d).unwrap(),
+        Ddpg::new(shapes, small_ddpg(), 2, &d).unwrap(),
+        false,
+    );
 }
 
 #[test]
@@ -128,7 +143,11 @@ fn sac_save_then_load_gives_identical_actions() {
     let shapes = AgentShapes { observation_dim: 5, goal_dim: 3, action_dim: 2 };
     let mut c = SacConfig::default();
     c.learner.hidden = vec![32, 32];
-    save_load_gives_identical_actions(Sac::new(shapes, c.clone(), 1, &d).unwrap(), Sac::new(shapes, c, 2, &d).unwrap(), false);
+    save_load_gives_identical_actions(
+        Sac::new(shapes, c.clone(), 1, &d).unwrap(),
+        Sac::new(shapes, c, 2, &d).unwrap(),
+        false,
+    );
 }
 
 #[test]

@@ -186,7 +186,12 @@ impl EpisodeClock {
 /// `reached_final_goal` says whether the state reached the episode's final goal; with `terminates_on_success` that
 /// ends the episode (`terminated`).
 #[must_use]
-pub fn make_step(spec: &EnvSpec, observation: GoalObservation, reached_final_goal: bool, clock: &mut EpisodeClock) -> Step {
+pub fn make_step(
+    spec: &EnvSpec,
+    observation: GoalObservation,
+    reached_final_goal: bool,
+    clock: &mut EpisodeClock,
+) -> Step {
     let success = spec.reward.is_success(&observation.achieved_goal, &observation.desired_goal);
     let reward = if success { 0.0 } else { -1.0 };
     let terminated = reached_final_goal && spec.terminates_on_success;

@@ -1,6 +1,8 @@
 //! [`DoorKey`]: the [`World`] behind the [`GoalEnv`] contract.
 
-use cairn_env::{ActionSpace, EnvError, EnvSpec, EpisodeClock, GoalEnv, GoalObservation, Layout, SparseReward, Step, make_step};
+use cairn_env::{
+    ActionSpace, EnvError, EnvSpec, EpisodeClock, GoalEnv, GoalObservation, Layout, SparseReward, Step, make_step,
+};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -32,15 +34,13 @@ impl DoorKeyConfig {
     /// # Errors
     /// [`GridError::InvalidConfig`] for any other size.
     pub fn paper(size: usize) -> Result<Self, GridError> {
-        PAPER_SIZES
-            .iter()
-            .find(|(s, _)| *s == size)
-            .map(|&(size, max_steps)| Self { size, max_steps })
-            .ok_or_else(|| GridError::InvalidConfig {
+        PAPER_SIZES.iter().find(|(s, _)| *s == size).map(|&(size, max_steps)| Self { size, max_steps }).ok_or_else(
+            || GridError::InvalidConfig {
                 key: "size".into(),
                 value: size.to_string(),
                 allowed: "15, 25 or 35 (the paper's sizes)".into(),
-            })
+            },
+        )
     }
 
     /// Checks the ranges.
@@ -56,7 +56,11 @@ impl DoorKeyConfig {
             });
         }
         if self.max_steps == 0 {
-            return Err(GridError::InvalidConfig { key: "max_steps".into(), value: "0".into(), allowed: ">= 1".into() });
+            return Err(GridError::InvalidConfig {
+                key: "max_steps".into(),
+                value: "0".into(),
+                allowed: ">= 1".into(),
+            });
         }
         Ok(())
     }
@@ -91,7 +95,13 @@ pub struct DoorKey {
 
 impl std::fmt::Debug for DoorKey {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        writeln!(f, "DoorKey {{ size: {}, max_steps: {}, steps: {} }}", self.config.size, self.config.max_steps, self.clock.steps())?;
+        writeln!(
+            f,
+            "DoorKey {{ size: {}, max_steps: {}, steps: {} }}",
+            self.config.size,
+            self.config.max_steps,
+            self.clock.steps()
+        )?;
         match &self.world {
             Some(w) => write!(f, "{w}"),
             None => write!(f, "(not reset)"),

@@ -236,7 +236,12 @@ impl std::fmt::Display for World {
             }
             writeln!(f)?;
         }
-        write!(f, "key: {}, door: {}", if self.has_key { "held" } else { "lying" }, if self.door_open { "open" } else { "locked" })
+        write!(
+            f,
+            "key: {}, door: {}",
+            if self.has_key { "held" } else { "lying" },
+            if self.door_open { "open" } else { "locked" }
+        )
     }
 }
 

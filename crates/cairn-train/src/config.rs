@@ -201,8 +201,11 @@ impl TrainConfig {
             eta: if run.variant.demonstrates() { DemonstratorConfig::default().eta } else { 0.0 },
             ..DemonstratorConfig::default()
         };
-        let exploration =
-            ExplorationConfig { strategy: run.algo.exploration(), adaptive: run.variant.adapts(), ..ExplorationConfig::default() };
+        let exploration = ExplorationConfig {
+            strategy: run.algo.exploration(),
+            adaptive: run.variant.adapts(),
+            ..ExplorationConfig::default()
+        };
         Self {
             run,
             schedule: ScheduleConfig::default(),
@@ -249,7 +252,10 @@ impl TrainConfig {
             .unwrap_or_else(|| toml::Value::String(value.to_string()));
         let mut table = toml::Table::new();
         let mut parts: Vec<&str> = key.split('.').collect();
-        let last = parts.pop().filter(|k| !k.is_empty()).ok_or_else(|| TrainError::Config(format!("`--set`: empty key in `{assignment}`")))?;
+        let last = parts
+            .pop()
+            .filter(|k| !k.is_empty())
+            .ok_or_else(|| TrainError::Config(format!("`--set`: empty key in `{assignment}`")))?;
         let mut leaf = toml::Table::new();
         leaf.insert(last.to_string(), parsed);
         let nested = parts.into_iter().rev().fold(leaf, |inner, part| {
@@ -286,7 +292,11 @@ impl TrainConfig {
             return bad("schedule.success_hold_steps", "0".into(), ">= 1");
         }
         if s.warmup_transitions < s.batch_size {
-            return bad("schedule.warmup_transitions", s.warmup_transitions.to_string(), "at least schedule.batch_size");
+            return bad(
+                "schedule.warmup_transitions",
+                s.warmup_transitions.to_string(),
+                "at least schedule.batch_size",
+            );
         }
         self.her.validate()?;
         self.demonstrator.validate().map_err(|e| TrainError::Config(format!("demonstrator: {e}")))?;
@@ -310,7 +320,11 @@ impl TrainConfig {
             return bad(
                 "exploration.strategy",
                 format!("`{}`", self.exploration.strategy.name()),
-                &format!("a {} strategy for `{}`", if self.run.algo == Algo::Dqn { "discrete" } else { "continuous" }, self.run.algo.name()),
+                &format!(
+                    "a {} strategy for `{}`",
+                    if self.run.algo == Algo::Dqn { "discrete" } else { "continuous" },
+                    self.run.algo.name()
+                ),
             );
         }
         match self.run.algo {

@@ -66,7 +66,8 @@ impl Profile {
     }
 
     fn parse(text: &str, name: &str) -> Result<Self, TrainError> {
-        let mut profile: Self = toml::from_str(text).map_err(|e| TrainError::Config(format!("profile `{name}`: {e}")))?;
+        let mut profile: Self =
+            toml::from_str(text).map_err(|e| TrainError::Config(format!("profile `{name}`: {e}")))?;
         profile.name = name.to_string();
         Ok(profile)
     }
@@ -83,7 +84,10 @@ impl Profile {
     /// [`TrainError::Config`] when the profile does not list the task.
     pub fn epochs(&self, task: &str) -> Result<usize, TrainError> {
         self.epochs.get(task).copied().ok_or_else(|| {
-            TrainError::Config(format!("profile `{}` gives no epochs for task `{task}` (add it to its [epochs] table or pass --epochs)", self.name))
+            TrainError::Config(format!(
+                "profile `{}` gives no epochs for task `{task}` (add it to its [epochs] table or pass --epochs)",
+                self.name
+            ))
         })
     }
 }
@@ -93,16 +97,24 @@ impl Profile {
 ///
 /// # Errors
 /// Unknown keys, values out of range, an unreadable configuration file.
-pub fn resolve(mut run: RunConfig, profile: &Profile, config_file: Option<&Path>, sets: &[String], epochs: Option<usize>) -> Result<TrainConfig, TrainError> {
+pub fn resolve(
+    mut run: RunConfig,
+    profile: &Profile,
+    config_file: Option<&Path>,
+    sets: &[String],
+    epochs: Option<usize>,
+) -> Result<TrainConfig, TrainError> {
     run.profile = profile.name().to_string();
     run.epochs = match epochs {
         Some(e) => e,
         None => profile.epochs(&run.task)?,
     };
-    let mut config = TrainConfig::defaults(run).merge(&profile.train, &format!("profile `{}` [train]", profile.name()))?;
+    let mut config =
+        TrainConfig::defaults(run).merge(&profile.train, &format!("profile `{}` [train]", profile.name()))?;
     if let Some(path) = config_file {
         let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
-        let table: toml::Table = toml::from_str(&text).map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))?;
+        let table: toml::Table =
+            toml::from_str(&text).map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))?;
         config = config.merge(&table, &path.display().to_string())?;
     }
     for assignment in sets {

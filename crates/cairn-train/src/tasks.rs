@@ -68,7 +68,12 @@ fn single_step(env: &dyn GoalEnv) -> Decomposition {
     Decomposition::from_toml_str(&text).expect("a single final subgoal is a valid decomposition")
 }
 
-fn task(name: String, description: &'static str, make: impl Fn() -> Box<dyn GoalEnv> + Send + Sync + 'static, decomposition: Option<Decomposition>) -> Task {
+fn task(
+    name: String,
+    description: &'static str,
+    make: impl Fn() -> Box<dyn GoalEnv> + Send + Sync + 'static,
+    decomposition: Option<Decomposition>,
+) -> Task {
     let decomposition = decomposition.unwrap_or_else(|| single_step(make().as_ref()));
     Task { name, description, make: Box::new(make), decomposition }
 }
@@ -82,13 +87,20 @@ pub fn catalogue() -> Vec<Task> {
             Box::new(DoorKey::new(DoorKeyConfig::paper(size).expect("paper size")).expect("paper config"))
         };
         let decomposition = cairn_demo::builtin::decomposition("door-key").expect("shipped decomposition");
-        tasks.push(task(format!("door-key-{size}"), "DoorKey gridworld: key, locked door, goal (DQN)", make, Some(decomposition)));
+        tasks.push(task(
+            format!("door-key-{size}"),
+            "DoorKey gridworld: key, locked door, goal (DQN)",
+            make,
+            Some(decomposition),
+        ));
     }
     for name in cairn_manip::TASK_NAMES {
         let manip = cairn_manip::Task::from_name(name).expect("listed task");
         let description = match name {
             "chest-push" => "ChestPush (rapier3d): open the sliding door, push the block into the chest (DDPG, SAC)",
-            "chest-pick" => "ChestPick (rapier3d): slide the lid open, pick the block, drop it in the chest (DDPG, SAC)",
+            "chest-pick" => {
+                "ChestPick (rapier3d): slide the lid open, pick the block, drop it in the chest (DDPG, SAC)"
+            }
             "block-stack" => "BlockStack (rapier3d): stack 2 blocks on a target, random order (DDPG, SAC)",
             "block-stack-3" => "BlockStack with 3 blocks (rapier3d)",
             "reach" => "Reach (rapier3d): move the gripper to a point, a sanity task",
@@ -98,8 +110,18 @@ pub fn catalogue() -> Vec<Task> {
         let decomposition = manip.decomposition().expect("shipped decomposition");
         tasks.push(task(name.to_string(), description, make, Some(decomposition)));
     }
-    tasks.push(task("point-reach".into(), "2-D point reach, a sanity task for DDPG and SAC", || Box::new(PointReach::new()), None));
-    tasks.push(task("bit-flip-10".into(), "bit flipping with 10 bits, the classic HER test (DQN)", || Box::new(BitFlip::new(10).expect("10 bits")), None));
+    tasks.push(task(
+        "point-reach".into(),
+        "2-D point reach, a sanity task for DDPG and SAC",
+        || Box::new(PointReach::new()),
+        None,
+    ));
+    tasks.push(task(
+        "bit-flip-10".into(),
+        "bit flipping with 10 bits, the classic HER test (DQN)",
+        || Box::new(BitFlip::new(10).expect("10 bits")),
+        None,
+    ));
     tasks
 }
 

@@ -109,7 +109,12 @@ fn to_env_action(space: &ActionSpace, action: &[f32], out: &mut Vec<f32>) {
     match space {
         ActionSpace::Discrete { .. } => out.extend_from_slice(action),
         ActionSpace::Box { low, high } => {
-            out.extend(action.iter().zip(low.iter().zip(high)).map(|(a, (l, h))| l + (a.clamp(-1.0, 1.0) + 1.0) * 0.5 * (h - l)));
+            out.extend(
+                action
+                    .iter()
+                    .zip(low.iter().zip(high))
+                    .map(|(a, (l, h))| l + (a.clamp(-1.0, 1.0) + 1.0) * 0.5 * (h - l)),
+            );
         }
     }
 }
@@ -285,7 +290,11 @@ impl Trainer {
                 observer.cycle(&self.progress);
                 if stop.load(Ordering::SeqCst) {
                     self.save_checkpoint()?;
-                    self.paths.event(self.wall_seconds(), "interrupted", serde_json::json!({ "epoch": self.progress.epoch, "cycle": self.progress.cycle }))?;
+                    self.paths.event(
+                        self.wall_seconds(),
+                        "interrupted",
+                        serde_json::json!({ "epoch": self.progress.epoch, "cycle": self.progress.cycle }),
+                    )?;
                     return Err(TrainError::Interrupted {
                         path: self.paths.dir.clone(),
                         epoch: self.progress.epoch,
@@ -297,8 +306,15 @@ impl Trainer {
             observer.epoch(&metrics);
         }
         let summary = self.summary(true);
-        write_atomic(&self.paths.summary(), serde_json::to_string_pretty(&summary).map_err(|e| TrainError::io(self.paths.summary(), e))?.as_bytes())?;
-        self.paths.event(self.wall_seconds(), "finished", serde_json::json!({ "final_success": summary.final_success }))?;
+        write_atomic(
+            &self.paths.summary(),
+            serde_json::to_string_pretty(&summary).map_err(|e| TrainError::io(self.paths.summary(), e))?.as_bytes(),
+        )?;
+        self.paths.event(
+            self.wall_seconds(),
+            "finished",
+            serde_json::json!({ "final_success": summary.final_success }),
+        )?;
         Ok(summary)
     }
 
@@ -331,7 +347,11 @@ impl Trainer {
         let mut final_return = 0.0;
         for k in 0..k_count {
             let (c, _) = self.test(Plan::Chained { up_to: k }, k, self.config.schedule.test_episodes)?;
-            let (d, ret) = if k == 0 { (c, 0.0) } else { self.test(Plan::Direct { subtask: k }, k, self.config.schedule.test_episodes)? };
+            let (d, ret) = if k == 0 {
+                (c, 0.0)
+            } else {
+                self.test(Plan::Direct { subtask: k }, k, self.config.schedule.test_episodes)?
+            };
             chained.push(c);
             direct.push(d);
             final_return = ret;
@@ -378,18 +398,31 @@ impl Trainer {
         crate::run_dir::append_line(&self.paths.metrics(), &metrics.to_csv())?;
         self.save_checkpoint()?;
         let summary = self.summary(false);
-        write_atomic(&self.paths.summary(), serde_json::to_string_pretty(&summary).map_err(|e| TrainError::io(self.paths.summary(), e))?.as_bytes())?;
-        self.paths.event(metrics.wall_seconds, "epoch", serde_json::json!({ "epoch": metrics.epoch, "final_success": final_success }))?;
+        write_atomic(
+            &self.paths.summary(),
+            serde_json::to_string_pretty(&summary).map_err(|e| TrainError::io(self.paths.summary(), e))?.as_bytes(),
+        )?;
+        self.paths.event(
+            metrics.wall_seconds,
+            "epoch",
+            serde_json::json!({ "epoch": metrics.epoch, "final_success": final_success }),
+        )?;
         Ok(metrics)
     }
 
     /// Starts an episode in every slot of `envs` with the plans given, from fresh seeds.
-    fn start_slots(envs: &mut [Box<dyn GoalEnv>], plans: &[Plan], demonstrator: &Demonstrator, rng: &mut ChaCha8Rng) -> Result<Vec<Slot>, TrainError> {
+    fn start_slots(
+        envs: &mut [Box<dyn GoalEnv>],
+        plans: &[Plan],
+        demonstrator: &Demonstrator,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<Vec<Slot>, TrainError> {
         let mut slots = Vec::with_capacity(plans.len());
         for (env, &plan) in envs.iter_mut().zip(plans) {
             let mut observation = env.reset(rng.random());
             let final_goal = observation.desired_goal.clone();
-            let tracker = demonstrator.start_plan(plan, &final_goal, &observation.achieved_goal, &observation.observation)?;
+            let tracker =
+                demonstrator.start_plan(plan, &final_goal, &observation.achieved_goal, &observation.observation)?;
             env.set_desired_goal(tracker.desired_goal())?;
             observation.desired_goal.copy_from_slice(tracker.desired_goal());
             let episode = Episode::start_for(env.spec(), &observation);
@@ -400,7 +433,12 @@ impl Trainer {
 
     /// Steps every running slot once with the learner's batched actions; `explore` adds the behaviour policy.
     /// `test_subgoal` counts, for tests, the states that achieve that subgoal while it is pursued.
-    fn step_slots(&mut self, slots: &mut [Slot], train: bool, test_subgoal: Option<usize>) -> Result<usize, TrainError> {
+    fn step_slots(
+        &mut self,
+        slots: &mut [Slot],
+        train: bool,
+        test_subgoal: Option<usize>,
+    ) -> Result<usize, TrainError> {
         let active: Vec<usize> = (0..slots.len()).filter(|&i| !slots[i].done).collect();
         if active.is_empty() {
             return Ok(0);
@@ -420,10 +458,18 @@ impl Trainer {
             match space {
                 ActionSpace::Discrete { n } => {
                     let mut chosen: Vec<usize> = actions.iter().map(|&a| a as usize).collect();
-                    self.explorer.choose_discrete_batch(&mut chosen, n, &subtasks, self.progress.env_steps, &mut self.rng)?;
+                    self.explorer.choose_discrete_batch(
+                        &mut chosen,
+                        n,
+                        &subtasks,
+                        self.progress.env_steps,
+                        &mut self.rng,
+                    )?;
                     actions = chosen.into_iter().map(|a| a as f32).collect();
                 }
-                ActionSpace::Box { .. } => self.explorer.perturb_batch(&mut actions, &space, &subtasks, &mut self.rng)?,
+                ActionSpace::Box { .. } => {
+                    self.explorer.perturb_batch(&mut actions, &space, &subtasks, &mut self.rng)?
+                }
             }
             actions
         } else {
@@ -444,11 +490,23 @@ impl Trainer {
             let step = envs[i].step(&env_action)?;
             slot.return_sum += step.reward;
             let mut next = step.observation;
-            self.demonstrator.step(&mut slot.tracker, &self.spec.reward, &slot.final_goal, &next.achieved_goal, &next.observation)?;
+            self.demonstrator.step(
+                &mut slot.tracker,
+                &self.spec.reward,
+                &slot.final_goal,
+                &next.achieved_goal,
+                &next.observation,
+            )?;
             envs[i].set_desired_goal(slot.tracker.desired_goal())?;
             next.desired_goal.copy_from_slice(slot.tracker.desired_goal());
             if let Some(k) = test_subgoal.filter(|&k| slot.tracker.subtask() == k) {
-                self.demonstrator.decomposition().subgoal_into(k, &next.achieved_goal, &slot.final_goal, &next.observation, &mut subgoal)?;
+                self.demonstrator.decomposition().subgoal_into(
+                    k,
+                    &next.achieved_goal,
+                    &slot.final_goal,
+                    &next.observation,
+                    &mut subgoal,
+                )?;
                 slot.hits += usize::from(self.spec.reward.is_success(&next.achieved_goal, &subgoal));
             }
             if train {
@@ -484,7 +542,12 @@ impl Trainer {
         self.progress.episodes += n as u64;
         if self.buffer.len() >= self.config.schedule.warmup_transitions {
             for _ in 0..n * self.config.schedule.updates_per_episode {
-                self.buffer.sample_into(self.config.schedule.batch_size, &mut self.rng, &self.spec.reward, &mut self.batch)?;
+                self.buffer.sample_into(
+                    self.config.schedule.batch_size,
+                    &mut self.rng,
+                    &self.spec.reward,
+                    &mut self.batch,
+                )?;
                 let stats = self.learner.update(&(&self.batch).into())?;
                 let acc = &mut self.progress.accumulator;
                 acc.critic_loss += f64::from(stats.critic_loss);
@@ -567,13 +630,19 @@ impl Trainer {
         if old.exists() {
             std::fs::remove_dir_all(&old).map_err(|e| TrainError::io(&old, e))?;
         }
-        self.paths.event(self.wall_seconds(), "checkpoint", serde_json::json!({ "epoch": self.progress.epoch, "cycle": self.progress.cycle }))
+        self.paths.event(
+            self.wall_seconds(),
+            "checkpoint",
+            serde_json::json!({ "epoch": self.progress.epoch, "cycle": self.progress.cycle }),
+        )
     }
 
     fn load_checkpoint(&mut self, dir: &Path, config_text: &str) -> Result<(), TrainError> {
         let refuse = |reason: String| TrainError::Resume { path: self.paths.dir.clone(), reason };
-        let text = std::fs::read_to_string(dir.join("state.json")).map_err(|e| refuse(format!("checkpoint state: {e}")))?;
-        let state: TrainerState = serde_json::from_str(&text).map_err(|e| refuse(format!("checkpoint state is malformed: {e}")))?;
+        let text =
+            std::fs::read_to_string(dir.join("state.json")).map_err(|e| refuse(format!("checkpoint state: {e}")))?;
+        let state: TrainerState =
+            serde_json::from_str(&text).map_err(|e| refuse(format!("checkpoint state is malformed: {e}")))?;
         if state.format != STATE_FORMAT {
             return Err(refuse(format!("checkpoint format {} is not {STATE_FORMAT}", state.format)));
         }

@@ -12,7 +12,15 @@ use cairn_train::{Algo, Profile, Quiet, RunConfig, Trainer, Variant, resolve};
 
 fn chained_final_success(variant: Variant) -> (f32, Vec<f32>) {
     cairn_agents::single_threaded();
-    let run = RunConfig { task: "door-key-15".into(), algo: Algo::Dqn, variant, seed: 11, profile: String::new(), epochs: 0, decomposition: None };
+    let run = RunConfig {
+        task: "door-key-15".into(),
+        algo: Algo::Dqn,
+        variant,
+        seed: 11,
+        profile: String::new(),
+        epochs: 0,
+        decomposition: None,
+    };
     let config = resolve(run, &Profile::builtin("paper").unwrap(), None, &[], Some(3)).unwrap();
     let out = tempfile::tempdir().unwrap();
     let mut trainer = Trainer::create(config, out.path()).unwrap();

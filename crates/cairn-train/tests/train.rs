@@ -7,7 +7,15 @@ use cairn_train::{Algo, Profile, Quiet, RunConfig, TrainConfig, TrainError, Trai
 
 fn config(task: &str, algo: Algo, variant: Variant, sets: &[&str]) -> TrainConfig {
     cairn_agents::single_threaded();
-    let run = RunConfig { task: task.into(), algo, variant, seed: 11, profile: String::new(), epochs: 0, decomposition: None };
+    let run = RunConfig {
+        task: task.into(),
+        algo,
+        variant,
+        seed: 11,
+        profile: String::new(),
+        epochs: 0,
+        decomposition: None,
+    };
     let sets: Vec<String> = sets.iter().map(|s| (*s).to_string()).collect();
     resolve(run, &Profile::builtin("smoke").unwrap(), None, &sets, None).unwrap()
 }
@@ -53,7 +61,8 @@ fn every_algo_and_variant_runs_end_to_end() {
         }
         let rows = metrics_without_wall_time(dir);
         assert_eq!(rows.len(), 2, "{}: one row per epoch", dir.display());
-        let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
         assert_eq!(summary["finished"], true);
         assert_eq!(summary["name"], format!("{task}__{}__{}__11", algo.name(), variant.name()));
         let resolved = TrainConfig::from_toml(&std::fs::read_to_string(dir.join("config.toml")).unwrap()).unwrap();
@@ -115,20 +124,36 @@ fn resume_refuses_a_changed_config_and_a_corrupt_checkpoint() {
 
 #[test]
 fn bad_input_is_refused_before_any_work() {
-    let run = |task: &str, algo| RunConfig { task: task.into(), algo, variant: Variant::Ad, seed: 1, profile: String::new(), epochs: 0, decomposition: None };
+    let run = |task: &str, algo| RunConfig {
+        task: task.into(),
+        algo,
+        variant: Variant::Ad,
+        seed: 1,
+        profile: String::new(),
+        epochs: 0,
+        decomposition: None,
+    };
     let smoke = Profile::builtin("smoke").unwrap();
     let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["demonstrator.eta=1.5".into()], None).unwrap_err();
     assert!(err.to_string().contains("eta"), "{err}");
-    let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["schedule.batch_size=0".into()], None).unwrap_err();
+    let err =
+        resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["schedule.batch_size=0".into()], None).unwrap_err();
     assert!(err.to_string().contains("schedule.batch_size"), "{err}");
-    let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["dqn.learner.learning_rate=-1".into()], None).unwrap_err();
+    let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["dqn.learner.learning_rate=-1".into()], None)
+        .unwrap_err();
     assert!(err.to_string().contains("learning_rate"), "{err}");
     let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["schedule.bogus=1".into()], None).unwrap_err();
     assert!(err.to_string().contains("schedule.bogus"), "{err}");
     let out = tempfile::tempdir().unwrap();
-    let err = Trainer::create(resolve(run("door-key-99", Algo::Dqn), &smoke, None, &[], Some(1)).unwrap(), out.path()).err().unwrap();
+    let err = Trainer::create(resolve(run("door-key-99", Algo::Dqn), &smoke, None, &[], Some(1)).unwrap(), out.path())
+        .err()
+        .unwrap();
     assert!(err.to_string().contains("unknown task `door-key-99`"), "{err}");
-    let err = Trainer::create(resolve(run("door-key-15", Algo::Ddpg), &smoke, None, &[], None).unwrap_or_else(|e| panic!("{e}")), out.path()).err();
+    let err = Trainer::create(
+        resolve(run("door-key-15", Algo::Ddpg), &smoke, None, &[], None).unwrap_or_else(|e| panic!("{e}")),
+        out.path(),
+    )
+    .err();
     assert!(err.is_some());
     // A decomposition that does not fit the task's goal layout.
     let file = out.path().join("bad.toml");
@@ -140,6 +165,8 @@ fn bad_input_is_refused_before_any_work() {
     // An unwritable output directory.
     let blocker = out.path().join("file");
     std::fs::write(&blocker, "").unwrap();
-    let err = Trainer::create(resolve(run("door-key-15", Algo::Dqn), &smoke, None, &[], None).unwrap(), &blocker).err().unwrap();
+    let err = Trainer::create(resolve(run("door-key-15", Algo::Dqn), &smoke, None, &[], None).unwrap(), &blocker)
+        .err()
+        .unwrap();
     assert!(matches!(err, TrainError::Io { .. }), "{err}");
 }

@@ -6,7 +6,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, bail};
-use cairn_train::{Algo, EpochMetrics, Observer, Profile, Progress, RunConfig, TrainError, Trainer, Variant, resolve, tasks};
+use cairn_train::{
+    Algo, EpochMetrics, Observer, Profile, Progress, RunConfig, TrainError, Trainer, Variant, resolve, tasks,
+};
 use clap::{Args, Parser, Subcommand};
 use serde::Serialize;
 
@@ -103,9 +105,12 @@ struct RenderArgs {
     /// Reset seed of the episode.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Where to write the frames (default: standard output).
+    /// Where to write the episode: a `.gif` (manipulation tasks), or a text file (DoorKey; default: standard output).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Manipulation tasks: the camera, `front` (the whole workspace) or `side` (heights of stacks and the lid).
+    #[arg(long, default_value = "front")]
+    view: String,
 }
 
 /// Progress bar and per-epoch lines.
@@ -132,7 +137,13 @@ impl Console {
             bar.set_position((p.epoch * p.cycles_per_epoch + p.cycle) as u64);
             bar
         });
-        Self { bar, quiet, name: trainer.config().run_name(), started: std::time::Instant::now(), updates_at_start: p.updates }
+        Self {
+            bar,
+            quiet,
+            name: trainer.config().run_name(),
+            started: std::time::Instant::now(),
+            updates_at_start: p.updates,
+        }
     }
 }
 
@@ -141,7 +152,12 @@ impl Observer for Console {
         if let Some(bar) = &self.bar {
             let rate = (p.updates - self.updates_at_start) as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
             bar.set_position((p.epoch * p.cycles_per_epoch + p.cycle) as u64);
-            bar.set_message(format!("epoch {}/{}  success {:.2}  {rate:.0} updates/s", p.epoch + 1, p.epochs, p.last_success));
+            bar.set_message(format!(
+                "epoch {}/{}  success {:.2}  {rate:.0} updates/s",
+                p.epoch + 1,
+                p.epochs,
+                p.last_success
+            ));
         }
     }
 
@@ -234,7 +250,12 @@ fn eval(args: EvalArgs) -> Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
-        println!("{} after epoch {} ({} episodes per subgoal and mode)", trainer.config().run_name(), trainer.progress().epoch, args.episodes);
+        println!(
+            "{} after epoch {} ({} episodes per subgoal and mode)",
+            trainer.config().run_name(),
+            trainer.progress().epoch,
+            args.episodes
+        );
         println!("{:<4} {:<20} {:>8} {:>8}", "k", "subgoal", "chained", "direct");
         for (k, r) in rows.iter().enumerate() {
             println!("{k:<4} {:<20} {:>8.3} {:>8.3}", r.subgoal, r.chained, r.direct);
@@ -248,8 +269,26 @@ fn render(args: RenderArgs) -> Result<()> {
         bail!("rendering a trained agent's episode is not available yet; use --scripted --task door-key-15");
     }
     let name = args.task.context("--scripted needs --task")?;
+    if let Ok(task) = cairn_manip::Task::from_name(&name) {
+        let camera = match args.view.as_str() {
+            "front" => cairn_manip::render::Camera::front(640, 480),
+            "side" => cairn_manip::render::Camera::side(640, 480),
+            other => bail!("--view `{other}` is not `front` or `side`"),
+        };
+        let out = args.out.context("manipulation episodes are written as an animated GIF: give --out episode.gif")?;
+        let mut env = cairn_manip::ManipEnv::new(task)?;
+        let frames = cairn_manip::render::record_scripted(&mut env, args.seed, &[camera])?;
+        cairn_manip::render::save_gif(&frames[0], &out, 100)?;
+        println!(
+            "{} frames of the scripted {name} episode (seed {}) written to {}",
+            frames[0].len(),
+            args.seed,
+            out.display()
+        );
+        return Ok(());
+    }
     let Some(size) = name.strip_prefix("door-key-").and_then(|s| s.parse::<usize>().ok()) else {
-        bail!("scripted rendering is available for the DoorKey tasks (door-key-15, door-key-25, door-key-35), not `{name}`");
+        bail!("scripted rendering is available for the DoorKey and manipulation tasks, not `{name}`");
     };
     let mut env = cairn_grid::DoorKey::new(cairn_grid::DoorKeyConfig::paper(size)?)?;
     use cairn_env::GoalEnv;
@@ -316,7 +355,10 @@ fn list_tasks(json: bool) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&infos)?);
         return Ok(());
     }
-    println!("{:<14} {:>4} {:>12} {:>5} {:>6} {:>9}  {:<40} subgoals", "task", "obs", "action", "goal", "steps", "threshold", "goal layout");
+    println!(
+        "{:<14} {:>4} {:>12} {:>5} {:>6} {:>9}  {:<40} subgoals",
+        "task", "obs", "action", "goal", "steps", "threshold", "goal layout"
+    );
     for t in &infos {
         println!(
             "{:<14} {:>4} {:>12} {:>5} {:>6} {:>9.4}  {:<40} {}",

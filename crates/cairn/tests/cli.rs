@@ -36,10 +36,13 @@ fn unknown_subcommands_fail_with_help() {
 
 fn metrics_without_wall_time(dir: &std::path::Path) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-    text.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| *i != 4).map(|(_, v)| v).collect::<Vec<_>>().join(",")).collect()
+    text.lines()
+        .map(|l| l.split(',').enumerate().filter(|(i, _)| *i != 4).map(|(_, v)| v).collect::<Vec<_>>().join(","))
+        .collect()
 }
 
-const SMOKE: &[&str] = &["--task", "door-key-15", "--algo", "dqn", "--variant", "adae", "--profile", "smoke", "--epochs", "4", "--quiet"];
+const SMOKE: &[&str] =
+    &["--task", "door-key-15", "--algo", "dqn", "--variant", "adae", "--profile", "smoke", "--epochs", "4", "--quiet"];
 
 #[test]
 fn train_writes_a_finished_run_directory() {
@@ -50,7 +53,8 @@ fn train_writes_a_finished_run_directory() {
     let o = cairn(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let dir = out.path().join("door-key-15__dqn__adae__11");
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["finished"], true);
     assert_eq!(metrics_without_wall_time(&dir).len(), 5);
     // Training it again into the same place is refused, naming --resume.
@@ -89,7 +93,8 @@ fn killed_runs_resume_to_the_same_metrics() {
         } else {
             command.args(["train", "--resume", dir.to_str().unwrap(), "--quiet"]);
         }
-        let mut child = command.stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
+        let mut child =
+            command.stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
         // Kill points spread over the run: 15 %, 35 %, 55 %, ... of an uninterrupted run's duration.
         let delay = duration.mul_f64(0.15 + 0.2 * f64::from(attempt % 4));
         std::thread::sleep(delay);
@@ -116,9 +121,42 @@ fn bad_options_name_the_problem() {
     let out = tempfile::tempdir().unwrap();
     let o = out.path().to_str().unwrap();
     for (args, needle) in [
-        (vec!["train", "--task", "door-key-15", "--algo", "dqn", "--profile", "smoke", "--set", "demonstrator.eta=2", "--out", o], "eta"),
-        (vec!["train", "--task", "door-key-15", "--algo", "dqn", "--profile", "smoke", "--set", "schedule.batch_size=0", "--out", o], "batch_size"),
-        (vec!["train", "--task", "nowhere", "--algo", "dqn", "--profile", "smoke", "--epochs", "1", "--out", o], "unknown task"),
+        (
+            vec![
+                "train",
+                "--task",
+                "door-key-15",
+                "--algo",
+                "dqn",
+                "--profile",
+                "smoke",
+                "--set",
+                "demonstrator.eta=2",
+                "--out",
+                o,
+            ],
+            "eta",
+        ),
+        (
+            vec![
+                "train",
+                "--task",
+                "door-key-15",
+                "--algo",
+                "dqn",
+                "--profile",
+                "smoke",
+                "--set",
+                "schedule.batch_size=0",
+                "--out",
+                o,
+            ],
+            "batch_size",
+        ),
+        (
+            vec!["train", "--task", "nowhere", "--algo", "dqn", "--profile", "smoke", "--epochs", "1", "--out", o],
+            "unknown task",
+        ),
         (vec!["train", "--task", "door-key-15", "--algo", "ppo", "--profile", "smoke", "--out", o], "ppo"),
         (vec!["train", "--task", "door-key-15", "--algo", "dqn", "--profile", "fastest", "--out", o], "fastest"),
         (vec!["train", "--resume", "/nonexistent/run"], "config.toml"),
@@ -128,4 +166,18 @@ fn bad_options_name_the_problem() {
         let err = String::from_utf8_lossy(&result.stderr);
         assert!(err.contains(needle), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn render_writes_a_scripted_gif_and_doorkey_text() {
+    let out = tempfile::tempdir().unwrap();
+    let gif = out.path().join("push.gif");
+    let o = cairn(&["render", "--scripted", "--task", "chest-push", "--seed", "1", "--out", gif.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&gif).unwrap();
+    assert_eq!(&bytes[..6], b"GIF89a");
+    let o = cairn(&["render", "--scripted", "--task", "door-key-15", "--seed", "3"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("step 0") && text.contains('#'));
 }

@@ -3,7 +3,9 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::{ActionSpace, EnvError, EnvSpec, EpisodeClock, GoalEnv, GoalObservation, Layout, SparseReward, Step, make_step};
+use crate::{
+    ActionSpace, EnvError, EnvSpec, EpisodeClock, GoalEnv, GoalObservation, Layout, SparseReward, Step, make_step,
+};
 
 /// `n` bits start at random; action `i` flips bit `i`; the goal is another random bit string.
 ///
@@ -51,7 +53,11 @@ impl BitFlip {
     }
 
     fn current(&self) -> GoalObservation {
-        GoalObservation { observation: self.bits.clone(), achieved_goal: self.bits.clone(), desired_goal: self.goal.clone() }
+        GoalObservation {
+            observation: self.bits.clone(),
+            achieved_goal: self.bits.clone(),
+            desired_goal: self.goal.clone(),
+        }
     }
 }
 

@@ -3,7 +3,9 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::{ActionSpace, EnvError, EnvSpec, EpisodeClock, GoalEnv, GoalObservation, Layout, SparseReward, Step, make_step};
+use crate::{
+    ActionSpace, EnvError, EnvSpec, EpisodeClock, GoalEnv, GoalObservation, Layout, SparseReward, Step, make_step,
+};
 
 /// Half-width of the square arena.
 const ARENA: f32 = 1.0;
