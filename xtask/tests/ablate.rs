@@ -6,6 +6,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+/// Tests that send signals to child process trees run one at a time: two at once on two loaded cores made the
+/// forwarded signal miss its trainer.
+static SIGNALS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
 }
@@ -107,6 +111,7 @@ fn a_failed_cell_does_not_stop_the_others_and_resumes_next_time() {
 
 #[test]
 fn ctrl_c_checkpoints_the_children_and_the_next_run_resumes() {
+    let _serial = SIGNALS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("runs");
     let calls = dir.path().join("calls");
@@ -218,6 +223,7 @@ fn dry_run_lists_the_filtered_matrix() {
 /// every cell is skipped; a signal to the batch shell reaches the trainer as SIGINT and the next run resumes.
 #[test]
 fn emitted_sbatch_script_runs_each_cell() {
+    let _serial = SIGNALS.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("runs");
     let (ok, text) = run(ablate(&out, "smoke").args(["--emit", "slurm", "--partition", "debug", "--time", "0:10:00"]));
@@ -276,8 +282,14 @@ fn emitted_sbatch_script_runs_each_cell() {
 fn real_smoke_matrix_through_cairn() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("runs");
+    // The `cairn` binary that `cargo test --workspace` built beside this test's xtask (building `-p cairn` alone
+    // would unify features differently and rebuild burn).
+    let cairn = Path::new(env!("CARGO_BIN_EXE_xtask")).with_file_name("cairn");
+    assert!(cairn.exists(), "{} is missing: run this test with `cargo test --workspace`", cairn.display());
     let (ok, text) = run(Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["ablate", "--profile", "smoke", "--build-profile", "dev", "--jobs", "2", "--out"])
+        .args(["ablate", "--profile", "smoke", "--jobs", "2", "--cairn"])
+        .arg(&cairn)
+        .arg("--out")
         .arg(&out));
     assert!(ok, "{text}");
     for name in SMOKE_CELLS {
@@ -290,7 +302,9 @@ fn real_smoke_matrix_through_cairn() {
         assert!(run_dir.join("config.toml").is_file() && run_dir.join("checkpoints").is_dir());
     }
     let (ok, text) = run(Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["ablate", "--profile", "smoke", "--build-profile", "dev", "--out"])
+        .args(["ablate", "--profile", "smoke", "--cairn"])
+        .arg(&cairn)
+        .arg("--out")
         .arg(&out));
     assert!(ok && text.matches("skipped (finished)").count() == 3, "{text}");
     let report_dir = dir.path().join("report");

@@ -103,11 +103,8 @@ fn emitted_array_runs_on_slurm() {
     assert_eq!(logs.matches("skipped (finished)").count(), 3, "{logs}");
 }
 
-/// The real smoke matrix through the real `cairn` on Slurm.
-// Ignored until `cairn train` lands (it is being written in parallel); then run with
-// `cargo test -p xtask --test slurm -- --ignored` and remove the `#[ignore]`.
+/// The real smoke matrix through the real `cairn` (the one `cargo test --workspace` built) on Slurm.
 #[test]
-#[ignore = "needs the real `cairn train`, not written yet"]
 fn real_smoke_matrix_on_slurm() {
     if let Some(why) = slurm_unavailable() {
         eprintln!("SKIPPED real_smoke_matrix_on_slurm: {why}");
@@ -116,7 +113,9 @@ fn real_smoke_matrix_on_slurm() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("runs");
     let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["ablate", "--profile", "smoke", "--build-profile", "dev", "--emit", "slurm", "--out"])
+        .args(["ablate", "--profile", "smoke", "--emit", "slurm", "--cairn"])
+        .arg(Path::new(env!("CARGO_BIN_EXE_xtask")).with_file_name("cairn"))
+        .arg("--out")
         .arg(&out)
         .status()
         .unwrap();
