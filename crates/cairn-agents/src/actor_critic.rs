@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::checkpoint::{self, FORMAT, Meta, RngState, Writer};
+use crate::checkpoint::{self, Writer};
 use crate::critic::CriticCore;
 use crate::inputs::{InputStage, column, continues, to_vec};
 use crate::learner::check_rows;
@@ -185,26 +185,11 @@ where
         if let Some(optimizer) = parts.temperature_optimizer {
             writer.optimizer("temperature", optimizer)?;
         }
-        writer.finish(&Meta {
-            format: FORMAT,
-            kind: P::KIND.into(),
-            shapes: self.shapes,
-            config: serde_json::to_value(&self.config).map_err(|e| checkpoint::corrupt(dir, e.to_string()))?,
-            observation_normalizer: self.stage.observation.clone(),
-            goal_normalizer: self.stage.goal.clone(),
-            updates: self.updates,
-            rng: RngState::capture(&self.rng),
-        })
+        writer.finish(&checkpoint::meta(dir, P::KIND, self.shapes, &self.config, &self.stage, self.updates, &self.rng)?)
     }
 
     fn load(&mut self, dir: &Path) -> Result<(), AgentError> {
-        let meta = checkpoint::read_meta(dir, P::KIND, &self.shapes)?;
-        let config: P::Config = serde_json::from_value(meta.config.clone())
-            .map_err(|e| checkpoint::corrupt(dir, format!("configuration unreadable: {e}")))?;
-        if config != self.config {
-            return Err(checkpoint::corrupt(dir, "was saved with another configuration"));
-        }
-        let rng = meta.rng.restore(dir)?;
+        let (meta, rng) = checkpoint::read_checked(dir, P::KIND, &self.shapes, &self.config)?;
         // Load into copies, so that a failure half way leaves `self` untouched.
         let mut critics = self.core.critics.clone();
         let mut targets = self.core.targets.clone();

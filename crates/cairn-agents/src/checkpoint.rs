@@ -109,6 +109,45 @@ impl Writer {
     }
 }
 
+/// The JSON header of a learner's checkpoint.
+pub(crate) fn meta<C: Serialize>(
+    dir: &Path,
+    kind: &str,
+    shapes: AgentShapes,
+    config: &C,
+    stage: &crate::inputs::InputStage,
+    updates: u64,
+    rng: &ChaCha8Rng,
+) -> Result<Meta, AgentError> {
+    Ok(Meta {
+        format: FORMAT,
+        kind: kind.into(),
+        shapes,
+        config: serde_json::to_value(config).map_err(|e| corrupt(dir, e.to_string()))?,
+        observation_normalizer: stage.observation.clone(),
+        goal_normalizer: stage.goal.clone(),
+        updates,
+        rng: RngState::capture(rng),
+    })
+}
+
+/// Reads `meta.json`, checks kind, shapes and configuration against the learner's, and restores the RNG.
+pub(crate) fn read_checked<C: serde::de::DeserializeOwned + PartialEq>(
+    dir: &Path,
+    kind: &str,
+    shapes: &AgentShapes,
+    config: &C,
+) -> Result<(Meta, ChaCha8Rng), AgentError> {
+    let meta = read_meta(dir, kind, shapes)?;
+    let saved: C = serde_json::from_value(meta.config.clone())
+        .map_err(|e| corrupt(dir, format!("configuration unreadable: {e}")))?;
+    if saved != *config {
+        return Err(corrupt(dir, "was saved with another configuration"));
+    }
+    let rng = meta.rng.restore(dir)?;
+    Ok((meta, rng))
+}
+
 /// Reads `meta.json` and checks the learner kind and shapes.
 pub(crate) fn read_meta(dir: &Path, kind: &str, shapes: &AgentShapes) -> Result<Meta, AgentError> {
     let path = dir.join("meta.json");

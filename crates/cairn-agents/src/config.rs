@@ -61,10 +61,10 @@ impl LearnerConfig {
         if self.hidden.is_empty() || self.hidden.contains(&0) {
             return Err(out_of_range(&key("hidden"), format!("{:?}", self.hidden), "one or more positive widths"));
         }
-        if !(self.normalizer_clip > 0.0) {
+        if self.normalizer_clip.is_nan() || self.normalizer_clip <= 0.0 {
             return Err(out_of_range(&key("normalizer_clip"), self.normalizer_clip, "> 0"));
         }
-        if !(self.normalizer_epsilon > 0.0) {
+        if self.normalizer_epsilon.is_nan() || self.normalizer_epsilon <= 0.0 {
             return Err(out_of_range(&key("normalizer_epsilon"), self.normalizer_epsilon, "> 0"));
         }
         Ok(())
@@ -165,7 +165,7 @@ impl SacConfig {
         if self.actor_interval == 0 {
             return Err(out_of_range("sac.actor_interval", 0, ">= 1"));
         }
-        if !(self.log_std_min < self.log_std_max) {
+        if self.log_std_min.is_nan() || self.log_std_max.is_nan() || self.log_std_min >= self.log_std_max {
             return Err(out_of_range("sac.log_std_min", self.log_std_min, "below sac.log_std_max"));
         }
         if let Some(h) = self.target_entropy.filter(|h| !h.is_finite()) {
@@ -221,8 +221,7 @@ mod tests {
         let mut d = DdpgConfig::default();
         d.learner.gamma = 1.5;
         assert!(d.validate().unwrap_err().to_string().contains("ddpg.learner.gamma"));
-        let mut s = SacConfig::default();
-        s.actor_interval = 0;
+        let s = SacConfig { actor_interval: 0, ..SacConfig::default() };
         assert!(s.validate().unwrap_err().to_string().contains("sac.actor_interval"));
         let err = toml::from_str::<DdpgConfig>("critcs = 3").unwrap_err().to_string();
         assert!(err.contains("critcs"), "{err}");

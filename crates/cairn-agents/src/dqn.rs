@@ -8,7 +8,7 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::checkpoint::{self, FORMAT, Meta, RngState, Writer};
+use crate::checkpoint::{self, Writer};
 use crate::inputs::{InputStage, column, continues, scalar};
 use crate::learner::check_rows;
 use crate::{
@@ -148,26 +148,11 @@ impl Learner for Dqn {
         writer.module("network", &self.network)?;
         writer.module("target", &self.target)?;
         writer.optimizer("network", &self.optimizer)?;
-        writer.finish(&Meta {
-            format: FORMAT,
-            kind: "dqn".into(),
-            shapes: self.shapes,
-            config: serde_json::to_value(&self.config).map_err(|e| checkpoint::corrupt(dir, e.to_string()))?,
-            observation_normalizer: self.stage.observation.clone(),
-            goal_normalizer: self.stage.goal.clone(),
-            updates: self.updates,
-            rng: RngState::capture(&self.rng),
-        })
+        writer.finish(&checkpoint::meta(dir, "dqn", self.shapes, &self.config, &self.stage, self.updates, &self.rng)?)
     }
 
     fn load(&mut self, dir: &Path) -> Result<(), AgentError> {
-        let meta = checkpoint::read_meta(dir, "dqn", &self.shapes)?;
-        let config: DqnConfig = serde_json::from_value(meta.config.clone())
-            .map_err(|e| checkpoint::corrupt(dir, format!("configuration unreadable: {e}")))?;
-        if config != self.config {
-            return Err(checkpoint::corrupt(dir, "was saved with another configuration"));
-        }
-        let rng = meta.rng.restore(dir)?;
+        let (meta, rng) = checkpoint::read_checked(dir, "dqn", &self.shapes, &self.config)?;
         let mut network = self.network.clone();
         let mut target = self.target.clone();
         let mut optimizer = self.optimizer.clone();

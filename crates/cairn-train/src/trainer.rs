@@ -215,7 +215,7 @@ impl Trainer {
         let test_envs: Vec<_> = (0..config.schedule.test_episodes).map(|_| task.make_env()).collect();
         let spec = train_envs[0].spec().clone();
         let learner = make_learner(&config, &spec)?;
-        let buffer = ReplayBuffer::new(Shapes::of_spec(&spec), config.her.clone())?;
+        let buffer = ReplayBuffer::new(Shapes::of_spec(&spec), config.her)?;
         let explorer = config.exploration.init(subgoal_names.len())?;
         let rng = ChaCha8Rng::seed_from_u64(config.run.seed);
         let progress = Progress {
