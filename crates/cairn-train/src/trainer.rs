@@ -597,6 +597,30 @@ impl Trainer {
         Ok((chained, direct))
     }
 
+    /// Plays one test episode of the current policy on the final goal from `reset(seed)` and returns the env
+    /// actions taken, so that a caller can replay them in its own env (for rendering): envs are deterministic per
+    /// seed and actions.
+    ///
+    /// # Errors
+    /// Env or learner failures.
+    pub fn play(&mut self, seed: u64) -> Result<Vec<Vec<f32>>, TrainError> {
+        let env = &mut self.test_envs[0];
+        let mut observation = env.reset(seed);
+        let mut actions = Vec::new();
+        let mut env_action = Vec::new();
+        for _ in 0..self.spec.max_episode_steps {
+            let action = self.learner.act(&observation.observation, &observation.desired_goal, ActMode::Deterministic)?;
+            to_env_action(&self.spec.action_space, &action, &mut env_action);
+            let step = env.step(&env_action)?;
+            actions.push(env_action.clone());
+            observation = step.observation;
+            if step.terminated || step.truncated {
+                break;
+            }
+        }
+        Ok(actions)
+    }
+
     fn save_checkpoint(&mut self) -> Result<(), TrainError> {
         let checkpoints = self.paths.checkpoints();
         std::fs::create_dir_all(&checkpoints).map_err(|e| TrainError::io(&checkpoints, e))?;

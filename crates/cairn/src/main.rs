@@ -264,11 +264,21 @@ fn eval(args: EvalArgs) -> Result<()> {
     Ok(())
 }
 
+/// The actions of the episode to show: the scripted solver's, or a trained run's policy on the final goal.
 fn render(args: RenderArgs) -> Result<()> {
-    if !args.scripted {
-        bail!("rendering a trained agent's episode is not available yet; use --scripted --task door-key-15");
-    }
-    let name = args.task.context("--scripted needs --task")?;
+    let (name, trained) = match (&args.run, args.scripted) {
+        (Some(_), true) => bail!("give either a run directory or --scripted, not both"),
+        (Some(dir), false) => {
+            cairn_agents::single_threaded();
+            if !dir.join("checkpoints").join("latest").exists() {
+                bail!("{} has no checkpoint yet (checkpoints/latest); train it first", dir.display());
+            }
+            let mut trainer = Trainer::resume(dir)?;
+            (trainer.config().run.task.clone(), Some(trainer.play(args.seed)?))
+        }
+        (None, true) => (args.task.clone().context("--scripted needs --task")?, None),
+        (None, false) => bail!("give a run directory, or --scripted --task T"),
+    };
     if let Ok(task) = cairn_manip::Task::from_name(&name) {
         let camera = match args.view.as_str() {
             "front" => cairn_manip::render::Camera::front(640, 480),
@@ -277,28 +287,39 @@ fn render(args: RenderArgs) -> Result<()> {
         };
         let out = args.out.context("manipulation episodes are written as an animated GIF: give --out episode.gif")?;
         let mut env = cairn_manip::ManipEnv::new(task)?;
-        let frames = cairn_manip::render::record_scripted(&mut env, args.seed, &[camera])?;
-        cairn_manip::render::save_gif(&frames[0], &out, 100)?;
-        println!(
-            "{} frames of the scripted {name} episode (seed {}) written to {}",
-            frames[0].len(),
-            args.seed,
-            out.display()
-        );
+        let frames = match trained {
+            None => cairn_manip::render::record_scripted(&mut env, args.seed, std::slice::from_ref(&camera))?.remove(0),
+            Some(actions) => {
+                use cairn_env::GoalEnv;
+                env.reset(args.seed);
+                let mut frames = vec![cairn_manip::render::render_env(&env, &camera)?];
+                for action in &actions {
+                    env.step(action)?;
+                    frames.push(cairn_manip::render::render_env(&env, &camera)?);
+                }
+                frames
+            }
+        };
+        cairn_manip::render::save_gif(&frames, &out, 100)?;
+        println!("{} frames of a {name} episode (seed {}) written to {}", frames.len(), args.seed, out.display());
         return Ok(());
     }
     let Some(size) = name.strip_prefix("door-key-").and_then(|s| s.parse::<usize>().ok()) else {
-        bail!("scripted rendering is available for the DoorKey and manipulation tasks, not `{name}`");
+        bail!("rendering is available for the DoorKey and manipulation tasks, not `{name}`");
     };
     let mut env = cairn_grid::DoorKey::new(cairn_grid::DoorKeyConfig::paper(size)?)?;
     use cairn_env::GoalEnv;
     env.reset(args.seed);
     let world = env.world().context("reset")?.clone();
-    let plan = cairn_grid::scripted::plan(&world).context("no path")?;
+    let actions: Vec<Vec<f32>> = match trained {
+        Some(actions) => actions,
+        None => cairn_grid::scripted::plan(&world).context("no path")?.iter().map(|a| vec![a.index() as f32]).collect(),
+    };
     let mut text = format!("step 0\n{world}\n\n");
-    for (t, action) in plan.iter().enumerate() {
-        let step = env.step(&[action.index() as f32])?;
-        text.push_str(&format!("step {} ({action:?})\n{}\n\n", t + 1, env.world().context("world")?));
+    for (t, action) in actions.iter().enumerate() {
+        let step = env.step(action)?;
+        let label = cairn_grid::GridAction::ALL.get(action[0] as usize).map_or_else(String::new, |a| format!(" ({a:?})"));
+        text.push_str(&format!("step {}{label}\n{}\n\n", t + 1, env.world().context("world")?));
         if step.terminated || step.truncated {
             text.push_str(if step.terminated { "reached the goal\n" } else { "out of time\n" });
             break;

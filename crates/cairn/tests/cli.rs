@@ -61,6 +61,10 @@ fn train_writes_a_finished_run_directory() {
     let again = cairn(&args);
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    // Render plays the trained policy.
+    let frames = cairn(&["render", dir.to_str().unwrap(), "--seed", "2"]);
+    assert!(frames.status.success(), "{}", String::from_utf8_lossy(&frames.stderr));
+    assert!(String::from_utf8_lossy(&frames.stdout).contains("step 1"));
     // Eval reads the checkpoint.
     let eval = cairn(&["eval", dir.to_str().unwrap(), "--episodes", "3", "--json"]);
     assert!(eval.status.success(), "{}", String::from_utf8_lossy(&eval.stderr));
