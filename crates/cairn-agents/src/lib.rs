@@ -66,6 +66,32 @@ pub use normalizer::Normalizer;
 pub use policy::{DeterministicPolicy, GaussianPolicy, Temperature, squashed_gaussian};
 pub use polyak::polyak_update;
 
+/// The CPU device of a backend name: `flex` (the default), or `ndarray` (with the `ndarray` feature).
+///
+/// # Errors
+/// [`AgentError::Config`] for another name, or `ndarray` without the feature.
+pub fn device(backend: &str) -> Result<burn::tensor::Device, AgentError> {
+    match backend {
+        "flex" => Ok(burn::tensor::Device::flex()),
+        #[cfg(feature = "ndarray")]
+        "ndarray" => Ok(burn::tensor::Device::ndarray()),
+        other => Err(AgentError::Config {
+            key: "backend".into(),
+            value: other.into(),
+            allowed: if cfg!(feature = "ndarray") { "flex or ndarray" } else { "flex (ndarray needs the `ndarray` feature)" }
+                .into(),
+        }),
+    }
+}
+
+/// The device the tests and benchmarks use: `$CAIRN_BACKEND` (`flex` when unset), see [`device`].
+///
+/// # Errors
+/// As [`device`].
+pub fn device_from_env() -> Result<burn::tensor::Device, AgentError> {
+    device(&std::env::var("CAIRN_BACKEND").unwrap_or_else(|_| "flex".into()))
+}
+
 /// Limits burn-flex (and everything else using rayon's global pool) to one thread, once per process.
 ///
 /// On a 2-core machine, burn-flex's hand-off of every large matrix product to rayon costs more than it gains

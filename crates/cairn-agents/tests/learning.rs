@@ -113,7 +113,7 @@ fn train_and_test(env: &mut dyn GoalEnv, learner: &mut dyn Learner, behaviour: B
 
 fn device() -> Device {
     cairn_agents::single_threaded();
-    Device::flex()
+    cairn_agents::device_from_env().unwrap()
 }
 
 fn dqn_on_bit_flip(her_k: u32) -> f64 {

@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 
 fn device() -> Device {
     cairn_agents::single_threaded();
-    Device::flex()
+    cairn_agents::device_from_env().unwrap()
 }
 
 fn weights<M: Module>(m: &M) -> Vec<f32> {
