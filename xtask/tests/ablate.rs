@@ -241,8 +241,11 @@ fn emitted_sbatch_script_runs_each_cell() {
     assert!(!out.join(SMOKE_CELLS[0]).exists(), "emitting runs nothing");
 
     let task = |i: usize| {
-        let mut cmd = Command::new("bash");
-        cmd.arg(&sbatch).env("SLURM_ARRAY_TASK_ID", i.to_string()).env_remove("FAKE_CAIRN_SLEEP");
+        // `env --default-signal` undoes an ignored SIGINT inherited from a background CI shell: a bash trap cannot
+        // catch a signal that was ignored when the shell started, and the stand-in trainer is a bash script.
+        let mut cmd = Command::new("env");
+        cmd.args(["--default-signal=INT,TERM", "bash"])
+            .arg(&sbatch).env("SLURM_ARRAY_TASK_ID", i.to_string()).env_remove("FAKE_CAIRN_SLEEP");
         cmd
     };
     for i in 0..3 {
