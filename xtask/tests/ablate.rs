@@ -245,7 +245,9 @@ fn emitted_sbatch_script_runs_each_cell() {
         // catch a signal that was ignored when the shell started, and the stand-in trainer is a bash script.
         let mut cmd = Command::new("env");
         cmd.args(["--default-signal=INT,TERM", "bash"])
-            .arg(&sbatch).env("SLURM_ARRAY_TASK_ID", i.to_string()).env_remove("FAKE_CAIRN_SLEEP");
+            .arg(&sbatch)
+            .env("SLURM_ARRAY_TASK_ID", i.to_string())
+            .env_remove("FAKE_CAIRN_SLEEP");
         cmd
     };
     for i in 0..3 {

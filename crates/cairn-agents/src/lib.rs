@@ -78,8 +78,12 @@ pub fn device(backend: &str) -> Result<burn::tensor::Device, AgentError> {
         other => Err(AgentError::Config {
             key: "backend".into(),
             value: other.into(),
-            allowed: if cfg!(feature = "ndarray") { "flex or ndarray" } else { "flex (ndarray needs the `ndarray` feature)" }
-                .into(),
+            allowed: if cfg!(feature = "ndarray") {
+                "flex or ndarray"
+            } else {
+                "flex (ndarray needs the `ndarray` feature)"
+            }
+            .into(),
         }),
     }
 }

@@ -609,7 +609,8 @@ impl Trainer {
         let mut actions = Vec::new();
         let mut env_action = Vec::new();
         for _ in 0..self.spec.max_episode_steps {
-            let action = self.learner.act(&observation.observation, &observation.desired_goal, ActMode::Deterministic)?;
+            let action =
+                self.learner.act(&observation.observation, &observation.desired_goal, ActMode::Deterministic)?;
             to_env_action(&self.spec.action_space, &action, &mut env_action);
             let step = env.step(&env_action)?;
             actions.push(env_action.clone());

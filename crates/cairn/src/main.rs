@@ -318,7 +318,8 @@ fn render(args: RenderArgs) -> Result<()> {
     let mut text = format!("step 0\n{world}\n\n");
     for (t, action) in actions.iter().enumerate() {
         let step = env.step(action)?;
-        let label = cairn_grid::GridAction::ALL.get(action[0] as usize).map_or_else(String::new, |a| format!(" ({a:?})"));
+        let label =
+            cairn_grid::GridAction::ALL.get(action[0] as usize).map_or_else(String::new, |a| format!(" ({a:?})"));
         text.push_str(&format!("step {}{label}\n{}\n\n", t + 1, env.world().context("world")?));
         if step.terminated || step.truncated {
             text.push_str(if step.terminated { "reached the goal\n" } else { "out of time\n" });
