@@ -124,47 +124,21 @@ fn killed_runs_resume_to_the_same_metrics() {
 fn bad_options_name_the_problem() {
     let out = tempfile::tempdir().unwrap();
     let o = out.path().to_str().unwrap();
+    // A DoorKey-15 DQN smoke run with one thing wrong each time.
+    let train = |task: &str, algo: &str, profile: &str, extra: &[&str]| -> Vec<String> {
+        let mut args = vec!["train", "--task", task, "--algo", algo, "--profile", profile, "--out", o];
+        args.extend_from_slice(extra);
+        args.into_iter().map(String::from).collect()
+    };
     for (args, needle) in [
-        (
-            vec![
-                "train",
-                "--task",
-                "door-key-15",
-                "--algo",
-                "dqn",
-                "--profile",
-                "smoke",
-                "--set",
-                "demonstrator.eta=2",
-                "--out",
-                o,
-            ],
-            "eta",
-        ),
-        (
-            vec![
-                "train",
-                "--task",
-                "door-key-15",
-                "--algo",
-                "dqn",
-                "--profile",
-                "smoke",
-                "--set",
-                "schedule.batch_size=0",
-                "--out",
-                o,
-            ],
-            "batch_size",
-        ),
-        (
-            vec!["train", "--task", "nowhere", "--algo", "dqn", "--profile", "smoke", "--epochs", "1", "--out", o],
-            "unknown task",
-        ),
-        (vec!["train", "--task", "door-key-15", "--algo", "ppo", "--profile", "smoke", "--out", o], "ppo"),
-        (vec!["train", "--task", "door-key-15", "--algo", "dqn", "--profile", "fastest", "--out", o], "fastest"),
-        (vec!["train", "--resume", "/nonexistent/run"], "config.toml"),
+        (train("door-key-15", "dqn", "smoke", &["--set", "demonstrator.eta=2"]), "eta"),
+        (train("door-key-15", "dqn", "smoke", &["--set", "schedule.batch_size=0"]), "batch_size"),
+        (train("nowhere", "dqn", "smoke", &["--epochs", "1"]), "unknown task"),
+        (train("door-key-15", "ppo", "smoke", &[]), "ppo"),
+        (train("door-key-15", "dqn", "fastest", &[]), "fastest"),
+        (vec!["train".into(), "--resume".into(), "/nonexistent/run".into()], "config.toml"),
     ] {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
         let result = cairn(&args);
         assert!(!result.status.success(), "{args:?} succeeded");
         let err = String::from_utf8_lossy(&result.stderr);
