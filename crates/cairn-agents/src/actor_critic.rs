@@ -13,7 +13,7 @@ use crate::inputs::{InputStage, column, continues, to_vec};
 use crate::learner::check_rows;
 use crate::policy::{DeterministicPolicy, GaussianPolicy, Policy};
 use crate::{
-    ActMode, AgentError, AgentShapes, DdpgConfig, Learner, LearnerConfig, SacConfig, TransitionBatch, UpdateStats,
+    ActMode, AgentError, AgentShapes, DdpgConfig, Learner, LearnerConfig, Normalizer, SacConfig, TransitionBatch, UpdateStats,
 };
 
 /// A continuous-action learner: a critic ensemble with targets, input normalisers, counters, and a policy
@@ -137,6 +137,10 @@ where
         check_rows(&self.shapes, observations, goals)?;
         self.stage.update(observations, goals);
         Ok(())
+    }
+
+    fn normalizers(&self) -> (&Normalizer, &Normalizer) {
+        (&self.stage.observation, &self.stage.goal)
     }
 
     fn update(&mut self, batch: &TransitionBatch<'_>) -> Result<UpdateStats, AgentError> {

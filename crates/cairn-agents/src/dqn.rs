@@ -12,7 +12,7 @@ use crate::checkpoint::{self, Writer};
 use crate::inputs::{InputStage, column, continues, scalar};
 use crate::learner::check_rows;
 use crate::{
-    ActMode, AgentError, AgentShapes, DqnConfig, Learner, Mlp, MlpConfig, TransitionBatch, UpdateStats, polyak_update,
+    ActMode, AgentError, AgentShapes, DqnConfig, Learner, Mlp, MlpConfig, Normalizer, TransitionBatch, UpdateStats, polyak_update,
 };
 
 /// Double DQN with a Polyak-averaged target network (`shapes.action_dim` is the number of actions).
@@ -105,6 +105,10 @@ impl Learner for Dqn {
         check_rows(&self.shapes, observations, goals)?;
         self.stage.update(observations, goals);
         Ok(())
+    }
+
+    fn normalizers(&self) -> (&Normalizer, &Normalizer) {
+        (&self.stage.observation, &self.stage.goal)
     }
 
     fn update(&mut self, batch: &TransitionBatch<'_>) -> Result<UpdateStats, AgentError> {

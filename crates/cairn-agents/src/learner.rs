@@ -4,7 +4,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{AgentError, AgentShapes, TransitionBatch};
+use cairn_env::Episode;
+
+use crate::{AgentError, AgentShapes, Normalizer, TransitionBatch};
 
 /// How to act.
 #[derive(Debug, Clone, Copy)]
@@ -54,6 +56,26 @@ pub trait Learner {
     /// # Errors
     /// Slices whose lengths are not multiples of the shapes, or with non-finite values.
     fn observe(&mut self, observations: &[f32], goals: &[f32]) -> Result<(), AgentError>;
+
+    /// Adds a finished training episode to the input normalisers, as the reference does: the observation and the
+    /// *achieved* goal of every state after the reset.
+    ///
+    /// The goal normaliser must see achieved goals, not the episode's desired goals: the goals a learner is trained
+    /// on are mostly hindsight goals (achieved goals of later states), and a task whose final goal is a constant
+    /// would otherwise give the goal statistics no spread, so every relabelled goal more than a few `epsilon` away
+    /// would be clipped at the network input.
+    ///
+    /// # Errors
+    /// An episode of other shapes, or with non-finite values.
+    fn observe_episode(&mut self, episode: &Episode) -> Result<(), AgentError> {
+        if episode.is_empty() {
+            return Ok(());
+        }
+        self.observe(&episode.observations[episode.observation_dim..], &episode.achieved_goals[episode.goal_dim..])
+    }
+
+    /// The observation and goal normalisers the network inputs go through.
+    fn normalizers(&self) -> (&Normalizer, &Normalizer);
 
     /// One optimisation step on a batch.
     ///

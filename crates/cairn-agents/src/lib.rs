@@ -45,6 +45,7 @@ pub mod bench;
 mod checkpoint;
 mod config;
 mod critic;
+mod denormals;
 mod dqn;
 mod error;
 mod inputs;
@@ -57,6 +58,7 @@ mod polyak;
 pub use actor_critic::{ActorCritic, Ddpg, Sac};
 pub use config::{DdpgConfig, DqnConfig, LearnerConfig, SacConfig};
 pub use critic::Critics;
+pub use denormals::flush_denormals;
 pub use dqn::Dqn;
 pub use error::AgentError;
 pub use inputs::{AgentShapes, TransitionBatch};
@@ -96,11 +98,23 @@ pub fn device_from_env() -> Result<burn::tensor::Device, AgentError> {
     device(&std::env::var("CAIRN_BACKEND").unwrap_or_else(|_| "flex".into()))
 }
 
-/// Limits burn-flex (and everything else using rayon's global pool) to one thread, once per process.
+/// Limits burn-flex (and everything else using rayon's global pool) to one thread, once per process, and flushes
+/// subnormal floats to zero on the calling thread and that pool's thread ([`flush_denormals`]).
 ///
 /// On a 2-core machine, burn-flex's hand-off of every large matrix product to rayon costs more than it gains
-/// (`peers.md`: 14 % of samples in the scheduler); runs are single-threaded and a second run uses the other core.
-/// Call before the first tensor operation; later calls, or a pool already set up, are ignored.
+/// (`docs/performance.md`: 14 % of samples in the scheduler); runs are single-threaded and a second run uses the
+/// other core. Call before the first tensor operation; later calls, or a pool already set up, change only the
+/// calling thread's float mode.
 pub fn single_threaded() {
-    let _ = rayon::ThreadPoolBuilder::new().num_threads(1).build_global();
+    flush_denormals();
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .spawn_handler(|thread| {
+            std::thread::Builder::new().name("cairn-rayon".into()).spawn(move || {
+                flush_denormals();
+                thread.run();
+            })?;
+            Ok(())
+        })
+        .build_global();
 }

@@ -215,3 +215,47 @@ fn sac_behaviour_std_scale_zero_is_the_deterministic_action() {
     }
     assert!(det.iter().zip(&one).any(|(a, b)| (a - b).abs() > 1e-3));
 }
+
+/// An episode whose desired goal is a constant (as ChestPush's final goal is) while the achieved goal moves.
+fn constant_goal_episode(steps: usize) -> cairn_env::Episode {
+    let observation = |t: usize| cairn_env::GoalObservation {
+        observation: vec![t as f32 * 0.1, 1.0, -(t as f32)],
+        achieved_goal: vec![0.3 * (t as f32).sin(), 0.02 * t as f32],
+        desired_goal: vec![0.5, 0.5],
+    };
+    let mut episode = cairn_env::Episode::start(3, 2, 2, &observation(0));
+    for t in 1..=steps {
+        episode.push(&[0.0, 0.0], 0, &observation(t)).unwrap();
+    }
+    episode
+}
+
+#[test]
+fn the_goal_normaliser_learns_from_achieved_goals_so_relabelled_goals_are_not_clipped() {
+    let shapes = AgentShapes { observation_dim: 3, goal_dim: 2, action_dim: 2 };
+    let mut ddpg = Ddpg::new(shapes, small_ddpg(), 1, &device()).unwrap();
+    let episode = constant_goal_episode(20);
+    ddpg.observe_episode(&episode).unwrap();
+    let (observation, goal) = ddpg.normalizers();
+    // Every state after the reset, and nothing else.
+    assert_eq!(observation.count(), 20);
+    assert_eq!(goal.count(), 20);
+    assert!((observation.mean()[0] - 1.05).abs() < 1e-5, "{:?}", observation.mean());
+    let std = goal.std();
+    assert!(std.iter().all(|&s| s > 10.0 * goal.epsilon), "goal std at the floor: {std:?}");
+    // Hindsight goals are achieved goals of the episode: each normalises well inside the clip range.
+    for t in 1..=20 {
+        for (i, &g) in episode.achieved_goal(t).iter().enumerate() {
+            let z = (g - goal.mean()[i]) / std[i];
+            assert!(z.abs() < 0.6 * goal.clip, "state {t}, entry {i}: normalised to {z}");
+        }
+    }
+}
+
+#[test]
+fn an_empty_episode_changes_no_statistics() {
+    let shapes = AgentShapes { observation_dim: 3, goal_dim: 2, action_dim: 2 };
+    let mut ddpg = Ddpg::new(shapes, small_ddpg(), 1, &device()).unwrap();
+    ddpg.observe_episode(&constant_goal_episode(0)).unwrap();
+    assert_eq!(ddpg.normalizers().1.count(), 0);
+}

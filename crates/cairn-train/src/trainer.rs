@@ -267,6 +267,12 @@ impl Trainer {
         &self.progress
     }
 
+    /// The learner being trained (for inspection: its normalisers, its update count).
+    #[must_use]
+    pub fn learner(&self) -> &dyn Learner {
+        self.learner.as_ref()
+    }
+
     /// The subgoal labels, in order.
     #[must_use]
     pub fn subgoal_names(&self) -> &[String] {
@@ -283,6 +289,8 @@ impl Trainer {
     /// # Errors
     /// Any failure of the parts; I/O errors writing the run directory.
     pub fn run(&mut self, observer: &mut dyn Observer, stop: &AtomicBool) -> Result<Summary, TrainError> {
+        // Subnormal floats in Adam's moments slow updates 1.5x; see `cairn_agents::flush_denormals`.
+        cairn_agents::flush_denormals();
         while self.progress.epoch < self.config.run.epochs {
             while self.progress.cycle < self.config.schedule.cycles_per_epoch {
                 self.train_cycle()?;
@@ -537,7 +545,7 @@ impl Trainer {
             for stored in self.demonstrator.finish(&slot.tracker, &slot.final_goal, &slot.episode)? {
                 self.buffer.push(&stored)?;
             }
-            self.learner.observe(&slot.episode.observations, &slot.episode.desired_goals)?;
+            self.learner.observe_episode(&slot.episode)?;
         }
         self.progress.episodes += n as u64;
         if self.buffer.len() >= self.config.schedule.warmup_transitions {

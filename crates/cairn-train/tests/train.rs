@@ -170,3 +170,21 @@ fn bad_input_is_refused_before_any_work() {
         .unwrap();
     assert!(matches!(err, TrainError::Io { .. }), "{err}");
 }
+
+#[test]
+fn the_goal_normaliser_spreads_on_a_task_whose_final_goal_is_a_constant() {
+    // ChestPush's final goal never changes, so in a vanilla run every desired goal is the same vector. The goal
+    // normaliser must learn from achieved goals, or every hindsight goal would be clipped at the network input.
+    let out = tempfile::tempdir().unwrap();
+    let mut config = config("chest-push", Algo::Ddpg, Variant::Vanilla, &[]);
+    config.run.epochs = 1;
+    let trainer = train(config, out.path());
+    let (_, goal) = trainer.learner().normalizers();
+    let std = goal.std();
+    // Goal layout: door, block xyz, gripper xyz. The gripper moves in every episode.
+    for (i, s) in std.iter().enumerate().skip(4) {
+        assert!(*s > 10.0 * goal.epsilon, "gripper goal entry {i} has std {s} (all: {std:?})");
+    }
+    let steps = trainer.progress().env_steps;
+    assert_eq!(goal.count(), steps, "one row per state after a reset");
+}
