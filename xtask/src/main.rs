@@ -3,6 +3,7 @@
 //! - `ci`: the checks that `.ci/run` runs, in the same order, so a developer can run CI locally.
 //! - `ablate`: the paper's ablation matrix, as `cairn train` processes here or as a Slurm job array.
 //! - `report`: the table and figures (the paper's Fig. 3) from run directories.
+//! - `wall`: success against wall time for labelled runs (schedule comparisons).
 
 mod ablate;
 mod report;
@@ -36,6 +37,8 @@ enum Task {
     /// Write `report.md` (tables and computed verdicts) and the figures (Fig. 3, per-run subgoal curves) from run
     /// directories; partial results are reported as such.
     Report(report::ReportArgs),
+    /// Draw final-goal success against wall-clock minutes for labelled runs (schedule comparisons of one cell).
+    Wall(report::wall::WallArgs),
 }
 
 fn run_step(step: &[&str]) -> Result<()> {
@@ -58,6 +61,7 @@ fn main() -> Result<()> {
         }
         Task::Ablate(args) => ablate::run(*args)?,
         Task::Report(args) => report::run(&args)?,
+        Task::Wall(args) => report::wall::run(&args)?,
     }
     Ok(())
 }

@@ -234,10 +234,13 @@ fn the_full_matrix_gives_every_table_the_verdicts_and_valid_figures() {
     let columns = 2;
     let fig3 = (PANEL.0 * columns, HEADER + PANEL.1 * 3);
     assert!(text.contains(&format!("`fig3.png`: {} \u{d7} {} px", fig3.0, fig3.1)), "{text}");
-    for stem in ["fig3", "fig3-relative"] {
-        check_png(&out.path().join(format!("{stem}.png")), fig3);
-        check_svg(&out.path().join(format!("{stem}.svg")), fig3);
-    }
+    check_png(&out.path().join("fig3.png"), fig3);
+    check_svg(&out.path().join("fig3.svg"), fig3);
+    // The relative figure's title is longer than two panels are wide: the figure widens to hold it, same height.
+    let relative = image::open(out.path().join("fig3-relative.png")).unwrap().to_rgb8().dimensions();
+    assert!(relative.0 > fig3.0 && relative.1 == fig3.1, "fig3-relative.png is {relative:?}");
+    check_png(&out.path().join("fig3-relative.png"), relative);
+    check_svg(&out.path().join("fig3-relative.svg"), relative);
     let subgoal_dir = out.path().join("subgoals");
     let pngs = fs::read_dir(&subgoal_dir).unwrap().filter(|e| e.as_ref().unwrap().path().extension().unwrap() == "png");
     assert_eq!(pngs.count(), cells * SEEDS.len());

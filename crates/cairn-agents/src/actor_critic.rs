@@ -13,7 +13,8 @@ use crate::inputs::{InputStage, column, continues, to_vec};
 use crate::learner::check_rows;
 use crate::policy::{DeterministicPolicy, GaussianPolicy, Policy};
 use crate::{
-    ActMode, AgentError, AgentShapes, DdpgConfig, Learner, LearnerConfig, Normalizer, SacConfig, TransitionBatch, UpdateStats,
+    ActMode, AgentError, AgentShapes, DdpgConfig, Learner, LearnerConfig, Normalizer, SacConfig, TransitionBatch,
+    UpdateStats,
 };
 
 /// A continuous-action learner: a critic ensemble with targets, input normalisers, counters, and a policy
@@ -155,7 +156,7 @@ where
         let critic = self.core.update(&state_action, &target)?;
         let state = state_action.narrow(1, 0, self.shapes.state_dim());
         let frozen = self.core.frozen();
-        let policy = self.policy.update(&state, &frozen, self.updates, &self.train, &mut self.rng);
+        let policy = self.policy.update(&state, &frozen, self.updates, &self.train, &mut self.rng)?;
         self.core.soft_update(self.learner.polyak);
         self.policy.soft_update(self.learner.polyak);
         self.updates += 1;

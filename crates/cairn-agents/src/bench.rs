@@ -1,6 +1,6 @@
 //! Timing of updates and acting, for `cairn bench learner` and the criterion bench.
 //!
-//! The shapes are those of `peers.md`'s PyTorch micro-benchmark: state (observation + goal) 40, action 4, 3 x 256
+//! The shapes are those of the PyTorch micro-benchmark in `docs/performance.md`: state (observation + goal) 40, action 4, 3 x 256
 //! hidden layers, so the two can be compared side by side as a ratio.
 
 use std::time::{Duration, Instant};
@@ -14,6 +14,9 @@ use crate::{ActMode, AgentError, AgentShapes, Ddpg, DdpgConfig, Learner, Sac, Sa
 
 /// The benchmark's shapes: observation 36 + goal 4 = the peer's 40 inputs, 4 actions.
 pub const PEER_SHAPES: AgentShapes = AgentShapes { observation_dim: 36, goal_dim: 4, action_dim: 4 };
+
+/// The paper's ChestPush shapes: observation 44, goal 7, action 3 (with 3 x 256 networks, batch 128, 2 critics).
+pub const PAPER_SHAPES: AgentShapes = AgentShapes { observation_dim: 44, goal_dim: 7, action_dim: 3 };
 
 /// Summary of repeated timings, in microseconds per operation.
 #[derive(Debug, Clone, Serialize)]
@@ -131,7 +134,8 @@ pub fn time_act(
 }
 
 /// The learner benchmark of `cairn bench learner`: DDPG (1 critic, the peer's math; and 2, the reference's) and SAC
-/// updates at batch 128 and 256, and acting at batch 1 and 16, with the peer's shapes.
+/// updates at batch 128 and 256, and acting at batch 1 and 16, with the peer's shapes; then the paper's DDPG and SAC
+/// updates with ChestPush's shapes ([`PAPER_SHAPES`]). `cairn bench training` times the update inside a real run.
 ///
 /// # Errors
 /// A learner error.
@@ -157,5 +161,10 @@ pub fn learner_suite(device: &Device, rounds: usize, updates_per_round: usize) -
     for rows in [1, 16] {
         out.push(time_act(&mut sac, "SAC", rows, rounds, 2000)?);
     }
+    // The paper's own update, on ChestPush's shapes.
+    let mut ddpg = Ddpg::new(PAPER_SHAPES, DdpgConfig::default(), 0, device)?;
+    out.push(time_updates(&mut ddpg, "ChestPush DDPG (2 critics, paper)", 128, rounds, updates_per_round)?);
+    let mut sac = Sac::new(PAPER_SHAPES, SacConfig::default(), 0, device)?;
+    out.push(time_updates(&mut sac, "ChestPush SAC (2 critics, paper)", 128, rounds, updates_per_round)?);
     Ok(out)
 }

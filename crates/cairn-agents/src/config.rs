@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::AgentError;
 
-/// Settings shared by every learner. Defaults: `paper/reference-implementation.md`, "Learning setup".
+/// Settings shared by every learner. Defaults: `docs/paper-defaults.md`, "Learning setup".
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct LearnerConfig {

@@ -1,7 +1,7 @@
 //! The critic ensemble shared by DDPG and SAC: `n` Q networks, their targets, one optimiser.
 
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor};
 use rand::Rng;
 
@@ -19,6 +19,11 @@ impl Critics {
     pub fn new(count: usize, input: usize, hidden: &[usize], device: &Device, rng: &mut impl Rng) -> Self {
         let config = MlpConfig { input, hidden: hidden.to_vec(), output: 1, output_gain: 1.0 };
         Self { nets: (0..count).map(|_| config.init(device, rng)).collect() }
+    }
+
+    /// A placeholder with no critics, for moving an ensemble out of a field while it is stepped.
+    pub(crate) fn empty() -> Self {
+        Self { nets: Vec::new() }
     }
 
     /// Every critic's value.
@@ -65,7 +70,7 @@ impl CriticCore {
     ) -> Self {
         let critics = Critics::new(count, input, hidden, train, rng);
         let targets = critics.valid();
-        Self { critics, targets, optimizer: AdamConfig::new().init(), learning_rate }
+        Self { critics, targets, optimizer: crate::optim::adam(), learning_rate }
     }
 
     /// One gradient step of every critic towards `target` (`[batch, 1]`, off the graph) on `input` (`[batch,
@@ -83,7 +88,9 @@ impl CriticCore {
             return Err(AgentError::Diverged { what: "critic", value: loss_value });
         }
         let grads = GradientsParams::from_grads(loss.backward(), &self.critics);
-        self.critics = self.optimizer.step(self.learning_rate, self.critics.clone(), grads);
+        // Moved out (not cloned) so the optimiser holds the only handle to each weight and updates it in place.
+        let critics = std::mem::replace(&mut self.critics, Critics::empty());
+        self.critics = self.optimizer.step(self.learning_rate, critics, grads);
         Ok(CriticUpdate { loss: loss_value, q_mean: scalar(q_mean.without_autodiff()) })
     }
 
@@ -93,6 +100,7 @@ impl CriticCore {
     }
 
     pub fn soft_update(&mut self, tau: f32) {
-        self.targets = polyak_update(self.targets.clone(), &self.critics, tau);
+        let targets = std::mem::replace(&mut self.targets, Critics::empty());
+        self.targets = polyak_update(targets, &self.critics, tau);
     }
 }

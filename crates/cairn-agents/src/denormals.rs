@@ -67,9 +67,8 @@ mod tests {
         let flushed = std::thread::spawn(|| {
             let supported = flush_denormals();
             let tiny = std::hint::black_box(f32::MIN_POSITIVE);
-            let inherited = std::thread::spawn(move || std::hint::black_box(tiny) * std::hint::black_box(0.5))
-                .join()
-                .unwrap();
+            let inherited =
+                std::thread::spawn(move || std::hint::black_box(tiny) * std::hint::black_box(0.5)).join().unwrap();
             (supported, std::hint::black_box(tiny) * std::hint::black_box(0.5), inherited)
         })
         .join()

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use burn::module::Module;
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -12,7 +12,8 @@ use crate::checkpoint::{self, Writer};
 use crate::inputs::{InputStage, column, continues, scalar};
 use crate::learner::check_rows;
 use crate::{
-    ActMode, AgentError, AgentShapes, DqnConfig, Learner, Mlp, MlpConfig, Normalizer, TransitionBatch, UpdateStats, polyak_update,
+    ActMode, AgentError, AgentShapes, DqnConfig, Learner, Mlp, MlpConfig, Normalizer, TransitionBatch, UpdateStats,
+    polyak_update,
 };
 
 /// Double DQN with a Polyak-averaged target network (`shapes.action_dim` is the number of actions).
@@ -57,7 +58,7 @@ impl Dqn {
             stage,
             network,
             target,
-            optimizer: AdamConfig::new().init(),
+            optimizer: crate::optim::adam(),
             rng,
             device,
             train,
@@ -137,8 +138,10 @@ impl Learner for Dqn {
             return Err(AgentError::Diverged { what: "Q", value: loss_value });
         }
         let grads = GradientsParams::from_grads(loss.backward(), &self.network);
-        self.network = self.optimizer.step(self.config.learner.learning_rate, self.network.clone(), grads);
-        self.target = polyak_update(self.target.clone(), &self.network, self.config.learner.polyak);
+        let network = std::mem::replace(&mut self.network, Mlp::empty());
+        self.network = self.optimizer.step(self.config.learner.learning_rate, network, grads);
+        let target = std::mem::replace(&mut self.target, Mlp::empty());
+        self.target = polyak_update(target, &self.network, self.config.learner.polyak);
         self.updates += 1;
         Ok(UpdateStats { critic_loss: loss_value, q_mean, ..UpdateStats::default() })
     }

@@ -47,8 +47,8 @@ pub enum AgentError {
         /// The underlying error.
         source: std::io::Error,
     },
-    /// The update produced a non-finite loss (diverged); the learner's weights are unchanged.
-    #[error("the {what} loss is not finite ({value}); the update was discarded")]
+    /// The update produced a non-finite loss (diverged); the network whose loss it is was not stepped.
+    #[error("the {what} loss is not finite ({value}); that network's step was discarded")]
     Diverged {
         /// Which loss.
         what: &'static str,

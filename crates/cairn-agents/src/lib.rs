@@ -52,6 +52,7 @@ mod inputs;
 mod learner;
 mod mlp;
 mod normalizer;
+pub mod optim;
 mod policy;
 mod polyak;
 
@@ -117,4 +118,24 @@ pub fn single_threaded() {
             Ok(())
         })
         .build_global();
+}
+
+/// Helpers shared by the unit tests of this crate.
+#[cfg(test)]
+pub(crate) mod test_support {
+    use burn::module::{Module, ModuleVisitor, Param};
+    use burn::tensor::Tensor;
+
+    /// Every float parameter of `module`, flattened in visiting order.
+    pub fn weights<M: Module>(module: &M) -> Vec<f32> {
+        struct All(Vec<f32>);
+        impl ModuleVisitor for All {
+            fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
+                self.0.extend(p.val().into_data().try_to_vec::<f32>().unwrap());
+            }
+        }
+        let mut all = All(Vec::new());
+        module.visit(&mut all);
+        all.0
+    }
 }

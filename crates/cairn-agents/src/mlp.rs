@@ -13,6 +13,13 @@ pub struct Mlp {
     layers: Vec<Linear>,
 }
 
+impl Mlp {
+    /// A placeholder with no layers, for moving a network out of a field while it is stepped.
+    pub(crate) fn empty() -> Self {
+        Self { layers: Vec::new() }
+    }
+}
+
 /// Sizes of an [`Mlp`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MlpConfig {

@@ -1,7 +1,7 @@
 //! The two actors of the continuous learners: DDPG's deterministic tanh actor and SAC's squashed Gaussian.
 
 use burn::module::{Module, Param};
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::optim::{GradientsParams, ModuleOptimizer};
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -9,7 +9,7 @@ use rand_distr::StandardNormal;
 
 use crate::critic::Critics;
 use crate::inputs::scalar;
-use crate::{AgentShapes, DdpgConfig, Mlp, MlpConfig, SacConfig, polyak_update};
+use crate::{AgentError, AgentShapes, DdpgConfig, Mlp, MlpConfig, SacConfig, polyak_update};
 
 /// What an actor update measured.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,7 +45,7 @@ pub(crate) trait Policy: Sized {
         update: u64,
         train: &Device,
         rng: &mut ChaCha8Rng,
-    ) -> Option<PolicyUpdate>;
+    ) -> Result<Option<PolicyUpdate>, AgentError>;
 
     /// Actions for acting: deterministic, or (SAC) sampled with the policy's std scaled per row.
     fn act(&self, state: Tensor<2>, std_scale: Option<&[f32]>, device: &Device, rng: &mut ChaCha8Rng) -> Tensor<2>;
@@ -106,7 +106,7 @@ impl Policy for DeterministicPolicy {
         Self {
             actor,
             target,
-            optimizer: AdamConfig::new().init(),
+            optimizer: crate::optim::adam(),
             learning_rate: config.learner.learning_rate,
             action_l2: config.action_l2,
         }
@@ -123,16 +123,18 @@ impl Policy for DeterministicPolicy {
         _: u64,
         _: &Device,
         _: &mut ChaCha8Rng,
-    ) -> Option<PolicyUpdate> {
+    ) -> Result<Option<PolicyUpdate>, AgentError> {
         let action = self.actor.forward(state.clone()).tanh();
         let q = critics.min(&Tensor::cat(vec![state.clone(), action.clone()], 1));
         let mut loss = q.mean().neg();
         if self.action_l2 > 0.0 {
             loss = loss + action.square().mean().mul_scalar(self.action_l2);
         }
+        let actor_loss = finite_loss("actor", &loss)?;
         let grads = GradientsParams::from_grads(loss.backward(), &self.actor);
-        self.actor = self.optimizer.step(self.learning_rate, self.actor.clone(), grads);
-        Some(PolicyUpdate { actor_loss: scalar(loss.without_autodiff()), temperature_loss: None })
+        let actor = std::mem::replace(&mut self.actor, Mlp::empty());
+        self.actor = self.optimizer.step(self.learning_rate, actor, grads);
+        Ok(Some(PolicyUpdate { actor_loss, temperature_loss: None }))
     }
 
     fn act(&self, state: Tensor<2>, _: Option<&[f32]>, _: &Device, _: &mut ChaCha8Rng) -> Tensor<2> {
@@ -140,7 +142,8 @@ impl Policy for DeterministicPolicy {
     }
 
     fn soft_update(&mut self, tau: f32) {
-        self.target = polyak_update(self.target.clone(), &self.actor, tau);
+        let target = std::mem::replace(&mut self.target, Mlp::empty());
+        self.target = polyak_update(target, &self.actor, tau);
     }
 
     fn temperature(&self) -> Option<f32> {
@@ -249,9 +252,9 @@ impl Policy for GaussianPolicy {
         };
         Self {
             actor: mlp.init(train, rng),
-            optimizer: AdamConfig::new().init(),
+            optimizer: crate::optim::adam(),
             temperature: Temperature::new(config.initial_temperature, train),
-            temperature_optimizer: AdamConfig::new().init(),
+            temperature_optimizer: crate::optim::adam(),
             learning_rate: config.learner.learning_rate,
             action_dim: shapes.action_dim,
             log_std_range: (config.log_std_min, config.log_std_max),
@@ -281,9 +284,9 @@ impl Policy for GaussianPolicy {
         update: u64,
         train: &Device,
         rng: &mut ChaCha8Rng,
-    ) -> Option<PolicyUpdate> {
+    ) -> Result<Option<PolicyUpdate>, AgentError> {
         if update % self.actor_interval != 0 {
-            return None;
+            return Ok(None);
         }
         let alpha = self.temperature.alpha();
         let (mean, log_std) = self.mean_log_std(&self.actor, state.clone());
@@ -291,8 +294,10 @@ impl Policy for GaussianPolicy {
         let (action, log_prob) = squashed_gaussian(mean, log_std, noise);
         let q = critics.min(&Tensor::cat(vec![state.clone(), action], 1));
         let loss = (log_prob.clone().mul_scalar(alpha) - q).mean();
+        let actor_loss = finite_loss("actor", &loss)?;
         let grads = GradientsParams::from_grads(loss.backward(), &self.actor);
-        self.actor = self.optimizer.step(self.learning_rate, self.actor.clone(), grads);
+        let actor = std::mem::replace(&mut self.actor, Mlp::empty());
+        self.actor = self.optimizer.step(self.learning_rate, actor, grads);
         let temperature_loss = self.learn_temperature.then(|| {
             let entropy_gap = log_prob.without_autodiff().add_scalar(self.target_entropy);
             let log_alpha = self.temperature.log_alpha.val();
@@ -301,7 +306,7 @@ impl Policy for GaussianPolicy {
             self.temperature = self.temperature_optimizer.step(self.learning_rate, self.temperature.clone(), grads);
             scalar(loss.without_autodiff())
         });
-        Some(PolicyUpdate { actor_loss: scalar(loss.without_autodiff()), temperature_loss })
+        Ok(Some(PolicyUpdate { actor_loss, temperature_loss }))
     }
 
     fn act(&self, state: Tensor<2>, std_scale: Option<&[f32]>, device: &Device, rng: &mut ChaCha8Rng) -> Tensor<2> {
@@ -344,4 +349,10 @@ impl Policy for GaussianPolicy {
             temperature_optimizer: Some(&mut self.temperature_optimizer),
         }
     }
+}
+
+/// The value of `loss`, or [`AgentError::Diverged`] naming `what` when it is not finite (before any step is taken).
+fn finite_loss(what: &'static str, loss: &Tensor<1>) -> Result<f32, AgentError> {
+    let value = scalar(loss.clone().without_autodiff());
+    if value.is_finite() { Ok(value) } else { Err(AgentError::Diverged { what, value }) }
 }

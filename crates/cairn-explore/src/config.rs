@@ -51,7 +51,7 @@ impl std::fmt::Display for Strategy {
 }
 
 /// Every exploration hyperparameter, with the reference implementation's defaults
-/// (`paper/reference-implementation.md`, section "Adaptive exploration").
+/// (`docs/paper-defaults.md`, "Abstract demonstrations and adaptive exploration").
 ///
 /// Each field is read only by the strategies named in its documentation; the others ignore it. Unknown keys are
 /// errors when deserialising; out-of-range values are errors from [`ExplorationConfig::validate`] and

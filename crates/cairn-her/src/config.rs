@@ -75,18 +75,19 @@ pub const MAX_CAPACITY: usize = u32::MAX as usize;
 /// ```
 /// use cairn_her::{GoalStrategy, HerConfig};
 /// let config: HerConfig = serde_json::from_str(r#"{ "k": 8, "strategy": "final" }"#).unwrap();
-/// assert_eq!((config.capacity, config.k, config.strategy), (1_000_000, 8, GoalStrategy::Final));
+/// assert_eq!((config.capacity, config.k, config.strategy), (204_000, 8, GoalStrategy::Final));
 /// assert!(serde_json::from_str::<HerConfig>(r#"{ "kk": 8 }"#).is_err());
 /// assert!(HerConfig { capacity: 0, ..HerConfig::default() }.validate().unwrap_err().to_string().contains("capacity"));
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct HerConfig {
-    /// State rows the buffer preallocates, the bound on stored transitions. Default 1 000 000: the reference's replay
-    /// size of 1e6 transitions. An episode of `T` transitions takes `T + 1` rows (its last state has no action of its
-    /// own), so a full buffer of 50-step episodes holds 50/51 of this as transitions. The reference stores 5 copies of
-    /// each transition (see the crate docs), so the same figure holds 5 times more distinct experience here; set
-    /// 200 000 to keep the reference's window of recent episodes. Allowed: `2 ..= 4294967295`.
+    /// State rows the buffer preallocates, the bound on stored transitions. Default 204 000: the reference's window
+    /// of recent experience. Its replay holds 1e6 transitions, but it stores each transition 5 times (the original
+    /// and `k = 4` relabelled copies, see the crate docs), so it keeps the last 200 000 distinct transitions; an
+    /// episode of `T` transitions takes `T + 1` rows here (its last state has no action of its own), so 200 000
+    /// transitions of 50-step episodes take 204 000 rows. Set 1 000 000 for five times that history. Allowed:
+    /// `2 ..= 4294967295`.
     pub capacity: usize,
     /// How relabelled goals are chosen. Default `future`, the reference's strategy.
     pub strategy: GoalStrategy,
@@ -101,7 +102,7 @@ pub struct HerConfig {
 
 impl Default for HerConfig {
     fn default() -> Self {
-        Self { capacity: 1_000_000, strategy: GoalStrategy::Future, k: 4, terminal_on_success: true }
+        Self { capacity: 204_000, strategy: GoalStrategy::Future, k: 4, terminal_on_success: true }
     }
 }
 
@@ -145,7 +146,7 @@ mod tests {
     #[test]
     fn defaults_are_the_reference() {
         let config = HerConfig::default();
-        assert_eq!(config.capacity, 1_000_000);
+        assert_eq!(config.capacity, 204_000); // the reference's window: 200 000 transitions of 50-step episodes
         assert_eq!(config.strategy, GoalStrategy::Future);
         assert_eq!(config.k, 4);
         assert!(config.terminal_on_success);

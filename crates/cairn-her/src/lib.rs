@@ -19,8 +19,8 @@
 //!
 //! Per sampled transition this is the distribution the reference's copies give, but a transition meets a fresh
 //! future goal each time it is sampled instead of the same 4, and the buffer needs a fifth of the memory for the same
-//! experience. The flip side: the reference's 1e6-transition buffer holds 200 000 distinct transitions, ours holds
-//! 1e6; set [`HerConfig::capacity`] to 200 000 to keep the reference's window of recent experience.
+//! experience. So the reference's 1e6-transition buffer holds 200 000 distinct transitions, and the default
+//! [`HerConfig::capacity`] of 204 000 state rows keeps the same window (200 000 transitions of 50-step episodes).
 //!
 //! # What a sampled row holds
 //! For a transition `t` (states `s_t -> s_{t+1}`) with goal `g` and next goal `g'`:
@@ -43,8 +43,8 @@
 //!   subtask of transition `t` `u16`, the episode's terminated flag, 5 bytes of padding.
 //!
 //! So a buffer holds exactly `capacity x (4 W + 24)` bytes ([`ReplayBuffer::memory_bytes`]), whatever it stores.
-//! For ChestPush (observation 44, goal 7, action 3: W = 61, 268 bytes a row) and the reference's 1e6:
-//! **268 000 000 bytes, 255.6 MiB**. Capacity bounds transitions: each episode's last state takes a row without a
+//! For ChestPush (observation 44, goal 7, action 3: W = 61, 268 bytes a row) and 1e6 rows: **268 000 000 bytes,
+//! 255.6 MiB** (the default 204 000 rows: 52.1 MiB). Capacity bounds transitions: each episode's last state takes a row without a
 //! transition, so a full buffer of 50-step episodes holds 50/51 of its capacity as transitions (980 392 of 1e6).
 //! When a new episode needs rows, the oldest episodes are dropped whole. Episodes of any length `1 ..= capacity - 1`
 //! mix freely (DoorKey ends early; abstract demonstrations store nested prefixes).

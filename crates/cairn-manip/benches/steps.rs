@@ -2,7 +2,7 @@
 //! `cargo bench -p cairn-manip --bench steps -- [STEPS]` (default 20000 per task).
 //!
 //! A plain timing harness (criterion's statistics add nothing to a rate measured over thousands of steps); the
-//! figures go in the crate's README beside the peers' (`/work/shared/peers/env_steps.py FetchPush-v4 2000`).
+//! figures go in the crate's README beside the peers' (MuJoCo's FetchPush, measured the way the README says).
 
 fn main() {
     let steps: u64 = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(20_000);

@@ -6,7 +6,7 @@
 //! reference's workspace) and two fingers on force-limited prismatic motors close on the blocks. Grasping is by
 //! contact and friction only (nothing is welded, attached or teleported), so what a learner learns is physics.
 //! Geometry, observation and goal layouts, thresholds, action scaling and the 50-step episodes follow
-//! `paper/reference-implementation.md`; the physics parameters are in [`PhysicsConfig`], documented with their
+//! `docs/paper-defaults.md`; the physics parameters are in [`PhysicsConfig`], documented with their
 //! sources.
 //!
 //! - [`ManipEnv`] implements [`cairn_env::GoalEnv`] for every [`Task`]; goals are vectors with named components

@@ -138,8 +138,13 @@ pub struct RunConfig {
 pub struct ScheduleConfig {
     /// Cycles per epoch (reference: 50). A cycle's size is `demonstrator.episodes_per_cycle` (16).
     pub cycles_per_epoch: usize,
-    /// Updates per training episode, done after each cycle (reference: 40, so 640 per cycle).
+    /// Updates per training episode (reference: 40), done after each group of `lockstep` episodes.
     pub updates_per_episode: usize,
+    /// Training episodes run side by side, with one batched forward pass per step; the updates of a group follow
+    /// it. 16 (the default, a whole cycle) acts in batches of 16; 1 is the reference's order, where every episode
+    /// is followed by its own 40 updates, so each episode sees a policy updated after the one before. Must divide
+    /// `demonstrator.episodes_per_cycle`.
+    pub lockstep: usize,
     /// Transitions per update batch (reference: 128).
     pub batch_size: usize,
     /// Transitions stored before updates start (reference: 128).
@@ -156,6 +161,7 @@ impl Default for ScheduleConfig {
         Self {
             cycles_per_epoch: 50,
             updates_per_episode: 40,
+            lockstep: 16,
             batch_size: 128,
             warmup_transitions: 128,
             test_episodes: 30,
@@ -173,7 +179,7 @@ pub struct TrainConfig {
     /// The epoch schedule.
     #[serde(default)]
     pub schedule: ScheduleConfig,
-    /// Hindsight replay (reference: future, k = 4, 1e6 transitions).
+    /// Hindsight replay (reference: future, k = 4, a window of the last 200 000 transitions).
     #[serde(default)]
     pub her: HerConfig,
     /// Abstract demonstrations (reference: eta 0.75 of 16 episodes); eta is 0 for variants without demonstrations.
@@ -284,6 +290,14 @@ impl TrainConfig {
         }
         if s.batch_size == 0 {
             return bad("schedule.batch_size", "0".into(), ">= 1");
+        }
+        let per_cycle = self.demonstrator.episodes_per_cycle;
+        if s.lockstep == 0 || per_cycle % s.lockstep != 0 {
+            return bad(
+                "schedule.lockstep",
+                s.lockstep.to_string(),
+                &format!("a divisor of demonstrator.episodes_per_cycle ({per_cycle})"),
+            );
         }
         if s.test_episodes == 0 {
             return bad("schedule.test_episodes", "0".into(), ">= 1");

@@ -32,6 +32,14 @@ pub enum TrainError {
         /// Why.
         reason: String,
     },
+    /// Another process is training this run directory (it holds the directory's lock).
+    #[error("{path} is being trained by another process (pid {holder}); wait for it or stop it first")]
+    Busy {
+        /// The run directory.
+        path: PathBuf,
+        /// The process id the lock file names.
+        holder: String,
+    },
     /// The run was interrupted (Ctrl-C); a checkpoint was written and `--resume` continues it.
     #[error("interrupted after epoch {epoch}, cycle {cycle}; resume with `cairn train --resume {path}`")]
     Interrupted {
@@ -41,6 +49,24 @@ pub enum TrainError {
         epoch: usize,
         /// Completed cycles of the running epoch.
         cycle: usize,
+    },
+    /// An update diverged (a non-finite loss or value); the run stopped, and its last checkpoint, written at the
+    /// end of the last complete epoch (or at an interrupt), is untouched.
+    #[error(
+        "training diverged in epoch {epoch}, cycle {cycle} (update {update}): {source}; the last good checkpoint is \
+         in {path}/checkpoints/latest"
+    )]
+    Diverged {
+        /// The run directory.
+        path: PathBuf,
+        /// The epoch in which it happened, from 1.
+        epoch: usize,
+        /// The cycle of that epoch, from 1.
+        cycle: usize,
+        /// Updates done before the one that diverged.
+        update: u64,
+        /// What the learner reported: the quantity and its value.
+        source: cairn_agents::AgentError,
     },
     /// An environment refused an action or a goal.
     #[error(transparent)]

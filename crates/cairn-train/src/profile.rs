@@ -17,6 +17,7 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("smoke", include_str!("../../../profiles/smoke.toml")),
     ("quick", include_str!("../../../profiles/quick.toml")),
     ("paper", include_str!("../../../profiles/paper.toml")),
+    ("fast", include_str!("../../../profiles/fast.toml")),
 ];
 
 /// A parsed profile.
@@ -105,6 +106,8 @@ pub fn resolve(
     epochs: Option<usize>,
 ) -> Result<TrainConfig, TrainError> {
     run.profile = profile.name().to_string();
+    // An unknown task is named as such, before the profile is asked for its epochs.
+    crate::tasks::find(&run.task)?;
     run.epochs = match epochs {
         Some(e) => e,
         None => profile.epochs(&run.task)?,
@@ -142,6 +145,7 @@ mod tests {
         let paper = Profile::builtin("paper").unwrap();
         assert_eq!(paper.epochs("door-key-15").unwrap(), 31);
         assert_eq!(paper.epochs("door-key-35").unwrap(), 71);
-        assert!(Profile::builtin("fast").unwrap_err().to_string().contains("smoke, quick, paper"));
+        assert_eq!(Profile::builtin("fast").unwrap().epochs("chest-push").unwrap(), 20);
+        assert!(Profile::builtin("fastest").unwrap_err().to_string().contains("smoke, quick, paper, fast"));
     }
 }

@@ -43,6 +43,10 @@ pub struct EpochMetrics {
     pub sigma: Vec<f32>,
     /// Policy-std scale in force per subtask.
     pub std_scale: Vec<f32>,
+    /// Mean wall time of one update in this epoch (batch sampling included), in milliseconds, as training sees it.
+    /// Wall-clock, so it differs between reruns: it goes to the `epoch` event of `events.jsonl` and the epoch line,
+    /// not to `metrics.csv`.
+    pub update_ms: Option<f64>,
 }
 
 /// The header of `metrics.csv` for `subgoals` subgoals.
@@ -157,6 +161,45 @@ pub(crate) fn append_line(path: &Path, line: &str) -> Result<(), TrainError> {
     writeln!(file, "{line}").and_then(|()| file.flush()).map_err(|e| TrainError::io(path, e))
 }
 
+/// An exclusive OS lock on a run directory (`.lock`), held while a process trains it. The kernel drops it with its
+/// process, so a kill -9 never leaves a stale lock; the file keeps the holder's process id for the refusal message.
+#[derive(Debug)]
+pub(crate) struct RunLock {
+    _file: fs::File,
+}
+
+impl RunLock {
+    /// Takes the lock of `dir`, or refuses with [`TrainError::Busy`] naming the process that holds it.
+    pub(crate) fn acquire(dir: &Path) -> Result<Self, TrainError> {
+        use std::io::{Read, Seek};
+        let path = dir.join(".lock");
+        let mut file = fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .read(true)
+            .write(true)
+            .open(&path)
+            .map_err(|e| TrainError::io(&path, e))?;
+        match file.try_lock() {
+            Ok(()) => {
+                let pid = std::process::id().to_string();
+                file.set_len(0)
+                    .and_then(|()| file.seek(std::io::SeekFrom::Start(0)))
+                    .and_then(|_| file.write_all(pid.as_bytes()))
+                    .and_then(|()| file.flush())
+                    .map_err(|e| TrainError::io(&path, e))?;
+                Ok(Self { _file: file })
+            }
+            Err(fs::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = file.read_to_string(&mut holder);
+                Err(TrainError::Busy { path: dir.to_path_buf(), holder: holder.trim().to_string() })
+            }
+            Err(fs::TryLockError::Error(e)) => Err(TrainError::io(&path, e)),
+        }
+    }
+}
+
 /// The paths of a run directory.
 #[derive(Debug, Clone)]
 pub struct RunPaths {
@@ -250,6 +293,7 @@ mod tests {
             epsilon: vec![0.2; 3],
             sigma: vec![0.05; 3],
             std_scale: vec![1.0; 3],
+            update_ms: Some(7.5),
         };
         let header = metrics_header(3);
         assert_eq!(header.split(',').count(), m.to_csv().split(',').count());

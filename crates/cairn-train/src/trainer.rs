@@ -14,7 +14,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::run_dir::{EpochMetrics, RunPaths, Summary, metrics_header, write_atomic};
+use crate::run_dir::{EpochMetrics, RunLock, RunPaths, Summary, metrics_header, write_atomic};
 use crate::{Algo, TrainConfig, TrainError, tasks};
 
 /// What the trainer tells its caller as it goes (progress bars, logs).
@@ -93,6 +93,24 @@ pub struct Trainer {
     progress: Progress,
     started: Instant,
     subgoal_names: Vec<String>,
+    update_clock: UpdateClock,
+    /// Held by runs that write their directory ([`Trainer::create`], [`Trainer::resume`]).
+    lock: Option<RunLock>,
+}
+
+/// Wall time spent in updates since the epoch began (or the run resumed); not saved, being wall-clock.
+#[derive(Debug, Default)]
+struct UpdateClock {
+    seconds: f64,
+    updates: u64,
+}
+
+impl UpdateClock {
+    /// Mean milliseconds an update, and a fresh clock.
+    fn take_mean_ms(&mut self) -> Option<f64> {
+        let clock = std::mem::take(self);
+        (clock.updates > 0).then(|| clock.seconds * 1e3 / clock.updates as f64)
+    }
 }
 
 /// The learner's action space: `[-1, 1]` boxes for continuous learners, the env's choices for DQN.
@@ -165,6 +183,8 @@ impl Trainer {
     pub fn create(config: TrainConfig, out: &Path) -> Result<Self, TrainError> {
         config.validate()?;
         let dir = out.join(config.run_name());
+        std::fs::create_dir_all(&dir).map_err(|e| TrainError::io(&dir, e))?;
+        let lock = RunLock::acquire(&dir)?;
         if dir.join("config.toml").exists() || dir.join("checkpoints").exists() {
             return Err(TrainError::Config(format!(
                 "{} already holds a run; continue it with `cairn train --resume {}` or remove it",
@@ -172,8 +192,8 @@ impl Trainer {
                 dir.display()
             )));
         }
-        std::fs::create_dir_all(&dir).map_err(|e| TrainError::io(&dir, e))?;
-        let trainer = Self::build(config, RunPaths { dir })?;
+        let mut trainer = Self::build(config, RunPaths { dir })?;
+        trainer.lock = Some(lock);
         write_atomic(&trainer.paths.config(), trainer.config.to_toml()?.as_bytes())?;
         trainer.paths.truncate_metrics(0, &metrics_header(trainer.subgoal_names.len()))?;
         trainer.paths.event(0.0, "start", serde_json::json!({ "name": trainer.config.run_name() }))?;
@@ -186,6 +206,28 @@ impl Trainer {
     /// A missing or malformed `config.toml`, a corrupt checkpoint, or a checkpoint of another configuration; the
     /// run directory is left as it was.
     pub fn resume(dir: &Path) -> Result<Self, TrainError> {
+        if !dir.join("config.toml").is_file() {
+            return Err(TrainError::Resume {
+                path: dir.to_path_buf(),
+                reason: "config.toml: no such file (not a run directory)".into(),
+            });
+        }
+        let lock = RunLock::acquire(dir)?;
+        let mut trainer = Self::open(dir)?;
+        trainer.lock = Some(lock);
+        trainer.paths.truncate_metrics(trainer.progress.epoch, &metrics_header(trainer.subgoal_names.len()))?;
+        let p = &trainer.progress;
+        trainer.paths.event(p.wall_seconds, "resume", serde_json::json!({ "epoch": p.epoch, "cycle": p.cycle }))?;
+        Ok(trainer)
+    }
+
+    /// Loads the run in `dir` at its last checkpoint without writing anything, for evaluation and rendering; it
+    /// works while another process trains the run. Training a run opened this way is refused: use
+    /// [`Trainer::resume`].
+    ///
+    /// # Errors
+    /// As [`Trainer::resume`], except that a run being trained elsewhere is no error.
+    pub fn open(dir: &Path) -> Result<Self, TrainError> {
         let paths = RunPaths { dir: dir.to_path_buf() };
         let refuse = |reason: String| TrainError::Resume { path: dir.to_path_buf(), reason };
         let text = std::fs::read_to_string(paths.config()).map_err(|e| refuse(format!("config.toml: {e}")))?;
@@ -199,9 +241,6 @@ impl Trainer {
                 other => refuse(other.to_string()),
             })?;
         }
-        trainer.paths.truncate_metrics(trainer.progress.epoch, &metrics_header(trainer.subgoal_names.len()))?;
-        let p = &trainer.progress;
-        trainer.paths.event(p.wall_seconds, "resume", serde_json::json!({ "epoch": p.epoch, "cycle": p.cycle }))?;
         Ok(trainer)
     }
 
@@ -210,8 +249,7 @@ impl Trainer {
         let bound = task.bind(config.run.decomposition.as_deref())?;
         let subgoal_names = bound.labels();
         let demonstrator = Demonstrator::new(config.demonstrator, bound)?;
-        let per_cycle = config.demonstrator.episodes_per_cycle;
-        let train_envs: Vec<_> = (0..per_cycle).map(|_| task.make_env()).collect();
+        let train_envs: Vec<_> = (0..config.schedule.lockstep).map(|_| task.make_env()).collect();
         let test_envs: Vec<_> = (0..config.schedule.test_episodes).map(|_| task.make_env()).collect();
         let spec = train_envs[0].spec().clone();
         let learner = make_learner(&config, &spec)?;
@@ -246,6 +284,8 @@ impl Trainer {
             progress,
             started: Instant::now(),
             subgoal_names,
+            update_clock: UpdateClock::default(),
+            lock: None,
         })
     }
 
@@ -289,6 +329,12 @@ impl Trainer {
     /// # Errors
     /// Any failure of the parts; I/O errors writing the run directory.
     pub fn run(&mut self, observer: &mut dyn Observer, stop: &AtomicBool) -> Result<Summary, TrainError> {
+        if self.lock.is_none() {
+            return Err(TrainError::Config(format!(
+                "{} was opened read-only (Trainer::open); train it through Trainer::resume",
+                self.paths.dir.display()
+            )));
+        }
         // Subnormal floats in Adam's moments slow updates 1.5x; see `cairn_agents::flush_denormals`.
         cairn_agents::flush_denormals();
         while self.progress.epoch < self.config.run.epochs {
@@ -402,6 +448,7 @@ impl Trainer {
             epsilon,
             sigma,
             std_scale,
+            update_ms: self.update_clock.take_mean_ms(),
         };
         crate::run_dir::append_line(&self.paths.metrics(), &metrics.to_csv())?;
         self.save_checkpoint()?;
@@ -413,7 +460,11 @@ impl Trainer {
         self.paths.event(
             metrics.wall_seconds,
             "epoch",
-            serde_json::json!({ "epoch": metrics.epoch, "final_success": final_success }),
+            serde_json::json!({
+                "epoch": metrics.epoch,
+                "final_success": final_success,
+                "update_ms": metrics.update_ms,
+            }),
         )?;
         Ok(metrics)
     }
@@ -527,11 +578,21 @@ impl Trainer {
         Ok(active.len())
     }
 
+    /// One cycle: its episodes in groups of `schedule.lockstep`, each group followed by its updates.
     fn train_cycle(&mut self) -> Result<(), TrainError> {
-        let n = self.train_envs.len();
-        let plans: Vec<Plan> = (0..n).map(|i| self.demonstrator.plan(i)).collect();
+        let width = self.train_envs.len();
+        for group in 0..self.config.demonstrator.episodes_per_cycle / width {
+            let plans: Vec<Plan> = (group * width..(group + 1) * width).map(|i| self.demonstrator.plan(i)).collect();
+            self.train_group(&plans)?;
+        }
+        Ok(())
+    }
+
+    /// Runs one episode per plan side by side, stores them, and updates.
+    fn train_group(&mut self, plans: &[Plan]) -> Result<(), TrainError> {
+        let n = plans.len();
         let mut envs = std::mem::take(&mut self.train_envs);
-        let started = Self::start_slots(&mut envs, &plans, &self.demonstrator, &mut self.rng);
+        let started = Self::start_slots(&mut envs, plans, &self.demonstrator, &mut self.rng);
         self.train_envs = envs;
         let mut slots = started?;
         loop {
@@ -549,14 +610,16 @@ impl Trainer {
         }
         self.progress.episodes += n as u64;
         if self.buffer.len() >= self.config.schedule.warmup_transitions {
-            for _ in 0..n * self.config.schedule.updates_per_episode {
+            let clock = Instant::now();
+            let updates = n * self.config.schedule.updates_per_episode;
+            for _ in 0..updates {
                 self.buffer.sample_into(
                     self.config.schedule.batch_size,
                     &mut self.rng,
                     &self.spec.reward,
                     &mut self.batch,
                 )?;
-                let stats = self.learner.update(&(&self.batch).into())?;
+                let stats = self.learner.update(&(&self.batch).into()).map_err(|e| self.diverged(e))?;
                 let acc = &mut self.progress.accumulator;
                 acc.critic_loss += f64::from(stats.critic_loss);
                 acc.q_mean += f64::from(stats.q_mean);
@@ -568,8 +631,24 @@ impl Trainer {
                 acc.temperature = stats.temperature;
                 self.progress.updates += 1;
             }
+            self.update_clock.seconds += clock.elapsed().as_secs_f64();
+            self.update_clock.updates += updates as u64;
         }
         Ok(())
+    }
+
+    /// A learner's divergence, placed in the run; other learner errors pass unchanged.
+    fn diverged(&self, error: cairn_agents::AgentError) -> TrainError {
+        match error {
+            cairn_agents::AgentError::Diverged { .. } => TrainError::Diverged {
+                path: self.paths.dir.clone(),
+                epoch: self.progress.epoch + 1,
+                cycle: self.progress.cycle + 1,
+                update: self.progress.updates,
+                source: error,
+            },
+            other => other.into(),
+        }
     }
 
     /// Runs `episodes` test episodes of `plan` with the deterministic policy; returns the success rate on subgoal

@@ -145,9 +145,7 @@ fn bad_input_is_refused_before_any_work() {
     let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["schedule.bogus=1".into()], None).unwrap_err();
     assert!(err.to_string().contains("schedule.bogus"), "{err}");
     let out = tempfile::tempdir().unwrap();
-    let err = Trainer::create(resolve(run("door-key-99", Algo::Dqn), &smoke, None, &[], Some(1)).unwrap(), out.path())
-        .err()
-        .unwrap();
+    let err = resolve(run("door-key-99", Algo::Dqn), &smoke, None, &[], Some(1)).unwrap_err();
     assert!(err.to_string().contains("unknown task `door-key-99`"), "{err}");
     let err = Trainer::create(
         resolve(run("door-key-15", Algo::Ddpg), &smoke, None, &[], None).unwrap_or_else(|e| panic!("{e}")),
@@ -181,10 +179,43 @@ fn the_goal_normaliser_spreads_on_a_task_whose_final_goal_is_a_constant() {
     let trainer = train(config, out.path());
     let (_, goal) = trainer.learner().normalizers();
     let std = goal.std();
-    // Goal layout: door, block xyz, gripper xyz. The gripper moves in every episode.
+    // Goal layout: door, block xyz, gripper xyz. The gripper moves in every episode (seen: std 0.08 to 0.15; with
+    // desired goals every entry would sit at the 0.01 floor).
     for (i, s) in std.iter().enumerate().skip(4) {
-        assert!(*s > 10.0 * goal.epsilon, "gripper goal entry {i} has std {s} (all: {std:?})");
+        assert!(*s > 3.0 * goal.epsilon, "gripper goal entry {i} has std {s} (all: {std:?})");
     }
     let steps = trainer.progress().env_steps;
     assert_eq!(goal.count(), steps, "one row per state after a reset");
+}
+
+#[test]
+fn a_run_directory_has_one_writer_and_any_number_of_readers() {
+    let out = tempfile::tempdir().unwrap();
+    let c = config("point-reach", Algo::Ddpg, Variant::Ad, &["run.epochs=1"]);
+    let first = train(c.clone(), out.path());
+    let dir = first.dir().to_path_buf();
+    let refusal = Trainer::resume(&dir).err().expect("a second writer is refused").to_string();
+    assert!(refusal.contains(&format!("pid {}", std::process::id())), "{refusal}");
+    let refusal = Trainer::create(c.clone(), out.path()).err().expect("a second writer is refused").to_string();
+    assert!(refusal.contains("another process"), "{refusal}");
+    // Readers (eval, render) need no lock and write nothing.
+    let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    let mut reader = Trainer::open(&dir).unwrap();
+    assert_eq!(reader.progress().epoch, 1);
+    assert!(reader.run(&mut Quiet, &AtomicBool::new(false)).is_err(), "a read-only trainer must not train");
+    assert_eq!(std::fs::read_to_string(dir.join("events.jsonl")).unwrap(), events);
+    // The lock goes with its holder.
+    drop(first);
+    Trainer::resume(&dir).unwrap();
+}
+
+#[test]
+fn a_non_finite_learning_rate_stops_the_run_naming_where_and_what() {
+    let out = tempfile::tempdir().unwrap();
+    let c = config("point-reach", Algo::Ddpg, Variant::Vanilla, &["run.epochs=2", "ddpg.learner.learning_rate=1e38"]);
+    let mut trainer = Trainer::create(c, out.path()).unwrap();
+    let err = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap_err();
+    let message = err.to_string();
+    assert!(matches!(err, TrainError::Diverged { epoch: 1, .. }), "{message}");
+    assert!(message.contains("epoch 1, cycle") && message.contains("loss is not finite"), "{message}");
 }

@@ -7,10 +7,13 @@ use serde::Serialize;
 /// Which benchmark to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Which {
-    /// DDPG and SAC updates at batch 128 and 256, acting at batch 1 and 16 (peers.md's shapes).
+    /// DDPG and SAC updates at batch 128 and 256, acting at batch 1 and 16 (the shapes of the PyTorch peer in `docs/performance.md`).
     Learner,
     /// Sampling HER batches of 128 and 256 from a full 1e6 ChestPush-shaped buffer.
     Replay,
+    /// The update as training sees it: a real run of `--cycles` cycles (paper profile, AD) of `--task` with
+    /// `--algo`, timing each update with its batch sampling, on batches from the run's own replay.
+    Training,
     /// All of the above.
     All,
 }
@@ -30,6 +33,15 @@ pub struct BenchArgs {
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
+    /// The task of the training benchmark.
+    #[arg(long, default_value = "chest-push")]
+    task: String,
+    /// The algorithms of the training benchmark (comma-separated).
+    #[arg(long, default_value = "ddpg,sac", value_delimiter = ',')]
+    algos: Vec<String>,
+    /// Cycles of 16 episodes (640 updates each) the training benchmark runs.
+    #[arg(long, default_value_t = 10)]
+    cycles: usize,
 }
 
 #[derive(Debug, Serialize)]
@@ -56,6 +68,13 @@ pub fn run(args: &BenchArgs) -> Result<()> {
             rows.push(Row { name: format!("HER sample, batch {batch} (1e6 buffer)"), min_us: us, median_us: us });
         }
     }
+    if matches!(args.which, Which::Training) {
+        for algo in &args.algos {
+            let (update_ms, wall) = training(&args.task, algo, args.cycles)?;
+            let name = format!("{algo} update in training, {} ({} cycles, run {wall:.1} s)", args.task, args.cycles);
+            rows.push(Row { name, min_us: update_ms * 1e3, median_us: update_ms * 1e3 });
+        }
+    }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
     } else {
@@ -64,4 +83,36 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Trains `task` with `algo` (paper profile, AD, seed 11) for `cycles` cycles in a temporary directory; returns the
+/// mean milliseconds of an update (batch sampling included) and the run's wall seconds.
+fn training(task: &str, algo: &str, cycles: usize) -> Result<(f64, f64)> {
+    use cairn_train::{Profile, RunConfig, Trainer, Variant, resolve};
+    let run = RunConfig {
+        task: task.into(),
+        algo: algo.parse()?,
+        variant: Variant::Ad,
+        seed: 11,
+        profile: String::new(),
+        epochs: 1,
+        decomposition: None,
+    };
+    let profile = Profile::builtin("paper")?;
+    let config = resolve(run, &profile, None, &[format!("schedule.cycles_per_epoch={cycles}")], Some(1))?;
+    let out = tempfile::tempdir()?;
+    let mut trainer = Trainer::create(config, out.path())?;
+    let mut observer = LastEpoch(None);
+    let summary = trainer.run(&mut observer, &std::sync::atomic::AtomicBool::new(false))?;
+    let update_ms = observer.0.ok_or_else(|| anyhow::anyhow!("the run made no update"))?;
+    Ok((update_ms, summary.wall_seconds))
+}
+
+/// Keeps the update time of the last epoch.
+struct LastEpoch(Option<f64>);
+
+impl cairn_train::Observer for LastEpoch {
+    fn epoch(&mut self, metrics: &cairn_train::EpochMetrics) {
+        self.0 = metrics.update_ms;
+    }
 }

@@ -54,7 +54,7 @@ struct TrainArgs {
     /// Seed of everything random in the run (the paper's seeds: 11, 22, 33, ...).
     #[arg(long, default_value_t = 11)]
     seed: u64,
-    /// Schedule profile: smoke (seconds, CI), quick (the README's ablation), paper (the paper's), or a .toml path.
+    /// Schedule profile: smoke (seconds, CI), quick (the README's ablation), paper (the paper's), fast (tuned to wall time), or a .toml path.
     #[arg(long, default_value = "paper")]
     profile: String,
     /// A TOML file of configuration overrides, merged after the profile.
@@ -166,8 +166,15 @@ impl Observer for Console {
             return;
         }
         let line = format!(
-            "{} epoch {:>3}: final success {:.3}  chained {:?}  episodes {}  updates {}  {:.0}s",
-            self.name, m.epoch, m.final_success, m.chained, m.episodes, m.updates, m.wall_seconds
+            "{} epoch {:>3}: final success {:.3}  chained {:?}  episodes {}  updates {}{}  {:.0}s",
+            self.name,
+            m.epoch,
+            m.final_success,
+            m.chained,
+            m.episodes,
+            m.updates,
+            m.update_ms.map_or_else(String::new, |ms| format!(" ({ms:.1} ms each)")),
+            m.wall_seconds
         );
         match &self.bar {
             Some(bar) => bar.println(line),
@@ -239,7 +246,7 @@ fn eval(args: EvalArgs) -> Result<()> {
     if !args.run.join("checkpoints").join("latest").exists() {
         bail!("{} has no checkpoint yet (checkpoints/latest); train it first", args.run.display());
     }
-    let mut trainer = Trainer::resume(&args.run)?;
+    let mut trainer = Trainer::open(&args.run)?;
     let (chained, direct) = trainer.evaluate(args.episodes)?;
     let rows: Vec<EvalRow> = trainer
         .subgoal_names()
@@ -273,7 +280,7 @@ fn render(args: RenderArgs) -> Result<()> {
             if !dir.join("checkpoints").join("latest").exists() {
                 bail!("{} has no checkpoint yet (checkpoints/latest); train it first", dir.display());
             }
-            let mut trainer = Trainer::resume(dir)?;
+            let mut trainer = Trainer::open(dir)?;
             (trainer.config().run.task.clone(), Some(trainer.play(args.seed)?))
         }
         (None, true) => (args.task.clone().context("--scripted needs --task")?, None),
@@ -300,8 +307,29 @@ fn render(args: RenderArgs) -> Result<()> {
                 frames
             }
         };
-        cairn_manip::render::save_gif(&frames, &out, 100)?;
-        println!("{} frames of a {name} episode (seed {}) written to {}", frames.len(), args.seed, out.display());
+        let extension = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match extension.as_deref() {
+            Some("gif") => {
+                cairn_manip::render::save_gif(&frames, &out, 100)?;
+                println!(
+                    "{} frames of a {name} episode (seed {}) written to {}",
+                    frames.len(),
+                    args.seed,
+                    out.display()
+                );
+            }
+            Some("png") => {
+                let last = frames.last().context("an episode has at least its first frame")?;
+                cairn_manip::render::save_png(last, &out)?;
+                println!(
+                    "the last of {} frames of a {name} episode (seed {}) written to {}",
+                    frames.len(),
+                    args.seed,
+                    out.display()
+                );
+            }
+            _ => bail!("--out {}: write an animated `.gif` or the last frame as `.png`", out.display()),
+        }
         return Ok(());
     }
     let Some(size) = name.strip_prefix("door-key-").and_then(|s| s.parse::<usize>().ok()) else {

@@ -134,6 +134,7 @@ fn bad_options_name_the_problem() {
         (train("door-key-15", "dqn", "smoke", &["--set", "demonstrator.eta=2"]), "eta"),
         (train("door-key-15", "dqn", "smoke", &["--set", "schedule.batch_size=0"]), "batch_size"),
         (train("nowhere", "dqn", "smoke", &["--epochs", "1"]), "unknown task"),
+        (train("nope", "dqn", "smoke", &[]), "unknown task `nope` (known: door-key-15"),
         (train("door-key-15", "ppo", "smoke", &[]), "ppo"),
         (train("door-key-15", "dqn", "fastest", &[]), "fastest"),
         (vec!["train".into(), "--resume".into(), "/nonexistent/run".into()], "config.toml"),
@@ -154,8 +155,75 @@ fn render_writes_a_scripted_gif_and_doorkey_text() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let bytes = std::fs::read(&gif).unwrap();
     assert_eq!(&bytes[..6], b"GIF89a");
+    // The extension decides the format: a `.png` is the last frame as a PNG, anything else is refused.
+    let png = out.path().join("push.png");
+    let o = cairn(&["render", "--scripted", "--task", "chest-push", "--seed", "1", "--out", png.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+    let o =
+        cairn(&["render", "--scripted", "--task", "chest-push", "--out", out.path().join("e.mp4").to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains(".png"));
     let o = cairn(&["render", "--scripted", "--task", "door-key-15", "--seed", "3"]);
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
     assert!(text.contains("step 0") && text.contains('#'));
+}
+
+/// A second writer is refused with the first one's process id; once that process is killed (-9), the lock is gone.
+#[test]
+fn a_run_being_trained_refuses_a_second_trainer() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().join("door-key-15__dqn__adae__11");
+    let spawn = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_cairn"))
+            .args(args)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    let wait_for = |what: &dyn Fn() -> bool| {
+        let started = std::time::Instant::now();
+        while !what() {
+            assert!(started.elapsed().as_secs() < 120, "timed out");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+    };
+    let mut args: Vec<&str> = vec!["train"];
+    args.extend(SMOKE.iter().map(|a| if *a == "4" { "1000" } else { a }));
+    args.extend_from_slice(&["--out", out.path().to_str().unwrap()]);
+    let mut first = spawn(&args);
+    wait_for(&|| dir.join("config.toml").exists());
+    let second = cairn(&["train", "--resume", dir.to_str().unwrap(), "--quiet"]);
+    assert!(!second.status.success());
+    let message = String::from_utf8_lossy(&second.stderr);
+    assert!(message.contains(&format!("pid {}", first.id())), "{message}");
+    first.kill().unwrap();
+    first.wait().unwrap();
+    // No stale lock: a resume starts (it records a resume event), then is stopped.
+    let mut resumed = spawn(&["train", "--resume", dir.to_str().unwrap(), "--quiet"]);
+    let events = dir.join("events.jsonl");
+    wait_for(&|| std::fs::read_to_string(&events).unwrap_or_default().contains("\"resume\""));
+    resumed.kill().unwrap();
+    resumed.wait().unwrap();
+}
+
+/// Two processes with one seed and configuration write the same metrics, byte for byte apart from wall time.
+#[test]
+fn two_processes_with_one_seed_write_identical_metrics() {
+    let dirs = [tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap()];
+    let metrics: Vec<Vec<String>> = dirs
+        .iter()
+        .map(|out| {
+            let mut args = vec!["train"];
+            args.extend_from_slice(SMOKE);
+            args.extend_from_slice(&["--out", out.path().to_str().unwrap()]);
+            let o = cairn(&args);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            metrics_without_wall_time(&out.path().join("door-key-15__dqn__adae__11"))
+        })
+        .collect();
+    assert_eq!(metrics[0].len(), 5);
+    assert_eq!(metrics[0], metrics[1]);
 }

@@ -287,7 +287,59 @@ pub fn run(args: AblateArgs) -> Result<()> {
                 Some(n) => n,
                 None => std::thread::available_parallelism().map_or(1, usize::from),
             };
+            let _lock = lock_out(&inv.out)?;
             local::run(plans, &inv, jobs)
         }
+    }
+}
+
+/// Takes `OUT/.ablate.lock` for the local scheduler's lifetime, so that a second `cargo xtask ablate` on the same
+/// output directory refuses to start instead of running (or clearing) cells the first is running. The OS drops the
+/// lock with the process, so a killed scheduler leaves no stale lock.
+///
+/// # Errors
+///
+/// When another process holds the lock (the message names it), or the file cannot be opened.
+fn lock_out(out: &Path) -> Result<std::fs::File> {
+    use std::io::{Read, Write};
+    let path = out.join(".ablate.lock");
+    let mut file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .read(true)
+        .write(true)
+        .open(&path)
+        .with_context(|| format!("could not open {}", path.display()))?;
+    match file.try_lock() {
+        Ok(()) => {
+            file.set_len(0)?;
+            write!(file, "{}", std::process::id())?;
+            Ok(file)
+        }
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let mut holder = String::new();
+            let _ = file.read_to_string(&mut holder);
+            bail!(
+                "another `cargo xtask ablate` (pid {}) is running the cells of {}; wait for it or stop it first",
+                holder.trim(),
+                out.display()
+            )
+        }
+        Err(std::fs::TryLockError::Error(e)) => Err(e).with_context(|| format!("could not lock {}", path.display())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_second_scheduler_on_one_output_directory_is_refused_until_the_first_is_gone() {
+        let out = tempfile::tempdir().unwrap();
+        let first = lock_out(out.path()).unwrap();
+        let refusal = lock_out(out.path()).unwrap_err().to_string();
+        assert!(refusal.contains(&format!("pid {}", std::process::id())), "{refusal}");
+        drop(first);
+        lock_out(out.path()).unwrap();
     }
 }

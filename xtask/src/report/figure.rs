@@ -120,9 +120,12 @@ impl Layout {
     }
 
     /// The figure's size in pixels.
-    pub fn size(&self) -> (u32, u32) {
+    /// The figure's size: its panels, and at least wide enough for `title` (at 17 px; DejaVu Sans averages under
+    /// 10 px a character at that size) with a margin on each side.
+    pub fn size(&self, title: &str) -> (u32, u32) {
         let count = |n: usize| u32::try_from(n.max(1)).unwrap_or(u32::MAX);
-        (PANEL.0 * count(self.columns), HEADER + PANEL.1 * count(self.rows.len()))
+        let title_width = 24 + 10 * count(title.chars().count());
+        ((PANEL.0 * count(self.columns)).max(title_width), HEADER + PANEL.1 * count(self.rows.len()))
     }
 }
 
@@ -148,7 +151,7 @@ pub enum Scale<'a> {
 /// Writes Fig. 3 as `<stem>.png` and `<stem>.svg` under `dir`; returns the size in pixels.
 pub fn write_fig3(dir: &Path, stem: &str, matrix: &Matrix, window: usize, scale: Scale<'_>) -> Result<(u32, u32)> {
     let layout = Layout::of(matrix);
-    let size = layout.size();
+    let size = layout.size(&fig3_title(window, scale));
     let draw = |root: DrawingArea<BitMapBackend<'_>, Shift>| draw_fig3(&root, &layout, matrix, window, scale);
     let draw_svg = |root: DrawingArea<SVGBackend<'_>, Shift>| draw_fig3(&root, &layout, matrix, window, scale);
     write_both(dir, stem, size, draw, draw_svg)?;
@@ -163,7 +166,7 @@ pub fn write_subgoals(dir: &Path, stem: &str, run: &Run, window: usize) -> Resul
     Ok(SUBGOAL_FIGURE)
 }
 
-fn write_both(
+pub(crate) fn write_both(
     dir: &Path,
     stem: &str,
     (width, height): (u32, u32),
@@ -207,8 +210,18 @@ fn epoch_label(x: &f64) -> String {
     if x.fract().abs() < 1e-9 { format!("{x:.0}") } else { String::new() }
 }
 
-fn font(size: u32) -> TextStyle<'static> {
+pub(crate) fn font(size: u32) -> TextStyle<'static> {
     (FAMILY, size).into_font().color(&BLACK)
+}
+
+/// Fig. 3's title line.
+fn fig3_title(window: usize, scale: Scale<'_>) -> String {
+    let what = match scale {
+        Scale::Absolute => "Final-goal test success",
+        Scale::Relative(_) => "Final-goal test success relative to the task's ceiling",
+    };
+    let smoothing = if window > 1 { format!("smoothed over {window} epochs") } else { "not smoothed".to_string() };
+    format!("{what}: mean over seeds, min\u{2013}max band, {smoothing}")
 }
 
 fn draw_fig3<DB: DrawingBackend>(
@@ -222,12 +235,7 @@ where
     DB::ErrorType: 'static,
 {
     let (header, body) = root.split_vertically(HEADER);
-    let what = match scale {
-        Scale::Absolute => "Final-goal test success",
-        Scale::Relative(_) => "Final-goal test success relative to the task's ceiling",
-    };
-    let smoothing = if window > 1 { format!("smoothed over {window} epochs") } else { "not smoothed".to_string() };
-    header.draw_text(&format!("{what}: mean over seeds, min\u{2013}max band, {smoothing}"), &font(17), (12, 8))?;
+    header.draw_text(&fig3_title(window, scale), &font(17), (12, 8))?;
     let mut x = 12;
     for variant in &matrix.variants {
         let colour = variant_colour(&matrix.variants, variant);
@@ -445,7 +453,12 @@ mod tests {
             ]
         );
         assert_eq!(layout.columns, 2);
-        assert_eq!(layout.size(), (2 * PANEL.0, HEADER + 3 * PANEL.1));
+        assert_eq!(layout.size("short"), (2 * PANEL.0, HEADER + 3 * PANEL.1));
+        // One panel is narrower than the title: the figure widens to hold it.
+        let title = fig3_title(3, Scale::Absolute);
+        let one = Layout::of(&Matrix { cells: vec![cell("chest-push", "ddpg")], ..Matrix::default() });
+        let (width, _) = one.size(&title);
+        assert!(width > PANEL.0 && width >= 10 * title.chars().count() as u32, "{width} for {title:?}");
     }
 
     #[test]

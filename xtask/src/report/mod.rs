@@ -8,6 +8,7 @@ mod figure;
 mod runs;
 mod stats;
 mod table;
+pub mod wall;
 
 use std::collections::BTreeMap;
 use std::fs;
