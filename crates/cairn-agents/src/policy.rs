@@ -285,7 +285,7 @@ impl Policy for GaussianPolicy {
         train: &Device,
         rng: &mut ChaCha8Rng,
     ) -> Result<Option<PolicyUpdate>, AgentError> {
-        if update % self.actor_interval != 0 {
+        if !update.is_multiple_of(self.actor_interval) {
             return Ok(None);
         }
         let alpha = self.temperature.alpha();

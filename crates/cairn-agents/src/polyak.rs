@@ -49,17 +49,17 @@ impl ModuleMapper for Mix {
             if tau == 1.0 {
                 return online.reshape(shape);
             }
-            if crate::optim::is_flex(&target) {
-                if let (Some(mut t), Some(o)) = (flex(target.clone()), flex(online.clone())) {
-                    drop(target);
-                    let keep = 1.0 - tau;
-                    let n = o.layout().num_elements();
-                    let os = &o.storage::<f32>()[..n];
-                    for (t, &o) in t.storage_mut::<f32>()[..n].iter_mut().zip(os) {
-                        *t = *t * keep + o * tau;
-                    }
-                    return Tensor::from_primitive::<Flex>(t);
+            if crate::optim::is_flex(&target)
+                && let (Some(mut t), Some(o)) = (flex(target.clone()), flex(online.clone()))
+            {
+                drop(target);
+                let keep = 1.0 - tau;
+                let n = o.layout().num_elements();
+                let os = &o.storage::<f32>()[..n];
+                for (t, &o) in t.storage_mut::<f32>()[..n].iter_mut().zip(os) {
+                    *t = *t * keep + o * tau;
                 }
+                return Tensor::from_primitive::<Flex>(t);
             }
             target.mul_scalar(1.0 - tau).add(online.reshape(shape).mul_scalar(tau))
         })

@@ -185,7 +185,7 @@ impl Explorer {
         let (low, high) = box_bounds(self.config.strategy, space)?;
         let dim = low.len();
         if actions.len() != subtasks.len() * dim {
-            return Err(if dim > 0 && actions.len() % dim == 0 {
+            return Err(if dim > 0 && actions.len().is_multiple_of(dim) {
                 ExploreError::BatchLength { actions: actions.len() / dim, subtasks: subtasks.len() }
             } else {
                 ExploreError::ActionLength { expected: subtasks.len() * dim, got: actions.len() }

@@ -61,7 +61,7 @@ pub fn random_run_with(
                 break;
             }
             let t = report.steps;
-            if t % 1000 == 0 {
+            if t.is_multiple_of(1000) {
                 let before = env.observe().map_err(|e| e.to_string())?;
                 for bad in [vec![0.0; space.dim() + 1], vec![f32::NAN; space.dim()], vec![f32::INFINITY; space.dim()]] {
                     if env.step(&bad).is_ok() {
@@ -113,10 +113,10 @@ pub fn random_run_with(
                 in_chest |= crate::geometry::chest_inside().contains(p, 0.0);
             }
             report.steps_with_block_in_chest += u64::from(in_chest && scene.chest_kind() != crate::ChestKind::None);
-            if let Some((d, travel)) = scene.door_raw_coordinate() {
-                if !(-0.002..=travel + 0.002).contains(&d) {
-                    return Err(format!("step {t}: door at {d}, outside [0, {travel}]"));
-                }
+            if let Some((d, travel)) = scene.door_raw_coordinate()
+                && !(-0.002..=travel + 0.002).contains(&d)
+            {
+                return Err(format!("step {t}: door at {d}, outside [0, {travel}]"));
             }
         }
     }

@@ -180,7 +180,11 @@ impl ScriptedSolver {
             Task::BlockStack { .. } => {
                 let role = k / 2;
                 let block = scene.block(env.block_order()[role]);
-                if k % 2 == 0 { grasp(tip, width, block) } else { (place(tip, part(crate::BLOCK_ROLES[role])?), -1.0) }
+                if k.is_multiple_of(2) {
+                    grasp(tip, width, block)
+                } else {
+                    (place(tip, part(crate::BLOCK_ROLES[role])?), -1.0)
+                }
             }
         };
         let d = sub(target, tip);

@@ -292,7 +292,7 @@ impl TrainConfig {
             return bad("schedule.batch_size", "0".into(), ">= 1");
         }
         let per_cycle = self.demonstrator.episodes_per_cycle;
-        if s.lockstep == 0 || per_cycle % s.lockstep != 0 {
+        if s.lockstep == 0 || !per_cycle.is_multiple_of(s.lockstep) {
             return bad(
                 "schedule.lockstep",
                 s.lockstep.to_string(),
