@@ -49,9 +49,8 @@ impl ModuleMapper for Mix {
             if tau == 1.0 {
                 return online.reshape(shape);
             }
-            if crate::optim::is_flex(&target)
-                && let (Some(mut t), Some(o)) = (flex(target.clone()), flex(online.clone()))
-            {
+            // On burn-flex: one pass, in place (`flex` is `None` on other backends).
+            if let (Some(mut t), Some(o)) = (flex(target.clone()), flex(online.clone())) {
                 drop(target);
                 let keep = 1.0 - tau;
                 let n = o.layout().num_elements();
