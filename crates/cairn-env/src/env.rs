@@ -90,9 +90,36 @@ impl EnvSpec {
 /// - `reset(seed)` samples the initial state and a final desired goal, deterministically from `seed`;
 /// - `step` returns the reward that `spec().reward` gives on (new achieved goal, desired goal), `success` exactly when
 ///   that reward is 0, and `truncated` once `max_episode_steps` steps are taken without termination;
+/// - `terminated` only when the new state reaches the episode's final goal (the one `reset` sampled) and
+///   `spec().terminates_on_success` is set; reaching a desired goal set from outside is a `success`, never an end;
 /// - a bad action (wrong length, NaN, infinite, not an index) is an `Err` and changes nothing;
-/// - the desired goal can be replaced between steps with `set_desired_goal` (this is how abstract demonstrations
-///   hand a subgoal over).
+/// - the desired goal can be replaced with `set_desired_goal` from the first reset on, between steps and after the
+///   episode ended, until the next reset (this is how abstract demonstrations hand a subgoal over, also right after
+///   an episode's last step); `observe` and the following steps then show it, and their reward is computed
+///   against it;
+/// - the desired goal does not change the dynamics: the same state and action lead to the same next state whatever
+///   goal is shown (hindsight relabelling relies on it).
+///
+/// Handing a subgoal over, also after the episode ended:
+///
+/// ```
+/// # #[cfg(feature = "test-envs")] {
+/// use cairn_env::{EnvError, GoalEnv, envs::PointReach};
+///
+/// let mut env = PointReach::new();
+/// let err = env.set_desired_goal(&[0.0, 0.0]).unwrap_err();
+/// assert_eq!(err, EnvError::NotReset { call: "set_desired_goal" });
+///
+/// let first = env.reset(5);
+/// env.set_desired_goal(&first.achieved_goal).unwrap();
+/// let step = env.step(&[0.0, 0.0]).unwrap();
+/// assert!(step.success && !step.terminated); // a subgoal reached is a success, not an end
+/// while !env.step(&[0.0, 0.0]).unwrap().truncated {}
+/// env.set_desired_goal(&[0.5, 0.5]).unwrap(); // allowed until the next reset
+/// assert_eq!(env.observe().unwrap().desired_goal, [0.5, 0.5]);
+/// assert!(matches!(env.step(&[0.0, 0.0]), Err(EnvError::EpisodeOver { .. })));
+/// # }
+/// ```
 pub trait GoalEnv {
     /// The fixed description of the environment.
     fn spec(&self) -> &EnvSpec;
@@ -106,16 +133,24 @@ pub trait GoalEnv {
     /// A bad action, a step before the first reset, or a step after the episode ended; the state is unchanged.
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError>;
 
-    /// Replaces the desired goal of the running episode.
+    /// Replaces the desired goal shown from now until the next `reset`.
+    ///
+    /// Allowed from the first reset on, while the episode runs and after it ended (terminated or truncated): the
+    /// demonstrator and the trainer hand the next subgoal over right after every step, the last one included.
+    /// `observe` and the following steps show `goal` as the desired goal, and their reward and success are computed
+    /// against it. A goal set from outside never ends the episode; only reaching the final goal sampled by `reset`
+    /// may (see [`EnvSpec::terminates_on_success`]). Implementations check with [`EnvSpec::validate_goal`] and
+    /// [`EpisodeClock::check_started`].
     ///
     /// # Errors
-    /// A goal of the wrong length or with non-finite entries, or no episode running.
+    /// [`EnvError::GoalLength`] or [`EnvError::NonFiniteGoal`] for a bad goal, [`EnvError::NotReset`] (naming
+    /// `set_desired_goal`) before the first reset; the state is then unchanged.
     fn set_desired_goal(&mut self, goal: &[f32]) -> Result<(), EnvError>;
 
-    /// The current observation, without stepping.
+    /// The current observation, without stepping (also after the episode ended, until the next reset).
     ///
     /// # Errors
-    /// [`EnvError::NotReset`] before the first reset.
+    /// [`EnvError::NotReset`] (naming `observe`) before the first reset.
     fn observe(&self) -> Result<GoalObservation, EnvError>;
 
     /// The reward of `achieved` against `desired`, by the env's reward function.
@@ -125,6 +160,19 @@ pub trait GoalEnv {
 }
 
 /// Step counting and end-of-episode bookkeeping shared by environments.
+///
+/// `step` starts with [`EpisodeClock::check_running`]; `set_desired_goal` and `observe` with
+/// [`EpisodeClock::check_started`], since they stay allowed after the episode ended.
+///
+/// ```
+/// use cairn_env::{EnvError, EpisodeClock};
+/// let mut clock = EpisodeClock::new();
+/// assert_eq!(clock.check_started("set_desired_goal"), Err(EnvError::NotReset { call: "set_desired_goal" }));
+/// clock.reset();
+/// assert!(clock.tick(false, 1)); // the time limit of 1 step: truncated
+/// assert_eq!(clock.check_running(), Err(EnvError::EpisodeOver { steps: 1 }));
+/// assert_eq!(clock.check_started("set_desired_goal"), Ok(()));
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct EpisodeClock {
     steps: usize,
@@ -150,13 +198,13 @@ impl EpisodeClock {
         self.steps
     }
 
-    /// Errors unless an episode is running.
+    /// Errors unless an episode is running: the check of `step`.
     ///
     /// # Errors
-    /// [`EnvError::NotReset`] or [`EnvError::EpisodeOver`].
+    /// [`EnvError::NotReset`] naming `step` before the first reset, [`EnvError::EpisodeOver`] after the episode ended.
     pub fn check_running(&self) -> Result<(), EnvError> {
         if !self.started {
-            Err(EnvError::NotReset)
+            Err(EnvError::NotReset { call: "step" })
         } else if self.over {
             Err(EnvError::EpisodeOver { steps: self.steps })
         } else {
@@ -164,12 +212,13 @@ impl EpisodeClock {
         }
     }
 
-    /// Errors unless an episode has been started (running or just finished).
+    /// Errors unless an episode has been started (running or finished): the check of `set_desired_goal` and
+    /// `observe`. `call` names the method in the error.
     ///
     /// # Errors
-    /// [`EnvError::NotReset`].
-    pub fn check_started(&self) -> Result<(), EnvError> {
-        if self.started { Ok(()) } else { Err(EnvError::NotReset) }
+    /// [`EnvError::NotReset`] naming `call` before the first reset.
+    pub fn check_started(&self, call: &'static str) -> Result<(), EnvError> {
+        if self.started { Ok(()) } else { Err(EnvError::NotReset { call }) }
     }
 
     /// Counts one step and returns `truncated` (the time limit was hit without termination).
@@ -197,4 +246,29 @@ pub fn make_step(
     let terminated = reached_final_goal && spec.terminates_on_success;
     let truncated = clock.tick(terminated, spec.max_episode_steps);
     Step { observation, reward, terminated, truncated, success }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_clock_names_the_call_before_the_first_reset() {
+        let clock = EpisodeClock::new();
+        assert_eq!(clock.check_running(), Err(EnvError::NotReset { call: "step" }));
+        let err = clock.check_started("set_desired_goal").unwrap_err();
+        assert_eq!(err.to_string(), "set_desired_goal called before the first reset");
+        assert_eq!(clock.check_started("observe").unwrap_err().to_string(), "observe called before the first reset");
+    }
+
+    #[test]
+    fn a_finished_episode_refuses_steps_but_not_goals() {
+        let mut clock = EpisodeClock::new();
+        clock.reset();
+        assert!(!clock.tick(true, 10)); // terminated, not truncated
+        assert_eq!(clock.check_running(), Err(EnvError::EpisodeOver { steps: 1 }));
+        assert_eq!(clock.check_started("set_desired_goal"), Ok(()));
+        clock.reset();
+        assert_eq!(clock.check_running(), Ok(()));
+    }
 }

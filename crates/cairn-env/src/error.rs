@@ -49,14 +49,26 @@ pub enum EnvError {
         value: f32,
     },
     /// `step` was called on an episode that already ended (terminated or truncated) and has not been reset.
+    ///
+    /// Only `step` raises it: `set_desired_goal` and `observe` stay allowed until the next reset.
     #[error("the episode ended after {steps} steps; call reset before stepping again")]
     EpisodeOver {
         /// Steps taken in the finished episode.
         steps: usize,
     },
-    /// `step` or `set_desired_goal` was called before the first `reset`.
-    #[error("the environment has not been reset yet")]
-    NotReset,
+    /// A call that needs an episode (`step`, `set_desired_goal`, `observe`, or a helper reading the env's state) was
+    /// made before the first `reset`.
+    ///
+    /// ```
+    /// use cairn_env::EnvError;
+    /// let err = EnvError::NotReset { call: "set_desired_goal" };
+    /// assert_eq!(err.to_string(), "set_desired_goal called before the first reset");
+    /// ```
+    #[error("{call} called before the first reset")]
+    NotReset {
+        /// The call that failed, e.g. `step` or `set_desired_goal`.
+        call: &'static str,
+    },
     /// A goal layout names the same component twice or has a zero-width component.
     #[error("invalid layout: {0}")]
     InvalidLayout(String),

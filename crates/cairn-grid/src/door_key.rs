@@ -199,7 +199,7 @@ impl GoalEnv for DoorKey {
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
         let index = self.spec.action_space.discrete_index(action)?;
         self.clock.check_running()?;
-        let Some(mut world) = self.world.take() else { return Err(EnvError::NotReset) };
+        let Some(mut world) = self.world.take() else { return Err(EnvError::NotReset { call: "step" }) };
         world.apply(GridAction::ALL[index]);
         let obs = self.current(&world);
         let reached = world.at_goal();
@@ -209,12 +209,12 @@ impl GoalEnv for DoorKey {
 
     fn set_desired_goal(&mut self, goal: &[f32]) -> Result<(), EnvError> {
         self.spec.validate_goal(goal)?;
-        self.clock.check_started()?;
+        self.clock.check_started("set_desired_goal")?;
         self.desired_goal.copy_from_slice(goal);
         Ok(())
     }
 
     fn observe(&self) -> Result<GoalObservation, EnvError> {
-        self.world.as_ref().map(|w| self.current(w)).ok_or(EnvError::NotReset)
+        self.world.as_ref().map(|w| self.current(w)).ok_or(EnvError::NotReset { call: "observe" })
     }
 }

@@ -110,3 +110,21 @@ fn a_subgoal_is_a_success_but_only_the_goal_cell_terminates() {
     }
     assert!(saw_key_success);
 }
+
+#[test]
+fn the_next_subgoal_can_be_handed_over_after_the_goal_cell_ends_the_episode() {
+    let mut env = DoorKey::new(DoorKeyConfig::paper(15).unwrap()).unwrap();
+    let err = env.set_desired_goal(&[0.0, 0.0]).unwrap_err();
+    assert_eq!(err.to_string(), "set_desired_goal called before the first reset");
+    env.reset(5);
+    let w = env.world().unwrap().clone();
+    let mut last = None;
+    for action in scripted::plan(&w).unwrap() {
+        last = Some(env.step(&[action.index() as f32]).unwrap());
+    }
+    assert!(last.unwrap().terminated);
+    // As a demonstrator does right after the last step: hand the next goal over, then observe.
+    env.set_desired_goal(&env.cell_goal(w.key)).unwrap();
+    assert_eq!(env.observe().unwrap().desired_goal, env.cell_goal(w.key));
+    assert!(matches!(env.step(&[2.0]), Err(cairn_env::EnvError::EpisodeOver { .. })));
+}

@@ -335,13 +335,13 @@ impl GoalEnv for ManipEnv {
     fn step(&mut self, action: &[f32]) -> Result<Step, EnvError> {
         self.spec.action_space.validate(action)?;
         self.clock.check_running()?;
-        let Some(scene) = self.scene.as_mut() else { return Err(EnvError::NotReset) };
+        let Some(scene) = self.scene.as_mut() else { return Err(EnvError::NotReset { call: "step" }) };
         let tip = scene.tip();
         let target = [0, 1, 2].map(|i| tip[i] + action[i].clamp(-1.0, 1.0) * ACTION_SCALE);
         let width =
             if self.config.task.uses_fingers() { (action[3].clamp(-1.0, 1.0) + 1.0) / 2.0 * MAX_WIDTH } else { 0.0 };
         scene.advance(target, width);
-        let Some(scene) = self.scene.as_ref() else { return Err(EnvError::NotReset) };
+        let Some(scene) = self.scene.as_ref() else { return Err(EnvError::NotReset { call: "step" }) };
         let obs = self.current(scene);
         let reached_final = self.spec.reward.is_success(&obs.achieved_goal, &self.final_goal);
         Ok(make_step(&self.spec, obs, reached_final, &mut self.clock))
@@ -349,12 +349,12 @@ impl GoalEnv for ManipEnv {
 
     fn set_desired_goal(&mut self, goal: &[f32]) -> Result<(), EnvError> {
         self.spec.validate_goal(goal)?;
-        self.clock.check_started()?;
+        self.clock.check_started("set_desired_goal")?;
         self.desired_goal.copy_from_slice(goal);
         Ok(())
     }
 
     fn observe(&self) -> Result<GoalObservation, EnvError> {
-        self.scene.as_ref().map(|s| self.current(s)).ok_or(EnvError::NotReset)
+        self.scene.as_ref().map(|s| self.current(s)).ok_or(EnvError::NotReset { call: "observe" })
     }
 }

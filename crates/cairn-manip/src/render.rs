@@ -242,7 +242,7 @@ pub fn goal_blocks(env: &ManipEnv) -> Vec<(usize, [f32; 3])> {
 /// # Errors
 /// [`ManipError::Env`] before the first reset.
 pub fn render_env(env: &ManipEnv, camera: &Camera) -> Result<RgbImage, ManipError> {
-    let scene = env.scene().ok_or(cairn_env::EnvError::NotReset)?;
+    let scene = env.scene().ok_or(cairn_env::EnvError::NotReset { call: "render_env" })?;
     Ok(render(scene, &goal_blocks(env), camera))
 }
 

@@ -135,7 +135,9 @@ impl ScriptedSolver {
                 &mut self.scratch,
             )?;
         }
-        let Some(scene) = env.scene() else { return Err(cairn_env::EnvError::NotReset.into()) };
+        let Some(scene) = env.scene() else {
+            return Err(cairn_env::EnvError::NotReset { call: "ScriptedSolver::act" }.into());
+        };
         let layout = &env.spec().goal_layout;
         let goal = &self.scratch;
         let part = |name: &str| layout.slice(goal, name).map(v3);

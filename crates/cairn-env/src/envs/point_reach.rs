@@ -92,13 +92,13 @@ impl GoalEnv for PointReach {
 
     fn set_desired_goal(&mut self, goal: &[f32]) -> Result<(), EnvError> {
         self.spec.validate_goal(goal)?;
-        self.clock.check_started()?;
+        self.clock.check_started("set_desired_goal")?;
         self.goal.copy_from_slice(goal);
         Ok(())
     }
 
     fn observe(&self) -> Result<GoalObservation, EnvError> {
-        self.clock.check_started()?;
+        self.clock.check_started("observe")?;
         Ok(self.current())
     }
 }
