@@ -52,12 +52,32 @@
 //! Transitions are sampled uniformly over all stored ones: a uniform stored row, drawn again when it is an episode's
 //! last state.
 //!
+//! # Random numbers: rand 0.9, re-exported
+//! Sampling ([`ReplayBuffer::sample_into`], [`ReplayBuffer::sample`]) takes an RNG implementing the `Rng` trait of
+//! **rand 0.9** (rand_core 0.9). An RNG of another rand major version does not implement it: with rand 0.10 the
+//! compiler reports an unmet `DerefMut` bound (rand_core 0.9's `RngCore` impl for pointers is the only one it finds).
+//! The crate therefore re-exports the versions it uses, [`rand`] (0.9) and [`rand_chacha`] (0.9), so you need not
+//! depend on them yourself, nor match their versions:
+//!
+//! ```
+//! use cairn_her::rand::{Rng, SeedableRng};
+//! use cairn_her::rand_chacha::ChaCha8Rng;
+//!
+//! let mut rng = ChaCha8Rng::seed_from_u64(7); // the RNG the rest of Cairn uses; any rand 0.9 RNG works
+//! let coin: bool = rng.random();
+//! # let _ = coin;
+//! ```
+//!
+//! Keeping rand 0.10 for the rest of your code is fine: only the RNG handed to cairn-her has to come from the
+//! re-export (or from a dependency renamed in your manifest, `rand09 = { package = "rand", version = "0.9" }`).
+//! The re-exports change version only with a new major version of cairn-her.
+//!
 //! # Example
 //! ```
 //! use cairn_env::{Episode, GoalEnv, RewardFunction, envs::BitFlip};
+//! use cairn_her::rand::{Rng, SeedableRng};
+//! use cairn_her::rand_chacha::ChaCha8Rng;
 //! use cairn_her::{Batch, HerConfig, ReplayBuffer, Shapes};
-//! use rand::{Rng, SeedableRng};
-//! use rand_chacha::ChaCha8Rng;
 //!
 //! let mut env = BitFlip::new(8)?;
 //! let spec = env.spec().clone();
@@ -108,6 +128,11 @@ mod fnv;
 pub mod persist;
 mod sample;
 mod shapes;
+
+/// The rand (0.9) whose `Rng` the sampling methods take; see [the crate docs](crate#random-numbers-rand-09-re-exported).
+pub use rand;
+/// The rand_chacha (0.9) of [`bench::SamplingBench::rng`], a seedable rand 0.9 RNG for the sampling methods.
+pub use rand_chacha;
 
 pub use batch::Batch;
 pub use buffer::ReplayBuffer;

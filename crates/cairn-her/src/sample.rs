@@ -15,6 +15,29 @@ impl ReplayBuffer {
     /// buffer contents and RNG state give the same batch. Once `batch` has grown to `batch_size`, nothing is
     /// allocated.
     ///
+    /// `rng` is a **rand 0.9** RNG (rand 0.10's do not implement 0.9's `Rng`; the compiler then speaks of an unmet
+    /// `DerefMut` bound). Use the re-exports [`crate::rand`] and [`crate::rand_chacha`]:
+    ///
+    /// ```
+    /// use cairn_env::{Episode, GoalObservation, SparseReward};
+    /// use cairn_her::rand::SeedableRng;
+    /// use cairn_her::rand_chacha::ChaCha8Rng;
+    /// use cairn_her::{Batch, HerConfig, ReplayBuffer, Shapes};
+    ///
+    /// let state = |x: f32| GoalObservation { observation: vec![x], achieved_goal: vec![x], desired_goal: vec![2.0] };
+    /// let mut episode = Episode::start(1, 1, 1, &state(0.0));
+    /// episode.push(&[1.0], 0, &state(1.0))?;
+    /// episode.push(&[1.0], 0, &state(2.0))?;
+    /// let mut buffer = ReplayBuffer::new(Shapes::new(1, 1, 1), HerConfig { capacity: 16, ..HerConfig::default() })?;
+    /// buffer.push(&episode)?;
+    ///
+    /// let mut rng = ChaCha8Rng::seed_from_u64(0);
+    /// let mut batch = Batch::new();
+    /// buffer.sample_into(8, &mut rng, &SparseReward::new(0.5), &mut batch)?;
+    /// assert_eq!(batch.len(), 8);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
     /// # Errors
     /// [`HerError::EmptyBuffer`] when no transition is stored; `batch` is then unchanged.
     pub fn sample_into(
@@ -83,6 +106,9 @@ impl ReplayBuffer {
     }
 
     /// A freshly allocated batch of `batch_size` transitions; see [`ReplayBuffer::sample_into`], which reuses one.
+    ///
+    /// `rng` is a **rand 0.9** RNG, as for [`ReplayBuffer::sample_into`]: take one from [`crate::rand_chacha`] (or
+    /// any RNG of the re-exported [`crate::rand`]).
     ///
     /// # Errors
     /// [`HerError::EmptyBuffer`] when no transition is stored.
