@@ -37,7 +37,15 @@ struct Segment {
 ///
 /// let goal = Layout::new([("door", 1), ("block", 3), ("gripper", 3)]).unwrap();
 /// let observation = Layout::new([("state", 10)]).unwrap();
-/// let bound = cairn_demo::builtin::decomposition("chest-push").unwrap().bind(&goal, &observation).unwrap();
+/// let decomposition = Decomposition::from_toml_str(r#"
+///     [[subgoal]]
+///     goal = { door = "final", block = "now", gripper = "now" }
+///     [[subgoal]]
+///     goal = { door = "final", block = "now", gripper = { now = "block", offset = [0.03, 0.0, 0.0] } }
+///     [[subgoal]]
+///     goal = { door = "final", block = "final", gripper = "final" }
+/// "#).unwrap();
+/// let bound = decomposition.bind(&goal, &observation).unwrap();
 /// assert_eq!(bound.num_subgoals(), 3);
 ///
 /// let achieved = [0.0, -0.5, 0.1, 0.18, -0.52, 0.0, 0.175];
@@ -337,9 +345,9 @@ mod tests {
     }
 
     fn decomposition() -> Decomposition {
-        Decomposition {
-            task: None,
-            subgoals: vec![
+        Decomposition::new(
+            None,
+            vec![
                 Subgoal::new(
                     Some("mix"),
                     [
@@ -350,7 +358,7 @@ mod tests {
                 Subgoal::new(None, [("a", Source::constant([7.0])), ("b", Source::final_of("b"))]),
                 Subgoal::new(Some("last"), [("a", Source::final_goal()), ("b", Source::final_goal())]),
             ],
-        }
+        )
     }
 
     #[test]

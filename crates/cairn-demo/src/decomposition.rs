@@ -31,7 +31,7 @@ use crate::{BoundDecomposition, DemoError};
 /// assert_eq!(d.subgoals.len(), 2);
 /// assert_eq!(d.subgoals[0].goal["block"], Source::now());
 /// ```
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Decomposition {
     /// The task this decomposition was written for (informative only; binding checks the layouts, not the name).
@@ -41,6 +41,16 @@ pub struct Decomposition {
     /// task: every component comes from `final`.
     #[serde(rename = "subgoal", default)]
     pub subgoals: Vec<Subgoal>,
+    /// The file it was read from ([`Decomposition::from_file`]), named in the errors of validation and binding.
+    #[serde(skip)]
+    file: Option<String>,
+}
+
+/// Two decompositions are equal when they give the same subgoals for the same task, wherever they were read from.
+impl PartialEq for Decomposition {
+    fn eq(&self, other: &Self) -> bool {
+        self.task == other.task && self.subgoals == other.subgoals
+    }
 }
 
 /// One subgoal: where each component of the goal vector comes from.
@@ -371,7 +381,11 @@ impl Decomposition {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path)
             .map_err(|e| DemoError::Io { path: path.display().to_string(), message: e.to_string() })?;
-        Self::parse_named(&text, &path.display().to_string())
+        let mut decomposition: Self =
+            toml::from_str(&text).map_err(|e| DemoError::from_toml(&text, &path.display().to_string(), &e))?;
+        decomposition.file = Some(path.display().to_string());
+        decomposition.validate()?;
+        Ok(decomposition)
     }
 
     /// Parses `text`, naming `origin` in errors.
@@ -379,6 +393,33 @@ impl Decomposition {
         let decomposition: Self = toml::from_str(text).map_err(|e| DemoError::from_toml(text, origin, &e))?;
         decomposition.validate()?;
         Ok(decomposition)
+    }
+
+    /// A decomposition of `subgoals`, written for `task` (informative only), not read from a file.
+    #[must_use]
+    pub fn new(task: Option<&str>, subgoals: Vec<Subgoal>) -> Self {
+        Self { task: task.map(str::to_string), subgoals, file: None }
+    }
+
+    /// The decomposition whose only subgoal, `goal`, is the final goal: every component of `goal_layout` from
+    /// `final`. Abstract demonstrations with it change nothing.
+    #[must_use]
+    pub fn final_goal_only(goal_layout: &Layout) -> Self {
+        Self::new(None, vec![Subgoal::new(Some("goal"), goal_layout.names().map(|n| (n, Source::final_goal())))])
+    }
+
+    /// The file this decomposition was read from, if it was read with [`Decomposition::from_file`].
+    #[must_use]
+    pub fn file(&self) -> Option<&str> {
+        self.file.as_deref()
+    }
+
+    /// `error` placed in the file this decomposition came from, if any.
+    fn in_file(&self, error: DemoError) -> DemoError {
+        match &self.file {
+            Some(path) => DemoError::InFile { path: path.clone(), source: Box::new(error) },
+            None => error,
+        }
     }
 
     /// Writes the decomposition as TOML that [`Decomposition::from_toml_str`] reads back to the same value.
@@ -396,6 +437,10 @@ impl Decomposition {
     /// [`DemoError::NoSubgoals`], [`DemoError::TooManySubgoals`] or [`DemoError::NonFinite`] naming the subgoal and
     /// the component.
     pub fn validate(&self) -> Result<(), DemoError> {
+        self.validate_subgoals().map_err(|e| self.in_file(e))
+    }
+
+    fn validate_subgoals(&self) -> Result<(), DemoError> {
         if self.subgoals.is_empty() {
             return Err(DemoError::NoSubgoals);
         }
@@ -439,6 +484,7 @@ impl Decomposition {
     pub fn bind(&self, goal_layout: &Layout, observation_layout: &Layout) -> Result<BoundDecomposition, DemoError> {
         self.validate()?;
         BoundDecomposition::compile(self.clone(), goal_layout.clone(), observation_layout.clone())
+            .map_err(|e| self.in_file(e))
     }
 
     /// The names of the subgoals, `None` where a subgoal has none.
@@ -528,6 +574,7 @@ mod tests {
     #[test]
     fn round_trips_through_toml() {
         let d = Decomposition {
+            file: None,
             task: Some("t".into()),
             subgoals: vec![
                 Subgoal::new(

@@ -137,14 +137,17 @@ pub enum DemoError {
         /// The allowed values, in words.
         allowed: &'static str,
     },
-    /// No built-in decomposition has this task name.
-    #[error("no built-in decomposition for task `{name}` (known: {known})")]
-    UnknownTask {
-        /// The name asked for.
-        name: String,
-        /// The built-in task names, comma separated.
-        known: String,
+    /// An error of the decomposition read from `path`: its validation or its binding to an env's layouts.
+    #[error("`{path}`: {source}")]
+    InFile {
+        /// The decomposition file.
+        path: String,
+        /// What is wrong with it.
+        source: Box<DemoError>,
     },
+    /// The env refused a call made while demonstrating an episode (see [`crate::Rollout`]).
+    #[error(transparent)]
+    Env(#[from] cairn_env::EnvError),
     /// A recorded episode does not fit the decomposition or the tracker that followed it.
     #[error("episode does not match: {0}")]
     Episode(String),

@@ -7,11 +7,14 @@
 //!   per named component of the env's goal vector, where its value comes from. [`Decomposition::bind`] checks it
 //!   against an env's goal and observation [`Layout`](cairn_env::Layout)s, and the resulting
 //!   [`BoundDecomposition`] computes subgoal `k` in any state without allocating. No task-specific Rust code is
-//!   needed to decompose a task; the paper's decompositions ship in [`builtin`].
+//!   needed to decompose a task; the paper's decompositions ship with their tasks (`cairn-grid`, `cairn-manip`).
 //! - **The demonstrator.** [`DemonstratorConfig`] says which episodes of a cycle are demonstrated (the last
 //!   `round(eta * n)`, eta = 0.75); an [`EpisodeTracker`] follows one episode, switching to the next subgoal when
 //!   the current one is achieved; at the end it turns the recorded [`Episode`](cairn_env::Episode) into the nested
-//!   prefix episodes the replay stores. [`Demonstrator`] bundles the two.
+//!   prefix episodes the replay stores. [`Demonstrator`] bundles the two, and a [`Rollout`] (or
+//!   [`record_episode`]) makes the calls of one demonstrated episode in their fixed order.
+//! - **Tasks.** A [`Task`] pairs a way to build a goal env with its decomposition: what a trainer needs to train
+//!   any [`GoalEnv`](cairn_env::GoalEnv) with abstract demonstrations.
 //!
 //! The crate depends only on `cairn-env` (plus serde, toml and thiserror): the gridworld and the rapier tasks
 //! depend on it to ship their decompositions, the trainer to run the demonstrations.
@@ -91,8 +94,8 @@
 //! Reach a point through the centre of the arena, with the `PointReach` test env of `cairn-env`:
 //!
 //! ```
-//! use cairn_demo::{Decomposition, Demonstrator, DemonstratorConfig};
-//! use cairn_env::{Episode, GoalEnv, envs::PointReach};
+//! use cairn_demo::{Decomposition, Demonstrator, DemonstratorConfig, record_episode};
+//! use cairn_env::{GoalEnv, envs::PointReach};
 //!
 //! let decomposition = Decomposition::from_toml_str(r#"
 //!     [[subgoal]]
@@ -111,50 +114,40 @@
 //! )?;
 //! assert!(!demo.is_demonstrated(0) && demo.is_demonstrated(15));
 //!
-//! let first = env.reset(7);
-//! let final_goal = first.desired_goal.clone();
-//! let mut tracker = demo.start(15, &final_goal, &first.achieved_goal, &first.observation)?;
-//! env.set_desired_goal(tracker.desired_goal())?;
-//! let mut obs = env.observe()?;
-//! let mut episode = Episode::start_for(&spec, &obs);
-//! loop {
-//!     // A perfect policy: straight at whatever goal it is shown.
-//!     let action: Vec<f32> = (0..2).map(|i| (obs.desired_goal[i] - obs.achieved_goal[i]) * 10.0).collect();
-//!     let subtask = tracker.subtask_u16();
-//!     let step = env.step(&action)?;
-//!     let next = &step.observation;
-//!     demo.step(&mut tracker, &spec.reward, &final_goal, &next.achieved_goal, &next.observation)?;
-//!     env.set_desired_goal(tracker.desired_goal())?;
-//!     obs = env.observe()?;
-//!     episode.push(&action, subtask, &obs)?;
-//!     if step.terminated || step.truncated {
-//!         break;
-//!     }
-//! }
+//! // A perfect policy: straight at whatever goal it is shown.
+//! let policy = |o: &cairn_env::GoalObservation| -> Vec<f32> {
+//!     (0..2).map(|i| (o.desired_goal[i] - o.achieved_goal[i]) * 10.0).collect()
+//! };
+//! let (rollout, stored) = record_episode(&mut env, &demo, demo.plan(15), 7, policy)?;
 //! // The centre is at most 10 steps away, so the switch happened; two episodes are stored.
-//! let stored = demo.finish(&tracker, &final_goal, &episode)?;
+//! let tracker = rollout.tracker();
+//! let episode = rollout.episode().unwrap();
 //! assert_eq!(tracker.switches().len(), 1);
 //! assert_eq!(stored.len(), 2);
 //! assert_eq!(stored[0].len(), tracker.switches()[0]);
 //! assert!(stored[0].desired_goals.iter().all(|&v| v == 0.0)); // labelled "centre"
 //! assert!(stored[0].subtasks.iter().all(|&k| k == 0));
 //! assert_eq!(stored[1].len(), episode.len()); // the whole episode, labelled with the final goal
-//! assert_eq!(stored[1].desired_goal(0), &final_goal[..]);
+//! assert_eq!(stored[1].desired_goal(0), rollout.final_goal());
 //! assert!(stored[1].subtasks.iter().all(|&k| k == 1));
-//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! assert_eq!(episode.terminated, false); // PointReach never terminates: its episodes are truncated
+//! # Ok::<(), cairn_demo::DemoError>(())
 //! ```
 
 #![warn(missing_docs)]
 
 mod bound;
-pub mod builtin;
 mod config;
 mod decomposition;
 mod demonstrator;
 mod error;
+mod rollout;
+mod task;
 
 pub use bound::BoundDecomposition;
 pub use config::DemonstratorConfig;
 pub use decomposition::{Decomposition, Origin, Source, Subgoal};
 pub use demonstrator::{Demonstrator, EpisodeTracker, Plan};
 pub use error::DemoError;
+pub use rollout::{Recording, Rollout, RolloutStep, record_episode};
+pub use task::Task;

@@ -16,4 +16,7 @@ pub enum GridError {
     /// An error of the env contract.
     #[error(transparent)]
     Env(#[from] cairn_env::EnvError),
+    /// The shipped decomposition does not parse (a bug; tested).
+    #[error(transparent)]
+    Demo(#[from] cairn_demo::DemoError),
 }

@@ -10,7 +10,13 @@ use crate::scene::ChestKind;
 /// The names of the blocks' roles in BlockStack's goal (the block that goes down first is `first_block`).
 pub const BLOCK_ROLES: [&str; 3] = ["first_block", "second_block", "third_block"];
 
-/// The decomposition of BlockStack with three blocks (shipped by this crate; cairn-demo ships the two-block one).
+/// The decomposition of ChestPush: open the door, get behind the block, push it in.
+pub const CHEST_PUSH: &str = include_str!("../decompositions/chest-push.toml");
+/// The decomposition of ChestPick: open the lid, grasp the block, carry it above the chest, drop it in.
+pub const CHEST_PICK: &str = include_str!("../decompositions/chest-pick.toml");
+/// The decomposition of BlockStack (two blocks): grasp the first, place it, grasp the second, place it on top.
+pub const BLOCK_STACK: &str = include_str!("../decompositions/block-stack.toml");
+/// The decomposition of BlockStack with three blocks.
 pub const BLOCK_STACK_3: &str = include_str!("../decompositions/block-stack-3.toml");
 /// The decomposition of Reach (one subgoal: the final goal).
 pub const REACH: &str = include_str!("../decompositions/reach.toml");
@@ -200,19 +206,25 @@ impl Task {
         Layout::new(parts)
     }
 
-    /// The task's decomposition: cairn-demo's built-in file for chest-push, chest-pick and block-stack, this crate's
-    /// files (`decompositions/`) for block-stack-3, reach and push.
+    /// The text of the task's decomposition: one of this crate's files (`decompositions/`).
+    #[must_use]
+    pub fn decomposition_source(&self) -> &'static str {
+        match self {
+            Task::ChestPush => CHEST_PUSH,
+            Task::ChestPick => CHEST_PICK,
+            Task::BlockStack { blocks: 3 } => BLOCK_STACK_3,
+            Task::BlockStack { .. } => BLOCK_STACK,
+            Task::Reach => REACH,
+            Task::Push => PUSH,
+        }
+    }
+
+    /// The task's decomposition, parsed from [`Task::decomposition_source`].
     ///
     /// # Errors
     /// A file that does not parse (a bug; tested).
     pub fn decomposition(&self) -> Result<Decomposition, ManipError> {
-        let text = match self {
-            Task::BlockStack { blocks: 3 } => BLOCK_STACK_3,
-            Task::Reach => REACH,
-            Task::Push => PUSH,
-            _ => return Ok(cairn_demo::builtin::decomposition(&self.name())?),
-        };
-        Ok(Decomposition::from_toml_str(text)?)
+        Ok(Decomposition::from_toml_str(self.decomposition_source())?)
     }
 }
 

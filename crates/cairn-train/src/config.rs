@@ -170,6 +170,21 @@ impl Default for ScheduleConfig {
     }
 }
 
+/// Where the learner's tensors live.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LearnerSection {
+    /// The burn backend: `flex` (the default: burn-flex, the pure-Rust CPU backend with AVX-512 kernels), or
+    /// `ndarray` (when `cairn-agents` is built with its `ndarray` feature). Not the paper's choice: it ran PyTorch.
+    pub backend: String,
+}
+
+impl Default for LearnerSection {
+    fn default() -> Self {
+        Self { backend: "flex".into() }
+    }
+}
+
 /// Everything a run needs, fully resolved; written to the run directory as `config.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -197,6 +212,9 @@ pub struct TrainConfig {
     /// DQN's settings (used when `run.algo = "dqn"`).
     #[serde(default)]
     pub dqn: DqnConfig,
+    /// The learner's backend.
+    #[serde(default)]
+    pub learner: LearnerSection,
 }
 
 impl TrainConfig {
@@ -221,6 +239,7 @@ impl TrainConfig {
             ddpg: DdpgConfig::default(),
             sac: SacConfig::default(),
             dqn: DqnConfig::default(),
+            learner: LearnerSection::default(),
         }
     }
 
@@ -346,6 +365,8 @@ impl TrainConfig {
             Algo::Ddpg => self.ddpg.validate()?,
             Algo::Sac => self.sac.validate()?,
         }
+        cairn_agents::device(&self.learner.backend)
+            .map_err(|e| TrainError::Config(format!("`learner.backend` = \"{}\": {e}", self.learner.backend)))?;
         Ok(())
     }
 
@@ -441,6 +462,13 @@ mod tests {
         let vanilla = TrainConfig::defaults(RunConfig { variant: Variant::Vanilla, ..run() });
         let err = vanilla.set("demonstrator.eta=0.5").unwrap().validate().unwrap_err().to_string();
         assert!(err.contains("demonstrator.eta"), "{err}");
+    }
+
+    #[test]
+    fn the_backend_is_flex_by_default_and_an_unknown_one_is_named() {
+        assert_eq!(TrainConfig::defaults(run()).learner.backend, "flex");
+        let err = TrainConfig::defaults(run()).set("learner.backend=cuda").unwrap().validate().unwrap_err().to_string();
+        assert!(err.contains("learner.backend") && err.contains("cuda"), "{err}");
     }
 
     #[test]

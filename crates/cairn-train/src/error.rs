@@ -8,13 +8,16 @@ pub enum TrainError {
     /// A configuration key is unknown, malformed or out of range.
     #[error("configuration: {0}")]
     Config(String),
-    /// A task name is not known.
-    #[error("unknown task `{name}` (known: {known})")]
-    UnknownTask {
-        /// The name given.
-        name: String,
-        /// The known names.
-        known: String,
+    /// The task handed to the trainer is not the run's: another name, or an env whose spec differs from the one
+    /// the run's checkpoint was written with.
+    #[error("{path} is a run of task `{expected}`, but it was handed {got}")]
+    TaskMismatch {
+        /// The run directory.
+        path: PathBuf,
+        /// The run's task, from its configuration.
+        expected: String,
+        /// What was handed over instead, in words.
+        got: String,
     },
     /// Reading or writing the run directory failed.
     #[error("{path}: {message}")]

@@ -8,16 +8,41 @@
 //! the resolved `config.toml`, `metrics.csv`, `events.jsonl`, atomic `checkpoints/`, `summary.json`. A killed run
 //! resumes from its last checkpoint and produces the same numbers as an uninterrupted one.
 //!
+//! # Training any goal env
+//!
+//! The trainer takes a [`Task`]: a factory of any [`GoalEnv`](cairn_env::GoalEnv) plus the
+//! [`Decomposition`](cairn_demo::Decomposition) its demonstrations follow. The shipped tasks are in the
+//! `cairn-tasks` crate (what the `cairn` command names); a user's own needs no entry anywhere. The
+//! `lever_corridor` example (`crates/cairn-train/examples/lever_corridor/`) writes an env and its decomposition
+//! file against the public API only and trains it with and without abstract demonstrations (`cargo run --release
+//! --example lever_corridor`; AD reaches 1.0 by epoch 6, vanilla 0.00 in the same 7 epochs, `tests/own_env.rs`).
+//!
 //! ```no_run
 //! use std::sync::atomic::AtomicBool;
-//! use cairn_train::{Algo, Profile, RunConfig, Trainer, Variant, resolve};
+//! use cairn_demo::Decomposition;
+//! use cairn_env::envs::PointReach;
+//! use cairn_train::{Algo, Profile, RunConfig, Task, Trainer, Variant, resolve};
 //!
-//! let run = RunConfig { task: "door-key-15".into(), algo: Algo::Dqn, variant: Variant::Ad, seed: 11,
-//!     profile: "smoke".into(), epochs: 0, decomposition: None };
-//! let config = resolve(run, &Profile::builtin("smoke").unwrap(), None, &[], None).unwrap();
-//! let mut trainer = Trainer::create(config, std::path::Path::new("runs")).unwrap();
+//! let through_the_centre = Decomposition::from_toml_str(r#"
+//!     [[subgoal]]
+//!     goal = { position = { constant = [0.0, 0.0] } }
+//!     [[subgoal]]
+//!     goal = { position = "final" }
+//! "#).unwrap();
+//! let task = Task::new("my-reach", || Box::new(PointReach::new()), through_the_centre);
+//! let run = RunConfig { task: "my-reach".into(), algo: Algo::Ddpg, variant: Variant::Ad, seed: 11,
+//!     profile: String::new(), epochs: 0, decomposition: None };
+//! // The paper's schedule, 5 epochs, a smaller network.
+//! let sets = ["ddpg.learner.hidden=[64, 64]".to_string()];
+//! let config = resolve(run, &Profile::builtin("paper").unwrap(), None, &sets, Some(5)).unwrap();
+//! let mut trainer = Trainer::create(task.clone(), config, std::path::Path::new("runs")).unwrap();
 //! let summary = trainer.run(&mut cairn_train::Quiet, &AtomicBool::new(false)).unwrap();
 //! println!("final success {}", summary.final_success);
+//!
+//! // Resuming: the caller hands the task in again; its name is checked against the run's `config.toml`, its
+//! // env's spec against the checkpoint's.
+//! let resumed = Trainer::resume(task, trainer.dir()).unwrap();
+//! # drop(resumed);
 //! ```
 
 #![warn(missing_docs)]
@@ -26,11 +51,11 @@ mod config;
 mod error;
 mod profile;
 pub mod run_dir;
-pub mod tasks;
 mod trainer;
 
-pub use config::{Algo, RunConfig, ScheduleConfig, TrainConfig, Variant};
+pub use cairn_demo::Task;
+pub use config::{Algo, LearnerSection, RunConfig, ScheduleConfig, TrainConfig, Variant};
 pub use error::TrainError;
 pub use profile::{Profile, resolve};
-pub use run_dir::{EpochMetrics, Summary};
+pub use run_dir::{EpochMetrics, Summary, read_config};
 pub use trainer::{Observer, Progress, Quiet, Trainer, run_dir};

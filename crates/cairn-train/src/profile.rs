@@ -106,8 +106,6 @@ pub fn resolve(
     epochs: Option<usize>,
 ) -> Result<TrainConfig, TrainError> {
     run.profile = profile.name().to_string();
-    // An unknown task is named as such, before the profile is asked for its epochs.
-    crate::tasks::find(&run.task)?;
     run.epochs = match epochs {
         Some(e) => e,
         None => profile.epochs(&run.task)?,

@@ -156,6 +156,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
 }
 
 /// Appends lines to a file, flushing each.
+/// The resolved configuration of the run in `dir` (its `config.toml`): how a caller learns which task to hand
+/// [`Trainer::resume`](crate::Trainer::resume) or [`Trainer::open`](crate::Trainer::open).
+///
+/// # Errors
+/// [`TrainError::Resume`] when `dir` has no readable or valid `config.toml`.
+pub fn read_config(dir: &Path) -> Result<crate::TrainConfig, TrainError> {
+    let refuse = |reason: String| TrainError::Resume { path: dir.to_path_buf(), reason };
+    let text = fs::read_to_string(dir.join("config.toml")).map_err(|e| refuse(format!("config.toml: {e}")))?;
+    crate::TrainConfig::from_toml(&text).map_err(|e| refuse(e.to_string()))
+}
+
 pub(crate) fn append_line(path: &Path, line: &str) -> Result<(), TrainError> {
     let mut file = fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| TrainError::io(path, e))?;
     writeln!(file, "{line}").and_then(|()| file.flush()).map_err(|e| TrainError::io(path, e))

@@ -23,7 +23,7 @@ fn chained_final_success(variant: Variant) -> (f32, Vec<f32>) {
     };
     let config = resolve(run, &Profile::builtin("paper").unwrap(), None, &[], Some(3)).unwrap();
     let out = tempfile::tempdir().unwrap();
-    let mut trainer = Trainer::create(config, out.path()).unwrap();
+    let mut trainer = Trainer::create(cairn_tasks::find("door-key-15").unwrap(), config, out.path()).unwrap();
     trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
     let metrics = std::fs::read_to_string(trainer.dir().join("metrics.csv")).unwrap();
     let header: Vec<&str> = metrics.lines().next().unwrap().split(',').collect();

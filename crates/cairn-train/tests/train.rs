@@ -20,8 +20,25 @@ fn config(task: &str, algo: Algo, variant: Variant, sets: &[&str]) -> TrainConfi
     resolve(run, &Profile::builtin("smoke").unwrap(), None, &sets, None).unwrap()
 }
 
+/// The shipped task of a configuration (the trainer takes any task; these tests use the catalogue's).
+fn task(config: &TrainConfig) -> cairn_train::Task {
+    cairn_tasks::find(&config.run.task).unwrap()
+}
+
+fn create(config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
+    Trainer::create(task(&config), config, out)
+}
+
+fn resume(dir: &Path) -> Result<Trainer, TrainError> {
+    Trainer::resume(task(&cairn_train::read_config(dir)?), dir)
+}
+
+fn open(dir: &Path) -> Result<Trainer, TrainError> {
+    Trainer::open(task(&cairn_train::read_config(dir)?), dir)
+}
+
 fn train(config: TrainConfig, out: &Path) -> Trainer {
-    let mut trainer = Trainer::create(config, out).unwrap();
+    let mut trainer = create(config, out).unwrap();
     let summary = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
     assert!(summary.finished);
     trainer
@@ -90,13 +107,13 @@ fn an_interrupted_run_resumes_to_the_same_metrics() {
     let c = config("door-key-15", Algo::Dqn, Variant::Adae, &["run.epochs=3"]);
     let reference = metrics_without_wall_time(train(c.clone(), straight.path()).dir());
     let broken = tempfile::tempdir().unwrap();
-    let mut trainer = Trainer::create(c, broken.path()).unwrap();
+    let mut trainer = create(c, broken.path()).unwrap();
     let dir = trainer.dir().to_path_buf();
     // Interrupt after the first cycle: a checkpoint in the middle of an epoch.
     let err = trainer.run(&mut Quiet, &AtomicBool::new(true)).unwrap_err();
     assert!(matches!(err, TrainError::Interrupted { epoch: 0, cycle: 1, .. }), "{err}");
     drop(trainer);
-    let mut resumed = Trainer::resume(&dir).unwrap();
+    let mut resumed = resume(&dir).unwrap();
     assert_eq!(resumed.progress().cycle, 1);
     resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
     assert_eq!(metrics_without_wall_time(&dir), reference);
@@ -111,12 +128,12 @@ fn resume_refuses_a_changed_config_and_a_corrupt_checkpoint() {
     let config_path = dir.join("config.toml");
     let original = std::fs::read_to_string(&config_path).unwrap();
     std::fs::write(&config_path, original.replace("batch_size = 128", "batch_size = 64")).unwrap();
-    let err = Trainer::resume(&dir).err().unwrap().to_string();
+    let err = resume(&dir).err().unwrap().to_string();
     assert!(err.contains("differs"), "{err}");
     std::fs::write(&config_path, &original).unwrap();
     let state = dir.join("checkpoints/latest/state.json");
     std::fs::write(&state, "{ truncated").unwrap();
-    let err = Trainer::resume(&dir).err().unwrap().to_string();
+    let err = resume(&dir).err().unwrap().to_string();
     assert!(err.contains("malformed"), "{err}");
     // The run directory is left as it was: the metrics are intact.
     assert_eq!(metrics_without_wall_time(&dir).len(), 2);
@@ -145,9 +162,11 @@ fn bad_input_is_refused_before_any_work() {
     let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["schedule.bogus=1".into()], None).unwrap_err();
     assert!(err.to_string().contains("schedule.bogus"), "{err}");
     let out = tempfile::tempdir().unwrap();
-    let err = resolve(run("door-key-99", Algo::Dqn), &smoke, None, &[], Some(1)).unwrap_err();
-    assert!(err.to_string().contains("unknown task `door-key-99`"), "{err}");
-    let err = Trainer::create(
+    // A task of another name than the configuration's.
+    let c = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &[], None).unwrap();
+    let err = Trainer::create(cairn_tasks::find("door-key-25").unwrap(), c, out.path()).err().unwrap().to_string();
+    assert!(err.contains("is a run of task `door-key-15`, but it was handed task `door-key-25`"), "{err}");
+    let err = create(
         resolve(run("door-key-15", Algo::Ddpg), &smoke, None, &[], None).unwrap_or_else(|e| panic!("{e}")),
         out.path(),
     )
@@ -158,14 +177,12 @@ fn bad_input_is_refused_before_any_work() {
     std::fs::write(&file, "[[subgoal]]\ngoal = { door = \"final\" }\n").unwrap();
     let mut c = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &[], None).unwrap();
     c.run.decomposition = Some(file.display().to_string());
-    let err = Trainer::create(c, out.path()).err().unwrap().to_string();
+    let err = create(c, out.path()).err().unwrap().to_string();
     assert!(err.contains("door"), "{err}");
     // An unwritable output directory.
     let blocker = out.path().join("file");
     std::fs::write(&blocker, "").unwrap();
-    let err = Trainer::create(resolve(run("door-key-15", Algo::Dqn), &smoke, None, &[], None).unwrap(), &blocker)
-        .err()
-        .unwrap();
+    let err = create(resolve(run("door-key-15", Algo::Dqn), &smoke, None, &[], None).unwrap(), &blocker).err().unwrap();
     assert!(matches!(err, TrainError::Io { .. }), "{err}");
 }
 
@@ -194,28 +211,49 @@ fn a_run_directory_has_one_writer_and_any_number_of_readers() {
     let c = config("point-reach", Algo::Ddpg, Variant::Ad, &["run.epochs=1"]);
     let first = train(c.clone(), out.path());
     let dir = first.dir().to_path_buf();
-    let refusal = Trainer::resume(&dir).err().expect("a second writer is refused").to_string();
+    let refusal = resume(&dir).err().expect("a second writer is refused").to_string();
     assert!(refusal.contains(&format!("pid {}", std::process::id())), "{refusal}");
-    let refusal = Trainer::create(c.clone(), out.path()).err().expect("a second writer is refused").to_string();
+    let refusal = create(c.clone(), out.path()).err().expect("a second writer is refused").to_string();
     assert!(refusal.contains("another process"), "{refusal}");
     // Readers (eval, render) need no lock and write nothing.
     let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
-    let mut reader = Trainer::open(&dir).unwrap();
+    let mut reader = open(&dir).unwrap();
     assert_eq!(reader.progress().epoch, 1);
     assert!(reader.run(&mut Quiet, &AtomicBool::new(false)).is_err(), "a read-only trainer must not train");
     assert_eq!(std::fs::read_to_string(dir.join("events.jsonl")).unwrap(), events);
     // The lock goes with its holder.
     drop(first);
-    Trainer::resume(&dir).unwrap();
+    resume(&dir).unwrap();
 }
 
 #[test]
 fn a_non_finite_learning_rate_stops_the_run_naming_where_and_what() {
     let out = tempfile::tempdir().unwrap();
     let c = config("point-reach", Algo::Ddpg, Variant::Vanilla, &["run.epochs=2", "ddpg.learner.learning_rate=1e38"]);
-    let mut trainer = Trainer::create(c, out.path()).unwrap();
+    let mut trainer = create(c, out.path()).unwrap();
     let err = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap_err();
     let message = err.to_string();
     assert!(matches!(err, TrainError::Diverged { epoch: 1, .. }), "{message}");
     assert!(message.contains("epoch 1, cycle") && message.contains("loss is not finite"), "{message}");
+}
+
+#[test]
+fn a_run_resumes_only_with_its_own_task() {
+    let out = tempfile::tempdir().unwrap();
+    let c = config("bit-flip-10", Algo::Dqn, Variant::Vanilla, &["run.epochs=1"]);
+    let dir = train(c, out.path()).dir().to_path_buf();
+    // Another name.
+    let err = Trainer::resume(cairn_tasks::find("point-reach").unwrap(), &dir).err().unwrap();
+    assert!(matches!(err, TrainError::TaskMismatch { .. }), "{err}");
+    // The right name, another env: the checkpoint's spec tells them apart.
+    let impostor =
+        cairn_train::Task::single_goal("bit-flip-10", || Box::new(cairn_env::envs::BitFlip::new(8).unwrap()));
+    let err = Trainer::resume(impostor, &dir).err().unwrap().to_string();
+    assert!(
+        err.contains("is a run of task `bit-flip-10`") && err.contains("env `bit-flip-10` against `bit-flip-8`"),
+        "{err}"
+    );
+    // The right task resumes (and, all epochs done, has nothing left to train).
+    let mut again = resume(&dir).unwrap();
+    assert!(again.run(&mut Quiet, &AtomicBool::new(false)).unwrap().finished);
 }

@@ -101,7 +101,7 @@ fn training(task: &str, algo: &str, cycles: usize) -> Result<(f64, f64)> {
     let profile = Profile::builtin("paper")?;
     let config = resolve(run, &profile, None, &[format!("schedule.cycles_per_epoch={cycles}")], Some(1))?;
     let out = tempfile::tempdir()?;
-    let mut trainer = Trainer::create(config, out.path())?;
+    let mut trainer = Trainer::create(cairn_tasks::find(task)?, config, out.path())?;
     let mut observer = LastEpoch(None);
     let summary = trainer.run(&mut observer, &std::sync::atomic::AtomicBool::new(false))?;
     let update_ms = observer.0.ok_or_else(|| anyhow::anyhow!("the run made no update"))?;

@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, bail};
 use cairn_train::{
-    Algo, EpochMetrics, Observer, Profile, Progress, RunConfig, TrainError, Trainer, Variant, resolve, tasks,
+    Algo, EpochMetrics, Observer, Profile, Progress, RunConfig, TrainError, Trainer, Variant, read_config, resolve,
 };
 use clap::{Args, Parser, Subcommand};
 use serde::Serialize;
@@ -183,13 +183,19 @@ impl Observer for Console {
     }
 }
 
+/// The shipped task a run directory was trained on, by the name in its `config.toml`.
+fn task_of(dir: &std::path::Path) -> Result<cairn_train::Task> {
+    Ok(cairn_tasks::find(&read_config(dir)?.run.task)?)
+}
+
 fn train(args: TrainArgs) -> Result<()> {
     cairn_agents::single_threaded();
     let mut trainer = match &args.resume {
-        Some(dir) => Trainer::resume(dir)?,
+        Some(dir) => Trainer::resume(task_of(dir)?, dir)?,
         None => {
+            let task = cairn_tasks::find(args.task.as_deref().context("--task is required")?)?;
             let run = RunConfig {
-                task: args.task.clone().context("--task is required")?,
+                task: task.name().to_string(),
                 algo: args.algo.as_deref().context("--algo is required")?.parse::<Algo>()?,
                 variant: args.variant.parse::<Variant>()?,
                 seed: args.seed,
@@ -200,7 +206,7 @@ fn train(args: TrainArgs) -> Result<()> {
             let profile = Profile::load(&args.profile)?;
             let config = resolve(run, &profile, args.config.as_deref(), &args.sets, args.epochs)?;
             // The directory may exist holding only the runner's log; anything more is refused by `create`.
-            Trainer::create(config, &args.out)?
+            Trainer::create(task, config, &args.out)?
         }
     };
     let stop = Arc::new(AtomicBool::new(false));
@@ -246,7 +252,7 @@ fn eval(args: EvalArgs) -> Result<()> {
     if !args.run.join("checkpoints").join("latest").exists() {
         bail!("{} has no checkpoint yet (checkpoints/latest); train it first", args.run.display());
     }
-    let mut trainer = Trainer::open(&args.run)?;
+    let mut trainer = Trainer::open(task_of(&args.run)?, &args.run)?;
     let (chained, direct) = trainer.evaluate(args.episodes)?;
     let rows: Vec<EvalRow> = trainer
         .subgoal_names()
@@ -280,7 +286,7 @@ fn render(args: RenderArgs) -> Result<()> {
             if !dir.join("checkpoints").join("latest").exists() {
                 bail!("{} has no checkpoint yet (checkpoints/latest); train it first", dir.display());
             }
-            let mut trainer = Trainer::open(dir)?;
+            let mut trainer = Trainer::open(task_of(dir)?, dir)?;
             (trainer.config().run.task.clone(), Some(trainer.play(args.seed)?))
         }
         (None, true) => (args.task.clone().context("--scripted needs --task")?, None),
@@ -377,12 +383,12 @@ struct TaskInfo {
 }
 
 fn task_infos() -> Result<Vec<TaskInfo>> {
-    tasks::catalogue()
+    cairn_tasks::catalogue()
         .into_iter()
         .map(|task| {
             let env = task.make_env();
             let spec = env.spec();
-            let bound = task.bind(None)?;
+            let bound = task.bind()?;
             Ok(TaskInfo {
                 name: task.name().to_string(),
                 description: task.description().to_string(),

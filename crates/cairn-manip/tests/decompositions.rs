@@ -1,59 +1,28 @@
-//! The shipped decompositions bind to the layouts of their tasks and compute the subgoals the paper describes.
+//! The shipped decompositions bind to their tasks' real layouts and compute the subgoals the paper describes.
 
-use cairn_demo::{BoundDecomposition, builtin};
-use cairn_env::Layout;
+use cairn_demo::BoundDecomposition;
+use cairn_manip::{TASK_NAMES, Task};
 use proptest::prelude::*;
 
-fn door_key_layouts() -> (Layout, Layout) {
-    (
-        Layout::new([("cell", 2)]).unwrap(),
-        Layout::new([("agent", 2), ("direction", 1), ("has_key", 1), ("door_open", 1), ("door", 2), ("key", 2)])
-            .unwrap(),
-    )
+fn bind_task(task: Task) -> BoundDecomposition {
+    let (goal, observation) = (task.goal_layout().unwrap(), task.observation_layout().unwrap());
+    task.decomposition().unwrap().bind(&goal, &observation).unwrap()
 }
 
-/// The manipulation tasks' observations are not read by their decompositions: any layout binds.
-fn manip_observation(dim: usize) -> Layout {
-    Layout::new([("state", dim)]).unwrap()
-}
-
-fn bind(task: &str) -> BoundDecomposition {
-    let d = builtin::decomposition(task).unwrap();
-    let (goal, observation) = match task {
-        "door-key" => door_key_layouts(),
-        "chest-push" => (Layout::new([("door", 1), ("block", 3), ("gripper", 3)]).unwrap(), manip_observation(44)),
-        "chest-pick" => {
-            (Layout::new([("door", 1), ("block", 3), ("gripper", 3), ("finger", 1)]).unwrap(), manip_observation(44))
-        }
-        "block-stack" => (
-            Layout::new([("first_block", 3), ("second_block", 3), ("gripper", 3), ("finger", 1)]).unwrap(),
-            manip_observation(40),
-        ),
-        other => panic!("no layout for {other}"),
-    };
-    d.bind(&goal, &observation).unwrap()
-}
-
-fn all_tasks() -> Vec<&'static str> {
-    builtin::names().collect()
+fn bind(name: &str) -> BoundDecomposition {
+    bind_task(Task::from_name(name).unwrap())
 }
 
 #[test]
-fn every_shipped_decomposition_binds_with_the_papers_subgoal_count() {
-    let counts: Vec<(&str, usize)> = all_tasks().into_iter().map(|t| (t, bind(t).num_subgoals())).collect();
-    assert_eq!(counts, [("door-key", 3), ("chest-push", 3), ("chest-pick", 4), ("block-stack", 4)]);
+fn every_task_binds_with_its_subgoals() {
+    let labels: Vec<(&str, Vec<String>)> = TASK_NAMES.iter().map(|&n| (n, bind(n).labels())).collect();
+    let count = |name: &str| labels.iter().find(|(n, _)| *n == name).unwrap().1.len();
+    assert_eq!(
+        ["chest-push", "chest-pick", "block-stack", "block-stack-3", "reach", "push"].map(count),
+        [3, 4, 4, 6, 1, 1]
+    );
     assert_eq!(bind("chest-pick").labels(), ["open-lid", "grasp", "carry", "release"]);
-}
-
-#[test]
-fn door_key_reads_the_key_then_the_door_from_the_observation() {
-    let d = bind("door-key");
-    let observation = [0.1, 0.2, 0.0, 0.0, 0.0, 0.5, 0.3, 0.2, 0.7];
-    let achieved = [0.1, 0.2];
-    let final_goal = [0.9, 0.8];
-    assert_eq!(d.subgoal(0, &achieved, &final_goal, &observation).unwrap(), [0.2, 0.7]);
-    assert_eq!(d.subgoal(1, &achieved, &final_goal, &observation).unwrap(), [0.5, 0.3]);
-    assert_eq!(d.subgoal(2, &achieved, &final_goal, &observation).unwrap(), final_goal);
+    assert_eq!(bind("chest-push").labels(), ["open-door", "reach-block", "push-in"]);
 }
 
 #[test]
@@ -104,23 +73,23 @@ fn block_stack_follows_the_roles() {
 }
 
 #[test]
-fn a_three_block_layout_is_told_what_is_missing() {
-    let d = builtin::decomposition("block-stack").unwrap();
-    let goal =
-        Layout::new([("first_block", 3), ("second_block", 3), ("third_block", 3), ("gripper", 3), ("finger", 1)])
-            .unwrap();
-    let e = d.bind(&goal, &manip_observation(40)).unwrap_err().to_string();
+fn the_two_block_file_on_the_three_block_layout_is_told_what_is_missing() {
+    let three = Task::BlockStack { blocks: 3 };
+    let two = Task::BlockStack { blocks: 2 }.decomposition().unwrap();
+    let e = two.bind(&three.goal_layout().unwrap(), &three.observation_layout().unwrap()).unwrap_err().to_string();
     assert!(e.contains("subgoal 0 (`grasp-first`)") && e.contains("`third_block`"), "{e}");
 }
 
 #[test]
-fn the_files_on_disk_are_the_constants() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("decompositions");
-    for (task, text) in builtin::ALL {
-        let path = dir.join(format!("{task}.toml"));
-        assert_eq!(std::fs::read_to_string(&path).unwrap(), *text);
-        assert_eq!(cairn_demo::Decomposition::from_file(&path).unwrap(), builtin::decomposition(task).unwrap());
-    }
+fn a_decomposition_read_from_a_file_names_the_file_in_binding_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("two-blocks.toml");
+    std::fs::write(&path, Task::BlockStack { blocks: 2 }.decomposition_source()).unwrap();
+    let read = cairn_demo::Decomposition::from_file(&path).unwrap();
+    assert_eq!(read, Task::BlockStack { blocks: 2 }.decomposition().unwrap());
+    let three = Task::BlockStack { blocks: 3 };
+    let e = read.bind(&three.goal_layout().unwrap(), &three.observation_layout().unwrap()).unwrap_err().to_string();
+    assert!(e.starts_with(&format!("`{}`: subgoal 0", path.display())), "{e}");
 }
 
 fn vector(len: usize) -> impl Strategy<Value = Vec<f32>> {
@@ -129,18 +98,17 @@ fn vector(len: usize) -> impl Strategy<Value = Vec<f32>> {
 
 proptest! {
     #[test]
-    fn the_last_subgoal_of_every_builtin_is_the_final_goal(
-        task in proptest::sample::select(all_tasks()),
-        seed in vector(64),
+    fn the_last_subgoal_of_every_task_is_the_final_goal(
+        name in proptest::sample::select(TASK_NAMES.to_vec()),
+        seed in vector(120),
     ) {
-        let d = bind(task);
+        let d = bind(name);
         let (g, o) = (d.goal_dim(), d.observation_dim());
         let achieved = &seed[..g];
         let final_goal = &seed[g..2 * g];
         let observation: Vec<f32> = seed.iter().cycle().skip(3).take(o).copied().collect();
         let last = d.subgoal(d.last_index(), achieved, final_goal, &observation).unwrap();
         prop_assert_eq!(last, final_goal.to_vec());
-        // Every subgoal has the goal's width and is finite.
         for k in 0..d.num_subgoals() {
             let s = d.subgoal(k, achieved, final_goal, &observation).unwrap();
             prop_assert_eq!(s.len(), g);

@@ -1,0 +1,104 @@
+//! The catalogue of Cairn's tasks: every task the `cairn` command and `cargo xtask ablate` can name.
+//!
+//! Each entry is a [`Task`]: a name, a factory of its goal env, and the decomposition its abstract demonstrations
+//! follow, which ships with the env's crate (`cairn-grid` for DoorKey, `cairn-manip` for the rapier3d tasks). The
+//! trainer (`cairn-train`) takes any [`Task`], so this crate is only the list of the shipped ones; a user's own
+//! env needs no entry here (see `cairn-train`'s crate docs).
+//!
+//! | name | env | subgoals |
+//! |---|---|---|
+//! | `door-key-15`, `-25`, `-35` | DoorKey gridworld (DQN) | key, door, goal |
+//! | `chest-push` | rapier3d, sliding door and block (DDPG, SAC) | open-door, reach-block, push-in |
+//! | `chest-pick` | rapier3d, lid and block | open-lid, grasp, carry, release |
+//! | `block-stack`, `block-stack-3` | rapier3d, 2 or 3 blocks | grasp and place each block |
+//! | `reach`, `push` | rapier3d sanity tasks | the final goal |
+//! | `point-reach`, `bit-flip-10` | `cairn-env`'s test envs | the final goal |
+//!
+//! Adding a task takes its env, its decomposition file, and one entry in [`catalogue`].
+//!
+//! ```
+//! let task = cairn_tasks::find("chest-pick").unwrap();
+//! assert_eq!(task.bind().unwrap().labels(), ["open-lid", "grasp", "carry", "release"]);
+//! let err = cairn_tasks::find("nope").unwrap_err().to_string();
+//! assert!(err.starts_with("unknown task `nope`") && err.contains("door-key-15"));
+//! ```
+
+#![warn(missing_docs)]
+
+use cairn_demo::Task;
+use cairn_env::GoalEnv;
+use cairn_env::envs::{BitFlip, PointReach};
+use cairn_grid::{DoorKey, DoorKeyConfig, PAPER_SIZES};
+
+/// The error of [`find`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TasksError {
+    /// No task has this name.
+    #[error("unknown task `{name}` (known: {known})")]
+    Unknown {
+        /// The name asked for.
+        name: String,
+        /// The known names, comma separated.
+        known: String,
+    },
+}
+
+fn door_key(size: usize) -> Task {
+    let make = move || -> Box<dyn GoalEnv> {
+        Box::new(DoorKey::new(DoorKeyConfig::paper(size).expect("a paper size")).expect("a paper configuration"))
+    };
+    let decomposition = cairn_grid::decomposition().expect("the shipped file parses (tested)");
+    Task::new(format!("door-key-{size}"), make, decomposition)
+        .with_description("DoorKey gridworld: key, locked door, goal (DQN)")
+}
+
+fn manipulation(name: &str) -> Task {
+    let task = cairn_manip::Task::from_name(name).expect("a listed task");
+    let description = match name {
+        "chest-push" => "ChestPush (rapier3d): open the sliding door, push the block into the chest (DDPG, SAC)",
+        "chest-pick" => "ChestPick (rapier3d): slide the lid open, pick the block, drop it in the chest (DDPG, SAC)",
+        "block-stack" => "BlockStack (rapier3d): stack 2 blocks on a target, random order (DDPG, SAC)",
+        "block-stack-3" => "BlockStack with 3 blocks (rapier3d)",
+        "reach" => "Reach (rapier3d): move the gripper to a point, a sanity task",
+        _ => "Push (rapier3d): push a block to a point, a sanity task",
+    };
+    let make = move || -> Box<dyn GoalEnv> { Box::new(cairn_manip::ManipEnv::new(task).expect("a built-in task")) };
+    Task::new(name, make, task.decomposition().expect("the shipped file parses (tested)")).with_description(description)
+}
+
+/// Every shipped task, in a stable order: the paper's first, then the sanity tasks.
+#[must_use]
+pub fn catalogue() -> Vec<Task> {
+    let mut tasks: Vec<Task> = PAPER_SIZES.iter().map(|&(size, _)| door_key(size)).collect();
+    tasks.extend(cairn_manip::TASK_NAMES.iter().map(|name| manipulation(name)));
+    tasks.push(
+        Task::single_goal("point-reach", || Box::new(PointReach::new()))
+            .with_description("2-D point reach, a sanity task for DDPG and SAC"),
+    );
+    tasks.push(
+        Task::single_goal("bit-flip-10", || Box::new(BitFlip::new(10).expect("10 bits")))
+            .with_description("bit flipping with 10 bits, the classic HER test (DQN)"),
+    );
+    tasks
+}
+
+/// The names of [`catalogue`], in its order.
+#[must_use]
+pub fn names() -> Vec<String> {
+    catalogue().iter().map(|t| t.name().to_string()).collect()
+}
+
+/// The shipped task of a name.
+///
+/// # Errors
+/// [`TasksError::Unknown`] listing the known names.
+pub fn find(name: &str) -> Result<Task, TasksError> {
+    let mut all = catalogue();
+    match all.iter().position(|t| t.name() == name) {
+        Some(i) => Ok(all.swap_remove(i)),
+        None => Err(TasksError::Unknown {
+            name: name.to_string(),
+            known: all.iter().map(Task::name).collect::<Vec<_>>().join(", "),
+        }),
+    }
+}

@@ -1,0 +1,98 @@
+//! Tests of the current policy: per subgoal, chained from the reset state and direct; single episodes to render.
+
+use cairn_agents::ActMode;
+use cairn_demo::{Plan, Recording};
+
+use super::Trainer;
+use super::rollout::{Mode, to_env_action};
+use crate::TrainError;
+
+/// The results of one epoch's tests.
+pub(super) struct EpochTests {
+    /// Chained success per subgoal.
+    pub(super) chained: Vec<f32>,
+    /// Direct success per subgoal (subgoal 0's direct test is its chained one).
+    pub(super) direct: Vec<f32>,
+    /// Mean return of the final goal's direct test.
+    pub(super) final_return: f32,
+}
+
+impl Trainer {
+    /// Runs `episodes` test episodes of `plan` with the deterministic policy; returns the success rate on subgoal
+    /// `k` and the mean return.
+    pub(super) fn test(&mut self, plan: Plan, k: usize, episodes: usize) -> Result<(f32, f32), TrainError> {
+        let plans = vec![plan; episodes.min(self.test_envs.len())];
+        let mut envs = std::mem::take(&mut self.test_envs);
+        let started = Self::start_slots(&mut envs, &plans, &self.demonstrator, &mut self.rng, Recording::Off);
+        self.test_envs = envs;
+        let mut slots = started?;
+        while self.step_slots(&mut slots, Mode::Test { subgoal: k })? > 0 {}
+        let needed = if self.spec.terminates_on_success { 1 } else { self.config.schedule.success_hold_steps };
+        let successes = slots.iter().filter(|s| s.hits >= needed).count();
+        let mean_return = slots.iter().map(|s| s.rollout.return_sum()).sum::<f32>() / slots.len() as f32;
+        Ok((successes as f32 / slots.len() as f32, mean_return))
+    }
+
+    /// The tests after an epoch: every subgoal chained and direct, `schedule.test_episodes` each.
+    pub(super) fn epoch_tests(&mut self) -> Result<EpochTests, TrainError> {
+        let count = self.subgoal_names.len();
+        let episodes = self.config.schedule.test_episodes;
+        let mut tests =
+            EpochTests { chained: Vec::with_capacity(count), direct: Vec::with_capacity(count), final_return: 0.0 };
+        for k in 0..count {
+            let (chained, _) = self.test(Plan::Chained { up_to: k }, k, episodes)?;
+            let (direct, mean_return) =
+                if k == 0 { (chained, 0.0) } else { self.test(Plan::Direct { subtask: k }, k, episodes)? };
+            tests.chained.push(chained);
+            tests.direct.push(direct);
+            tests.final_return = mean_return;
+        }
+        if count == 1 {
+            tests.final_return = self.test(Plan::Direct { subtask: 0 }, 0, episodes)?.1;
+        }
+        Ok(tests)
+    }
+
+    /// The per-subgoal success of the current policy in both test modes: `(chained, direct)`, `episodes` each.
+    ///
+    /// # Errors
+    /// Env or learner failures.
+    pub fn evaluate(&mut self, episodes: usize) -> Result<(Vec<f32>, Vec<f32>), TrainError> {
+        if episodes > self.test_envs.len() {
+            let more = episodes - self.test_envs.len();
+            self.test_envs.extend((0..more).map(|_| self.task.make_env()));
+        }
+        let mut chained = Vec::new();
+        let mut direct = Vec::new();
+        for k in 0..self.subgoal_names.len() {
+            chained.push(self.test(Plan::Chained { up_to: k }, k, episodes)?.0);
+            direct.push(self.test(Plan::Direct { subtask: k }, k, episodes)?.0);
+        }
+        Ok((chained, direct))
+    }
+
+    /// Plays one test episode of the current policy on the final goal from `reset(seed)` and returns the env
+    /// actions taken, so that a caller can replay them in its own env (for rendering): envs are deterministic per
+    /// seed and actions.
+    ///
+    /// # Errors
+    /// Env or learner failures.
+    pub fn play(&mut self, seed: u64) -> Result<Vec<Vec<f32>>, TrainError> {
+        let env = &mut self.test_envs[0];
+        let mut observation = env.reset(seed);
+        let mut actions = Vec::new();
+        let mut env_action = Vec::new();
+        for _ in 0..self.spec.max_episode_steps {
+            let action =
+                self.learner.act(&observation.observation, &observation.desired_goal, ActMode::Deterministic)?;
+            to_env_action(&self.spec.action_space, &action, &mut env_action);
+            let step = env.step(&env_action)?;
+            actions.push(env_action.clone());
+            observation = step.observation;
+            if step.terminated || step.truncated {
+                break;
+            }
+        }
+        Ok(actions)
+    }
+}

@@ -1,0 +1,459 @@
+//! The training loop: lockstep rollouts with abstract demonstrations, updates, per-subgoal tests, checkpoints.
+//!
+//! The rooms: this file sets a run up and drives its epochs; `rollout` steps the training episodes and updates,
+//! `evaluation` tests the policy, `checkpoint` saves and loads.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use cairn_agents::{AgentShapes, Ddpg, Dqn, Learner, Sac};
+use cairn_demo::{Decomposition, Demonstrator, Task};
+use cairn_env::{ActionSpace, EnvSpec, GoalEnv};
+use cairn_explore::Explorer;
+use cairn_her::{Batch, ReplayBuffer, Shapes};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::run_dir::{EpochMetrics, RunLock, RunPaths, Summary, metrics_header, write_atomic};
+use crate::{Algo, TrainConfig, TrainError};
+
+mod checkpoint;
+mod evaluation;
+mod rollout;
+
+/// What the trainer tells its caller as it goes (progress bars, logs).
+pub trait Observer {
+    /// After every cycle.
+    fn cycle(&mut self, _progress: &Progress) {}
+    /// After every epoch's test.
+    fn epoch(&mut self, _metrics: &EpochMetrics) {}
+}
+
+/// An observer that ignores everything.
+#[derive(Debug, Default)]
+pub struct Quiet;
+impl Observer for Quiet {}
+
+/// Running sums of one epoch's update statistics.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+struct Accumulator {
+    critic_loss: f64,
+    q_mean: f64,
+    updates: u64,
+    actor_loss: f64,
+    actor_updates: u64,
+    temperature: Option<f32>,
+}
+
+/// Where a run stands; saved in every checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// Completed epochs.
+    pub epoch: usize,
+    /// Completed cycles of the running epoch.
+    pub cycle: usize,
+    /// Training episodes so far.
+    pub episodes: u64,
+    /// Training env steps so far.
+    pub env_steps: u64,
+    /// Updates so far.
+    pub updates: u64,
+    /// Training wall time before this session.
+    pub wall_seconds: f64,
+    /// Final-goal success of the last test.
+    pub last_success: f32,
+    /// Best final-goal success so far.
+    pub best_success: f32,
+    /// Epochs planned.
+    pub epochs: usize,
+    /// Cycles per epoch.
+    pub cycles_per_epoch: usize,
+    accumulator: Accumulator,
+}
+
+/// A run: everything needed to train one configuration and seed.
+pub struct Trainer {
+    task: Task,
+    config: TrainConfig,
+    paths: RunPaths,
+    spec: EnvSpec,
+    demonstrator: Demonstrator,
+    train_envs: Vec<Box<dyn GoalEnv>>,
+    test_envs: Vec<Box<dyn GoalEnv>>,
+    learner: Box<dyn Learner>,
+    buffer: ReplayBuffer,
+    explorer: Explorer,
+    batch: Batch,
+    rng: ChaCha8Rng,
+    progress: Progress,
+    started: Instant,
+    subgoal_names: Vec<String>,
+    update_clock: UpdateClock,
+    /// Held by runs that write their directory ([`Trainer::create`], [`Trainer::resume`]).
+    lock: Option<RunLock>,
+}
+
+/// Wall time spent in updates since the epoch began (or the run resumed); not saved, being wall-clock.
+#[derive(Debug, Default)]
+struct UpdateClock {
+    seconds: f64,
+    updates: u64,
+}
+
+impl UpdateClock {
+    /// Mean milliseconds an update, and a fresh clock.
+    fn take_mean_ms(&mut self) -> Option<f64> {
+        let clock = std::mem::take(self);
+        (clock.updates > 0).then(|| clock.seconds * 1e3 / clock.updates as f64)
+    }
+}
+
+fn make_learner(config: &TrainConfig, spec: &EnvSpec) -> Result<Box<dyn Learner>, TrainError> {
+    let device = cairn_agents::device(&config.learner.backend)?;
+    let seed = config.run.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED;
+    let action_dim = match spec.action_space {
+        ActionSpace::Discrete { n } => n,
+        ActionSpace::Box { .. } => spec.action_dim(),
+    };
+    let shapes = AgentShapes { observation_dim: spec.observation_dim(), goal_dim: spec.goal_dim(), action_dim };
+    let discrete = spec.action_space.is_discrete();
+    if discrete != (config.run.algo == Algo::Dqn) {
+        return Err(TrainError::Config(format!(
+            "`run.algo` = `{}` does not fit task `{}`, whose actions are {} (use {})",
+            config.run.algo.name(),
+            config.run.task,
+            spec.action_space,
+            if discrete { "dqn" } else { "ddpg or sac" }
+        )));
+    }
+    Ok(match config.run.algo {
+        Algo::Dqn => Box::new(Dqn::new(shapes, config.dqn.clone(), seed, &device)?),
+        Algo::Ddpg => Box::new(Ddpg::new(shapes, config.ddpg.clone(), seed, &device)?),
+        Algo::Sac => Box::new(Sac::new(shapes, config.sac.clone(), seed, &device)?),
+    })
+}
+
+impl Trainer {
+    /// Sets up a new run of `task` in `out/<run name>/`, writing `config.toml` (the directory may exist holding
+    /// only logs). `config.run.task` must be the task's name.
+    ///
+    /// # Errors
+    /// An invalid configuration, a task of another name, a decomposition that does not fit the task's env, or a
+    /// run directory that already holds a run.
+    pub fn create(task: Task, config: TrainConfig, out: &Path) -> Result<Self, TrainError> {
+        config.validate()?;
+        let dir = out.join(config.run_name());
+        check_task(&task, &config, &dir)?;
+        std::fs::create_dir_all(&dir).map_err(|e| TrainError::io(&dir, e))?;
+        let lock = RunLock::acquire(&dir)?;
+        if dir.join("config.toml").exists() || dir.join("checkpoints").exists() {
+            return Err(TrainError::Config(format!(
+                "{} already holds a run; continue it with `cairn train --resume {}` or remove it",
+                dir.display(),
+                dir.display()
+            )));
+        }
+        let mut trainer = Self::build(task, config, RunPaths { dir })?;
+        trainer.lock = Some(lock);
+        write_atomic(&trainer.paths.config(), trainer.config.to_toml()?.as_bytes())?;
+        trainer.paths.truncate_metrics(0, &metrics_header(trainer.subgoal_names.len()))?;
+        trainer.paths.event(0.0, "start", serde_json::json!({ "name": trainer.config.run_name() }))?;
+        Ok(trainer)
+    }
+
+    /// Continues the run of `task` in `dir` from its last checkpoint (or from the start if it has none yet). The
+    /// task is the one the run was created with: its name is checked against `config.toml`, its env's spec
+    /// against the checkpoint's. [`read_config`](crate::run_dir::read_config) gives the task's name first.
+    ///
+    /// # Errors
+    /// A missing or malformed `config.toml`, a corrupt checkpoint, a checkpoint of another configuration, or
+    /// another task; the run directory is left as it was.
+    pub fn resume(task: Task, dir: &Path) -> Result<Self, TrainError> {
+        if !dir.join("config.toml").is_file() {
+            return Err(TrainError::Resume {
+                path: dir.to_path_buf(),
+                reason: "config.toml: no such file (not a run directory)".into(),
+            });
+        }
+        let lock = RunLock::acquire(dir)?;
+        let mut trainer = Self::open(task, dir)?;
+        trainer.lock = Some(lock);
+        trainer.paths.truncate_metrics(trainer.progress.epoch, &metrics_header(trainer.subgoal_names.len()))?;
+        let p = &trainer.progress;
+        trainer.paths.event(p.wall_seconds, "resume", serde_json::json!({ "epoch": p.epoch, "cycle": p.cycle }))?;
+        Ok(trainer)
+    }
+
+    /// Loads the run of `task` in `dir` at its last checkpoint without writing anything, for evaluation and
+    /// rendering; it works while another process trains the run. Training a run opened this way is refused: use
+    /// [`Trainer::resume`].
+    ///
+    /// # Errors
+    /// As [`Trainer::resume`], except that a run being trained elsewhere is no error.
+    pub fn open(task: Task, dir: &Path) -> Result<Self, TrainError> {
+        let paths = RunPaths { dir: dir.to_path_buf() };
+        let refuse = |reason: String| TrainError::Resume { path: dir.to_path_buf(), reason };
+        let text = std::fs::read_to_string(paths.config()).map_err(|e| refuse(format!("config.toml: {e}")))?;
+        let config = TrainConfig::from_toml(&text).map_err(|e| refuse(e.to_string()))?;
+        config.validate().map_err(|e| refuse(e.to_string()))?;
+        check_task(&task, &config, dir)?;
+        let mut trainer = Self::build(task, config, paths)?;
+        let latest = trainer.paths.latest();
+        if latest.exists() {
+            trainer.load_checkpoint(&latest, &text).map_err(|e| match e {
+                TrainError::Resume { .. } | TrainError::TaskMismatch { .. } => e,
+                other => refuse(other.to_string()),
+            })?;
+        }
+        Ok(trainer)
+    }
+
+    fn build(task: Task, config: TrainConfig, paths: RunPaths) -> Result<Self, TrainError> {
+        let task = match &config.run.decomposition {
+            Some(file) => task.with_decomposition(Decomposition::from_file(file)?),
+            None => task,
+        };
+        let bound = task.bind()?;
+        let subgoal_names = bound.labels();
+        let demonstrator = Demonstrator::new(config.demonstrator, bound)?;
+        let train_envs: Vec<_> = (0..config.schedule.lockstep).map(|_| task.make_env()).collect();
+        let test_envs: Vec<_> = (0..config.schedule.test_episodes).map(|_| task.make_env()).collect();
+        let spec = train_envs[0].spec().clone();
+        let learner = make_learner(&config, &spec)?;
+        let buffer = ReplayBuffer::new(Shapes::of_spec(&spec), config.her)?;
+        let explorer = config.exploration.init(subgoal_names.len())?;
+        let rng = ChaCha8Rng::seed_from_u64(config.run.seed);
+        let progress = Progress {
+            epoch: 0,
+            cycle: 0,
+            episodes: 0,
+            env_steps: 0,
+            updates: 0,
+            wall_seconds: 0.0,
+            last_success: 0.0,
+            best_success: 0.0,
+            epochs: config.run.epochs,
+            cycles_per_epoch: config.schedule.cycles_per_epoch,
+            accumulator: Accumulator::default(),
+        };
+        Ok(Self {
+            task,
+            config,
+            paths,
+            spec,
+            demonstrator,
+            train_envs,
+            test_envs,
+            learner,
+            buffer,
+            explorer,
+            batch: Batch::new(),
+            rng,
+            progress,
+            started: Instant::now(),
+            subgoal_names,
+            update_clock: UpdateClock::default(),
+            lock: None,
+        })
+    }
+
+    /// The run directory.
+    #[must_use]
+    pub fn dir(&self) -> &Path {
+        &self.paths.dir
+    }
+
+    /// The task being trained (with the decomposition in force: `run.decomposition`'s file, if one was given).
+    #[must_use]
+    pub fn task(&self) -> &Task {
+        &self.task
+    }
+
+    /// The resolved configuration.
+    #[must_use]
+    pub fn config(&self) -> &TrainConfig {
+        &self.config
+    }
+
+    /// Where the run stands.
+    #[must_use]
+    pub fn progress(&self) -> &Progress {
+        &self.progress
+    }
+
+    /// The learner being trained (for inspection: its normalisers, its update count).
+    #[must_use]
+    pub fn learner(&self) -> &dyn Learner {
+        self.learner.as_ref()
+    }
+
+    /// The subgoal labels, in order.
+    #[must_use]
+    pub fn subgoal_names(&self) -> &[String] {
+        &self.subgoal_names
+    }
+
+    fn wall_seconds(&self) -> f64 {
+        self.progress.wall_seconds + self.started.elapsed().as_secs_f64()
+    }
+
+    /// Trains until every planned epoch is done, or `stop` is raised (checked after every cycle: a checkpoint is
+    /// written and [`TrainError::Interrupted`] returned).
+    ///
+    /// # Errors
+    /// Any failure of the parts; I/O errors writing the run directory.
+    pub fn run(&mut self, observer: &mut dyn Observer, stop: &AtomicBool) -> Result<Summary, TrainError> {
+        if self.lock.is_none() {
+            return Err(TrainError::Config(format!(
+                "{} was opened read-only (Trainer::open); train it through Trainer::resume",
+                self.paths.dir.display()
+            )));
+        }
+        // Subnormal floats in Adam's moments slow updates 1.5x; see `cairn_agents::flush_denormals`.
+        cairn_agents::flush_denormals();
+        while self.progress.epoch < self.config.run.epochs {
+            while self.progress.cycle < self.config.schedule.cycles_per_epoch {
+                self.train_cycle()?;
+                self.progress.cycle += 1;
+                observer.cycle(&self.progress);
+                if stop.load(Ordering::SeqCst) {
+                    self.save_checkpoint()?;
+                    self.paths.event(
+                        self.wall_seconds(),
+                        "interrupted",
+                        serde_json::json!({ "epoch": self.progress.epoch, "cycle": self.progress.cycle }),
+                    )?;
+                    return Err(TrainError::Interrupted {
+                        path: self.paths.dir.clone(),
+                        epoch: self.progress.epoch,
+                        cycle: self.progress.cycle,
+                    });
+                }
+            }
+            let metrics = self.finish_epoch()?;
+            observer.epoch(&metrics);
+        }
+        let summary = self.write_summary()?;
+        self.paths.event(
+            self.wall_seconds(),
+            "finished",
+            serde_json::json!({ "final_success": summary.final_success }),
+        )?;
+        Ok(summary)
+    }
+
+    /// Writes `summary.json` as the run stands (finished once every planned epoch is done).
+    fn write_summary(&self) -> Result<Summary, TrainError> {
+        let r = &self.config.run;
+        let summary = Summary {
+            name: self.config.run_name(),
+            task: r.task.clone(),
+            algo: r.algo.name().into(),
+            variant: r.variant.name().into(),
+            seed: r.seed,
+            profile: r.profile.clone(),
+            epochs_planned: r.epochs,
+            epochs_done: self.progress.epoch,
+            finished: self.progress.epoch >= r.epochs,
+            final_success: self.progress.last_success,
+            best_success: self.progress.best_success,
+            episodes: self.progress.episodes,
+            env_steps: self.progress.env_steps,
+            updates: self.progress.updates,
+            wall_seconds: self.wall_seconds(),
+            subgoals: self.subgoal_names.clone(),
+        };
+        let text = serde_json::to_string_pretty(&summary).map_err(|e| TrainError::io(self.paths.summary(), e))?;
+        write_atomic(&self.paths.summary(), text.as_bytes())?;
+        Ok(summary)
+    }
+
+    fn finish_epoch(&mut self) -> Result<EpochMetrics, TrainError> {
+        let tests = self.epoch_tests()?;
+        let k_count = self.subgoal_names.len();
+        // Parameters in force during the epoch, then the adaptive record moves (chained tests feed it).
+        let mut epsilon = Vec::with_capacity(k_count);
+        let mut sigma = Vec::with_capacity(k_count);
+        let mut std_scale = Vec::with_capacity(k_count);
+        for k in 0..k_count {
+            let p = self.explorer.parameters(k, self.progress.env_steps)?;
+            epsilon.push(p.epsilon);
+            sigma.push(p.sigma);
+            std_scale.push(p.std_scale);
+        }
+        self.explorer.update(&tests.chained)?;
+        let acc = std::mem::take(&mut self.progress.accumulator);
+        let mean = |sum: f64, n: u64| (n > 0).then(|| (sum / n as f64) as f32);
+        self.progress.epoch += 1;
+        self.progress.cycle = 0;
+        let final_success = tests.direct[k_count - 1];
+        self.progress.last_success = final_success;
+        self.progress.best_success = self.progress.best_success.max(final_success);
+        let metrics = EpochMetrics {
+            epoch: self.progress.epoch,
+            episodes: self.progress.episodes,
+            env_steps: self.progress.env_steps,
+            updates: self.progress.updates,
+            wall_seconds: self.wall_seconds(),
+            final_success,
+            mean_return: tests.final_return,
+            critic_loss: mean(acc.critic_loss, acc.updates),
+            actor_loss: mean(acc.actor_loss, acc.actor_updates),
+            q_mean: mean(acc.q_mean, acc.updates),
+            temperature: acc.temperature,
+            chained: tests.chained,
+            direct: tests.direct,
+            epsilon,
+            sigma,
+            std_scale,
+            update_ms: self.update_clock.take_mean_ms(),
+        };
+        crate::run_dir::append_line(&self.paths.metrics(), &metrics.to_csv())?;
+        self.save_checkpoint()?;
+        self.write_summary()?;
+        self.paths.event(
+            metrics.wall_seconds,
+            "epoch",
+            serde_json::json!({
+                "epoch": metrics.epoch,
+                "final_success": final_success,
+                "update_ms": metrics.update_ms,
+            }),
+        )?;
+        Ok(metrics)
+    }
+
+    /// A learner's divergence, placed in the run; other learner errors pass unchanged.
+    fn diverged(&self, error: cairn_agents::AgentError) -> TrainError {
+        match error {
+            cairn_agents::AgentError::Diverged { .. } => TrainError::Diverged {
+                path: self.paths.dir.clone(),
+                epoch: self.progress.epoch + 1,
+                cycle: self.progress.cycle + 1,
+                update: self.progress.updates,
+                source: error,
+            },
+            other => other.into(),
+        }
+    }
+}
+
+/// Refuses a task whose name is not the run's.
+fn check_task(task: &Task, config: &TrainConfig, dir: &Path) -> Result<(), TrainError> {
+    if task.name() == config.run.task {
+        return Ok(());
+    }
+    Err(TrainError::TaskMismatch {
+        path: dir.to_path_buf(),
+        expected: config.run.task.clone(),
+        got: format!("task `{}`", task.name()),
+    })
+}
+
+/// The run directory a configuration would use under `out`.
+#[must_use]
+pub fn run_dir(config: &TrainConfig, out: &Path) -> PathBuf {
+    out.join(config.run_name())
+}

@@ -1,0 +1,217 @@
+//! Training rollouts: episodes stepped in lockstep under the demonstrator, stored in the replay, then updates.
+
+use std::time::Instant;
+
+use cairn_agents::ActMode;
+use cairn_demo::{Demonstrator, Plan, Recording, Rollout};
+use cairn_env::{ActionSpace, EnvSpec, GoalEnv, RewardFunction};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+
+use super::Trainer;
+use crate::TrainError;
+
+/// Why episodes are stepped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Mode {
+    /// Training: the behaviour policy acts, transitions are recorded.
+    Train,
+    /// A test of subgoal `subgoal`: the deterministic policy acts; the states that achieve the subgoal while it is
+    /// pursued are counted.
+    Test {
+        /// The subgoal tested.
+        subgoal: usize,
+    },
+}
+
+/// One env of a lockstep vector, in an episode.
+pub(super) struct Slot {
+    pub(super) rollout: Rollout,
+    /// Test mode: states achieving the tested subgoal while it was pursued.
+    pub(super) hits: usize,
+}
+
+/// The learner's action space: `[-1, 1]` boxes for continuous learners, the env's choices for DQN.
+pub(super) fn learner_space(spec: &EnvSpec) -> ActionSpace {
+    match &spec.action_space {
+        ActionSpace::Discrete { n } => ActionSpace::Discrete { n: *n },
+        ActionSpace::Box { low, .. } => ActionSpace::uniform_box(low.len(), -1.0, 1.0),
+    }
+}
+
+/// Maps a learner action in `[-1, 1]` to the env's box.
+pub(super) fn to_env_action(space: &ActionSpace, action: &[f32], out: &mut Vec<f32>) {
+    out.clear();
+    match space {
+        ActionSpace::Discrete { .. } => out.extend_from_slice(action),
+        ActionSpace::Box { low, high } => {
+            out.extend(
+                action
+                    .iter()
+                    .zip(low.iter().zip(high))
+                    .map(|(a, (l, h))| l + (a.clamp(-1.0, 1.0) + 1.0) * 0.5 * (h - l)),
+            );
+        }
+    }
+}
+
+impl Trainer {
+    /// Starts an episode in every slot of `envs` with the plans given, from fresh seeds.
+    pub(super) fn start_slots(
+        envs: &mut [Box<dyn GoalEnv>],
+        plans: &[Plan],
+        demonstrator: &Demonstrator,
+        rng: &mut ChaCha8Rng,
+        recording: Recording,
+    ) -> Result<Vec<Slot>, TrainError> {
+        envs.iter_mut()
+            .zip(plans)
+            .map(|(env, &plan)| {
+                let rollout = Rollout::start(env.as_mut(), demonstrator, plan, rng.random(), recording)?;
+                Ok(Slot { rollout, hits: 0 })
+            })
+            .collect()
+    }
+
+    /// Steps every running slot once with the learner's batched actions (the behaviour policy in training, the
+    /// deterministic one in tests); returns how many were stepped.
+    pub(super) fn step_slots(&mut self, slots: &mut [Slot], mode: Mode) -> Result<usize, TrainError> {
+        let active: Vec<usize> = (0..slots.len()).filter(|&i| !slots[i].rollout.is_done()).collect();
+        if active.is_empty() {
+            return Ok(0);
+        }
+        let mut observations = Vec::with_capacity(active.len() * self.spec.observation_dim());
+        let mut goals = Vec::with_capacity(active.len() * self.spec.goal_dim());
+        let mut subtasks = Vec::with_capacity(active.len());
+        for &i in &active {
+            let seen = slots[i].rollout.observation();
+            observations.extend_from_slice(&seen.observation);
+            goals.extend_from_slice(&seen.desired_goal);
+            subtasks.push(slots[i].rollout.subtask());
+        }
+        let space = learner_space(&self.spec);
+        let mut actions = match mode {
+            Mode::Train => self.behaviour(&observations, &goals, &subtasks, &space)?,
+            Mode::Test { .. } => self.learner.act(&observations, &goals, ActMode::Deterministic)?,
+        };
+        let width = space.dim();
+        let mut env_action = Vec::with_capacity(width);
+        let mut subgoal = vec![0.0; self.spec.goal_dim()];
+        let envs = if mode == Mode::Train { &mut self.train_envs } else { &mut self.test_envs };
+        for (row, &i) in active.iter().enumerate() {
+            let slot = &mut slots[i];
+            let action = &mut actions[row * width..(row + 1) * width];
+            if let ActionSpace::Box { .. } = space {
+                action.iter_mut().for_each(|a| *a = a.clamp(-1.0, 1.0));
+            }
+            to_env_action(&self.spec.action_space, action, &mut env_action);
+            slot.rollout.step_recording(envs[i].as_mut(), &self.demonstrator, &env_action, action)?;
+            if let Mode::Test { subgoal: k } = mode
+                && slot.rollout.subtask() == k
+            {
+                let now = slot.rollout.observation();
+                self.demonstrator.decomposition().subgoal_into(
+                    k,
+                    &now.achieved_goal,
+                    slot.rollout.final_goal(),
+                    &now.observation,
+                    &mut subgoal,
+                )?;
+                slot.hits += usize::from(self.spec.reward.is_success(&now.achieved_goal, &subgoal));
+            }
+        }
+        Ok(active.len())
+    }
+
+    /// The behaviour policy's actions: the learner's own exploration (SAC's scaled std), then the explorer's.
+    fn behaviour(
+        &mut self,
+        observations: &[f32],
+        goals: &[f32],
+        subtasks: &[usize],
+        space: &ActionSpace,
+    ) -> Result<Vec<f32>, TrainError> {
+        let scales = subtasks.iter().map(|&k| self.explorer.std_scale(k)).collect::<Result<Vec<_>, _>>()?;
+        let mut actions = self.learner.act(observations, goals, ActMode::Behaviour { std_scale: &scales })?;
+        match space {
+            ActionSpace::Discrete { n } => {
+                let mut chosen: Vec<usize> = actions.iter().map(|&a| a as usize).collect();
+                self.explorer.choose_discrete_batch(
+                    &mut chosen,
+                    *n,
+                    subtasks,
+                    self.progress.env_steps,
+                    &mut self.rng,
+                )?;
+                actions = chosen.into_iter().map(|a| a as f32).collect();
+            }
+            ActionSpace::Box { .. } => self.explorer.perturb_batch(&mut actions, space, subtasks, &mut self.rng)?,
+        }
+        Ok(actions)
+    }
+
+    /// One cycle: its episodes in groups of `schedule.lockstep`, each group followed by its updates.
+    pub(super) fn train_cycle(&mut self) -> Result<(), TrainError> {
+        let width = self.train_envs.len();
+        for group in 0..self.config.demonstrator.episodes_per_cycle / width {
+            let plans: Vec<Plan> = (group * width..(group + 1) * width).map(|i| self.demonstrator.plan(i)).collect();
+            self.train_group(&plans)?;
+        }
+        Ok(())
+    }
+
+    /// Runs one episode per plan side by side, stores them, and updates.
+    fn train_group(&mut self, plans: &[Plan]) -> Result<(), TrainError> {
+        let mut envs = std::mem::take(&mut self.train_envs);
+        let started = Self::start_slots(&mut envs, plans, &self.demonstrator, &mut self.rng, Recording::On);
+        self.train_envs = envs;
+        let mut slots = started?;
+        loop {
+            let stepped = self.step_slots(&mut slots, Mode::Train)?;
+            if stepped == 0 {
+                break;
+            }
+            self.progress.env_steps += stepped as u64;
+        }
+        for slot in &slots {
+            for stored in slot.rollout.finish(&self.demonstrator)? {
+                self.buffer.push(&stored)?;
+            }
+            if let Some(episode) = slot.rollout.episode() {
+                self.learner.observe_episode(episode)?;
+            }
+        }
+        self.progress.episodes += plans.len() as u64;
+        if self.buffer.len() >= self.config.schedule.warmup_transitions {
+            self.update(plans.len() * self.config.schedule.updates_per_episode)?;
+        }
+        Ok(())
+    }
+
+    /// `updates` learner updates on batches from the replay, timed.
+    fn update(&mut self, updates: usize) -> Result<(), TrainError> {
+        let clock = Instant::now();
+        for _ in 0..updates {
+            self.buffer.sample_into(
+                self.config.schedule.batch_size,
+                &mut self.rng,
+                &self.spec.reward,
+                &mut self.batch,
+            )?;
+            let stats = self.learner.update(&(&self.batch).into()).map_err(|e| self.diverged(e))?;
+            let acc = &mut self.progress.accumulator;
+            acc.critic_loss += f64::from(stats.critic_loss);
+            acc.q_mean += f64::from(stats.q_mean);
+            acc.updates += 1;
+            if let Some(a) = stats.actor_loss {
+                acc.actor_loss += f64::from(a);
+                acc.actor_updates += 1;
+            }
+            acc.temperature = stats.temperature;
+            self.progress.updates += 1;
+        }
+        self.update_clock.seconds += clock.elapsed().as_secs_f64();
+        self.update_clock.updates += updates as u64;
+        Ok(())
+    }
+}
