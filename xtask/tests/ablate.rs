@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use cairn_run_dir::Summary;
+
 /// Tests that send signals to child process trees run one at a time: two at once on two loaded cores made the
 /// forwarded signal miss its trainer.
 static SIGNALS: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -45,8 +47,8 @@ fn run(cmd: &mut Command) -> (bool, String) {
     (status.success(), text)
 }
 
-fn summary(run_dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap()).unwrap()
+fn summary(run_dir: &Path) -> Summary {
+    Summary::read(run_dir).unwrap()
 }
 
 fn read(path: &Path) -> String {
@@ -66,8 +68,8 @@ fn smoke_matrix_runs_then_skips() {
     for name in SMOKE_CELLS {
         let run_dir = out.join(name);
         let s = summary(&run_dir);
-        assert_eq!(s["finished"], true, "{name}");
-        assert_eq!(s["profile"], "smoke");
+        assert!(s.finished, "{name}");
+        assert_eq!(s.profile, "smoke");
         assert_eq!(read(&run_dir.join("metrics.csv")).lines().count(), 3, "header and two epochs");
         let log = read(&run_dir.join("train.log"));
         assert!(log.contains("RAYON_NUM_THREADS=1 "), "{log}");
@@ -98,14 +100,14 @@ fn a_failed_cell_does_not_stop_the_others_and_resumes_next_time() {
     assert!(text.contains("exit status 3"), "{text}");
     assert!(text.contains("simulated failure of door-key-15__dqn__ad__11"), "the log's tail is shown:\n{text}");
     assert!(text.contains("1 cell(s) failed: door-key-15__dqn__ad__11"), "{text}");
-    assert_eq!(summary(&out.join(SMOKE_CELLS[0]))["finished"], true);
-    assert_eq!(summary(&out.join(SMOKE_CELLS[2]))["finished"], true, "the cell after the failed one ran");
+    assert!(summary(&out.join(SMOKE_CELLS[0])).finished);
+    assert!(summary(&out.join(SMOKE_CELLS[2])).finished, "the cell after the failed one ran");
 
     // The failed cell checkpointed its first epoch: the next run resumes it.
     let (ok, text) = run(ablate(&out, "smoke").env("FAKE_CAIRN_CALLS", &calls));
     assert!(ok, "{text}");
     assert!(text.contains("door-key-15__dqn__ad__11 resumed"), "{text}");
-    assert_eq!(summary(&out.join(SMOKE_CELLS[1]))["finished"], true);
+    assert!(summary(&out.join(SMOKE_CELLS[1])).finished);
     assert!(read(&calls).lines().any(|l| l == "door-key-15__dqn__ad__11 resume"));
 }
 
@@ -139,7 +141,7 @@ fn ctrl_c_checkpoints_the_children_and_the_next_run_resumes() {
     for name in &SMOKE_CELLS[..2] {
         assert!(text.contains(&format!("{name} interrupted after")), "{text}");
         assert!(read(&out.join(name).join("events.jsonl")).contains("\"interrupted\""), "the trainer got SIGINT");
-        assert_eq!(summary(&out.join(name))["finished"], false);
+        assert!(!summary(&out.join(name)).finished);
     }
     assert!(!out.join(SMOKE_CELLS[2]).exists(), "no cell starts after Ctrl-C");
 
@@ -151,7 +153,7 @@ fn ctrl_c_checkpoints_the_children_and_the_next_run_resumes() {
     }
     assert!(calls.contains(&format!("{} fresh", SMOKE_CELLS[2])), "{calls}");
     for name in SMOKE_CELLS {
-        assert_eq!(summary(&out.join(name))["epochs_done"], 50);
+        assert_eq!(summary(&out.join(name)).epochs_done, 50);
     }
 }
 
@@ -162,11 +164,29 @@ fn a_run_killed_before_its_first_checkpoint_starts_afresh() {
     let run_dir = out.join(SMOKE_CELLS[0]);
     std::fs::create_dir_all(&run_dir).unwrap();
     std::fs::write(run_dir.join("config.toml"), "[run]\nprofile = \"smoke\"\n").unwrap();
-    std::fs::write(run_dir.join("summary.json"), r#"{"finished": false, "profile": "smoke"}"#).unwrap();
+    let killed = Summary {
+        name: SMOKE_CELLS[0].into(),
+        task: "door-key-15".into(),
+        algo: "dqn".into(),
+        variant: "vanilla".into(),
+        seed: 11,
+        profile: "smoke".into(),
+        epochs_planned: 2,
+        epochs_done: 0,
+        finished: false,
+        final_success: 0.0,
+        best_success: 0.0,
+        episodes: 0,
+        env_steps: 0,
+        updates: 0,
+        wall_seconds: 0.0,
+        subgoals: vec!["key".into(), "door".into(), "goal".into()],
+    };
+    std::fs::write(run_dir.join("summary.json"), killed.to_json()).unwrap();
     std::fs::write(run_dir.join("train.log"), "the log of the killed run\n").unwrap();
     let (ok, text) = run(&mut ablate(&out, "smoke"));
     assert!(ok, "{text}");
-    assert_eq!(summary(&run_dir)["finished"], true);
+    assert!(summary(&run_dir).finished);
     let log = read(&run_dir.join("train.log"));
     assert!(log.starts_with("the log of the killed run\n"), "the log is appended to:\n{log}");
     assert!(log.contains("fake-cairn: fresh"), "{log}");
@@ -255,7 +275,7 @@ fn emitted_sbatch_script_runs_each_cell() {
         assert!(ok, "array task {i}:\n{text}");
     }
     for name in SMOKE_CELLS {
-        assert_eq!(summary(&out.join(name))["finished"], true);
+        assert!(summary(&out.join(name)).finished);
         let log = read(&out.join(name).join("train.log"));
         assert!(log.contains("==> slurm job") && log.contains("RAYON_NUM_THREADS=1 "), "{log}");
     }
@@ -279,7 +299,7 @@ fn emitted_sbatch_script_runs_each_cell() {
     let (ok, text) = run(task(0).env("FAKE_CAIRN_EPOCHS", "50"));
     assert!(ok, "{text}");
     assert!(text.contains("train --resume"), "{text}");
-    assert_eq!(summary(&out.join(SMOKE_CELLS[0]))["epochs_done"], 50);
+    assert_eq!(summary(&out.join(SMOKE_CELLS[0])).epochs_done, 50);
 }
 
 /// The real smoke matrix through the real `cairn` binary (built with the dev profile), then `xtask report` over it.
@@ -300,10 +320,10 @@ fn real_smoke_matrix_through_cairn() {
     for name in SMOKE_CELLS {
         let run_dir = out.join(name);
         let s = summary(&run_dir);
-        assert_eq!(s["finished"], true, "{name}");
-        assert_eq!(s["profile"], "smoke");
+        assert!(s.finished, "{name}");
+        assert_eq!(s.profile, "smoke");
         let rows = read(&run_dir.join("metrics.csv")).lines().count() - 1;
-        assert_eq!(rows as u64, s["epochs_done"].as_u64().unwrap(), "{name}: a metrics row per epoch");
+        assert_eq!(rows, s.epochs_done, "{name}: a metrics row per epoch");
         assert!(run_dir.join("config.toml").is_file() && run_dir.join("checkpoints").is_dir());
     }
     let (ok, text) = run(Command::new(env!("CARGO_BIN_EXE_xtask"))

@@ -6,6 +6,8 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use cairn_run_dir::{RunName, Summary};
+
 /// The section headings `report.md` must have (kept in step with `report::table::SECTIONS`).
 const SECTIONS: [&str; 7] = [
     "## Status: what is missing",
@@ -96,32 +98,35 @@ fn metrics_csv(spec: &Spec<'_>) -> String {
     text
 }
 
+fn run_name(spec: &Spec<'_>) -> String {
+    RunName::new(spec.task, spec.algo, spec.variant, spec.seed).to_string()
+}
+
 fn summary_json(spec: &Spec<'_>) -> String {
-    let name = format!("{}__{}__{}__{}", spec.task, spec.algo, spec.variant, spec.seed);
-    let finished = spec.epochs_done == spec.epochs_planned;
     let last = success(spec.variant, spec.seed, spec.epochs_done, 0.0);
-    let subgoals: Vec<String> = subgoals(spec.task).iter().map(|s| format!("\"{s}\"")).collect();
-    format!(
-        "{{\"name\": \"{name}\", \"task\": \"{}\", \"algo\": \"{}\", \"variant\": \"{}\", \"seed\": {}, \
-         \"profile\": \"quick\", \"epochs_planned\": {}, \"epochs_done\": {}, \"finished\": {finished}, \
-         \"final_success\": {last:.4}, \"best_success\": {last:.4}, \"episodes\": {}, \"env_steps\": {}, \
-         \"updates\": {}, \"wall_seconds\": {:.1}, \"subgoals\": [{}]}}\n",
-        spec.task,
-        spec.algo,
-        spec.variant,
-        spec.seed,
-        spec.epochs_planned,
-        spec.epochs_done,
-        spec.epochs_done * EPISODES_PER_EPOCH,
-        spec.epochs_done * 40_000,
-        spec.epochs_done * 32_000,
-        f64::from(spec.epochs_done) * 61.3,
-        subgoals.join(", ")
-    )
+    let summary = Summary {
+        name: run_name(spec),
+        task: spec.task.into(),
+        algo: spec.algo.into(),
+        variant: spec.variant.into(),
+        seed: spec.seed,
+        profile: "quick".into(),
+        epochs_planned: spec.epochs_planned as usize,
+        epochs_done: spec.epochs_done as usize,
+        finished: spec.epochs_done == spec.epochs_planned,
+        final_success: last as f32,
+        best_success: last as f32,
+        episodes: u64::from(spec.epochs_done) * u64::from(EPISODES_PER_EPOCH),
+        env_steps: u64::from(spec.epochs_done) * 40_000,
+        updates: u64::from(spec.epochs_done) * 32_000,
+        wall_seconds: f64::from(spec.epochs_done) * 61.3,
+        subgoals: subgoals(spec.task).iter().map(|s| (*s).to_string()).collect(),
+    };
+    summary.to_json()
 }
 
 fn write_run(root: &Path, spec: &Spec<'_>) -> PathBuf {
-    let dir = root.join(format!("{}__{}__{}__{}", spec.task, spec.algo, spec.variant, spec.seed));
+    let dir = root.join(run_name(spec));
     fs::create_dir_all(dir.join("checkpoints")).unwrap();
     fs::write(dir.join("config.toml"), format!("[run]\ntask = \"{}\"\n", spec.task)).unwrap();
     fs::write(dir.join("metrics.csv"), metrics_csv(spec)).unwrap();

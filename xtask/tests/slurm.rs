@@ -50,12 +50,11 @@ fn sbatch_wait(script: &Path, env: &[(&str, &str)], limit: Duration) -> (bool, S
     (out.status.success(), format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
 }
 
-fn summary(run_dir: &Path) -> serde_json::Value {
-    let text = std::fs::read_to_string(run_dir.join("summary.json")).unwrap_or_else(|e| {
+fn summary(run_dir: &Path) -> cairn_run_dir::Summary {
+    cairn_run_dir::Summary::read(run_dir).unwrap_or_else(|e| {
         let log = std::fs::read_to_string(run_dir.join("train.log")).unwrap_or_default();
-        panic!("{}: no summary.json ({e}); train.log:\n{log}", run_dir.display())
-    });
-    serde_json::from_str(&text).unwrap()
+        panic!("{e}; train.log:\n{log}")
+    })
 }
 
 fn check_array(out: &Path, env: &[(&str, &str)]) {
@@ -68,7 +67,7 @@ fn check_array(out: &Path, env: &[(&str, &str)]) {
     assert!(ok, "sbatch --wait failed: {text}\narray logs:\n{logs}");
     for cell in manifest["cells"].as_array().unwrap() {
         let run_dir = Path::new(cell["run_dir"].as_str().unwrap());
-        assert_eq!(summary(run_dir)["finished"], true, "{}", run_dir.display());
+        assert!(summary(run_dir).finished, "{}", run_dir.display());
         let log = std::fs::read_to_string(run_dir.join("train.log")).unwrap();
         assert!(log.contains("==> slurm job"), "{log}");
     }

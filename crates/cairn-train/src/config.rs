@@ -246,7 +246,8 @@ impl TrainConfig {
     /// The run's name: `task__algo__variant__seed`.
     #[must_use]
     pub fn run_name(&self) -> String {
-        format!("{}__{}__{}__{}", self.run.task, self.run.algo.name(), self.run.variant.name(), self.run.seed)
+        cairn_run_dir::RunName::new(&self.run.task, self.run.algo.name(), self.run.variant.name(), self.run.seed)
+            .to_string()
     }
 
     /// Applies a TOML table of overrides (profile `[train]`, a `--config` file): keys present replace the current

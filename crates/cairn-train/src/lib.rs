@@ -54,8 +54,9 @@ pub mod run_dir;
 mod trainer;
 
 pub use cairn_demo::Task;
+pub use cairn_run_dir::{EpochMetrics, Summary};
 pub use config::{Algo, LearnerSection, RunConfig, ScheduleConfig, TrainConfig, Variant};
 pub use error::TrainError;
 pub use profile::{Profile, resolve};
-pub use run_dir::{EpochMetrics, Summary, read_config};
+pub use run_dir::read_config;
 pub use trainer::{Observer, Progress, Quiet, Trainer, run_dir};

@@ -25,11 +25,9 @@ fn chained_final_success(variant: Variant) -> (f32, Vec<f32>) {
     let out = tempfile::tempdir().unwrap();
     let mut trainer = Trainer::create(cairn_tasks::find("door-key-15").unwrap(), config, out.path()).unwrap();
     trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
-    let metrics = std::fs::read_to_string(trainer.dir().join("metrics.csv")).unwrap();
-    let header: Vec<&str> = metrics.lines().next().unwrap().split(',').collect();
-    let last: Vec<&str> = metrics.lines().last().unwrap().split(',').collect();
-    let column = |name: &str| last[header.iter().position(|c| *c == name).unwrap()].parse::<f32>().unwrap();
-    let chained: Vec<f32> = (0..3).map(|k| column(&format!("chained_success_{k}"))).collect();
+    let text = std::fs::read_to_string(trainer.dir().join(cairn_run_dir::METRICS)).unwrap();
+    let (metrics, _) = cairn_run_dir::parse_metrics(&text).unwrap();
+    let chained: Vec<f32> = metrics.rows.last().unwrap().chained.iter().map(|c| c.unwrap() as f32).collect();
     (chained[2], chained)
 }
 

@@ -18,10 +18,9 @@ fn final_success_by_epoch(variant: Variant) -> Vec<f32> {
     let out = tempfile::tempdir().unwrap();
     let summary = experiment::train(variant, 11, 7, &[], out.path()).unwrap();
     assert!(summary.finished);
-    let metrics = std::fs::read_to_string(out.path().join(&summary.name).join("metrics.csv")).unwrap();
-    let header: Vec<&str> = metrics.lines().next().unwrap().split(',').collect();
-    let column = header.iter().position(|c| *c == "final_success").unwrap();
-    metrics.lines().skip(1).map(|l| l.split(',').nth(column).unwrap().parse().unwrap()).collect()
+    let text = std::fs::read_to_string(out.path().join(&summary.name).join(cairn_run_dir::METRICS)).unwrap();
+    let (metrics, _) = cairn_run_dir::parse_metrics(&text).unwrap();
+    metrics.rows.iter().map(|row| row.final_success as f32).collect()
 }
 
 #[test]

@@ -44,14 +44,10 @@ fn train(config: TrainConfig, out: &Path) -> Trainer {
     trainer
 }
 
+/// The rows of `metrics.csv` (header left out) without the wall-clock column.
 fn metrics_without_wall_time(dir: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let wall = header.iter().position(|c| *c == "wall_seconds").unwrap();
-    lines
-        .map(|l| l.split(',').enumerate().filter(|(i, _)| *i != wall).map(|(_, v)| v).collect::<Vec<_>>().join(","))
-        .collect()
+    let text = std::fs::read_to_string(dir.join(cairn_run_dir::METRICS)).unwrap();
+    cairn_run_dir::without_wall_clock(&text).into_iter().skip(1).collect()
 }
 
 #[test]
@@ -78,10 +74,9 @@ fn every_algo_and_variant_runs_end_to_end() {
         }
         let rows = metrics_without_wall_time(dir);
         assert_eq!(rows.len(), 2, "{}: one row per epoch", dir.display());
-        let summary: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-        assert_eq!(summary["finished"], true);
-        assert_eq!(summary["name"], format!("{task}__{}__{}__11", algo.name(), variant.name()));
+        let summary = cairn_run_dir::Summary::read(dir).unwrap();
+        assert!(summary.finished);
+        assert_eq!(summary.name, format!("{task}__{}__{}__11", algo.name(), variant.name()));
         let resolved = TrainConfig::from_toml(&std::fs::read_to_string(dir.join("config.toml")).unwrap()).unwrap();
         assert_eq!(&resolved, trainer.config());
     }

@@ -35,10 +35,7 @@ fn unknown_subcommands_fail_with_help() {
 }
 
 fn metrics_without_wall_time(dir: &std::path::Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
-    text.lines()
-        .map(|l| l.split(',').enumerate().filter(|(i, _)| *i != 4).map(|(_, v)| v).collect::<Vec<_>>().join(","))
-        .collect()
+    cairn_run_dir::without_wall_clock(&std::fs::read_to_string(dir.join(cairn_run_dir::METRICS)).unwrap())
 }
 
 const SMOKE: &[&str] =

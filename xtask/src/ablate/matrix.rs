@@ -118,7 +118,8 @@ impl Cell {
     /// The run directory's name, `task__algo__variant__seed` (docs/run-directory.md).
     #[must_use]
     pub fn name(&self) -> String {
-        format!("{}__{}__{}__{}", self.task, self.algo, self.variant, self.seed)
+        cairn_run_dir::RunName::new(self.task.to_string(), self.algo.to_string(), self.variant.to_string(), self.seed)
+            .to_string()
     }
 }
 

@@ -3,10 +3,11 @@
 use std::path::Path;
 
 use anyhow::{Result, bail};
+use cairn_run_dir::{CHECKPOINTS, CONFIG, EVENTS, METRICS, SUMMARY, Summary};
 
 /// The files `cairn train` writes in a run directory, which a fresh start clears when no checkpoint makes them worth
 /// resuming (`train.log` is kept: the runner appends to it).
-pub const TRAINER_FILES: [&str; 4] = ["config.toml", "metrics.csv", "events.jsonl", "summary.json"];
+pub const TRAINER_FILES: [&str; 4] = [CONFIG, METRICS, EVENTS, SUMMARY];
 
 /// What to do with a cell, judged from its run directory.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -19,30 +20,23 @@ pub enum CellState {
     Fresh,
 }
 
-/// The `summary.json` of a run directory, parsed, or `None` when absent or unreadable (a run killed while writing it).
-#[must_use]
-pub fn summary(run_dir: &Path) -> Option<serde_json::Value> {
-    let text = std::fs::read_to_string(run_dir.join("summary.json")).ok()?;
-    serde_json::from_str(&text).ok()
-}
-
-/// The state of the cell whose run directory is `run_dir` (which need not exist).
+/// The state of the cell whose run directory is `run_dir` (which need not exist). A `summary.json` that cannot be
+/// read (absent, or cut short by a kill) is no finished run.
 #[must_use]
 pub fn state(run_dir: &Path) -> CellState {
-    let finished = summary(run_dir).filter(|s| s.get("finished").and_then(serde_json::Value::as_bool) == Some(true));
-    if let Some(s) = finished {
-        return CellState::Finished(s.get("final_success").and_then(serde_json::Value::as_f64));
+    if let Some(s) = Summary::read(run_dir).ok().filter(|s| s.finished) {
+        return CellState::Finished(Some(f64::from(s.final_success)));
     }
-    if run_dir.join("checkpoints").is_dir() { CellState::Resume } else { CellState::Fresh }
+    if run_dir.join(CHECKPOINTS).is_dir() { CellState::Resume } else { CellState::Fresh }
 }
 
 /// The profile the run in `run_dir` was made with, from `summary.json` or else `config.toml`'s `[run]` table.
 #[must_use]
 pub fn recorded_profile(run_dir: &Path) -> Option<String> {
-    if let Some(p) = summary(run_dir).and_then(|s| s.get("profile")?.as_str().map(str::to_owned)) {
-        return Some(p);
+    if let Ok(s) = Summary::read(run_dir) {
+        return Some(s.profile);
     }
-    let config: toml::Table = std::fs::read_to_string(run_dir.join("config.toml")).ok()?.parse().ok()?;
+    let config: toml::Table = std::fs::read_to_string(run_dir.join(CONFIG)).ok()?.parse().ok()?;
     config.get("run")?.get("profile")?.as_str().map(str::to_owned)
 }
 
@@ -90,6 +84,29 @@ pub fn tail(path: &Path, n: usize) -> String {
 mod tests {
     use super::*;
 
+    /// A `summary.json` as the trainer writes it.
+    fn write_summary(run_dir: &Path, finished: bool, profile: &str, final_success: f32) {
+        let summary = Summary {
+            name: "door-key-15__dqn__ad__11".into(),
+            task: "door-key-15".into(),
+            algo: "dqn".into(),
+            variant: "ad".into(),
+            seed: 11,
+            profile: profile.into(),
+            epochs_planned: 2,
+            epochs_done: if finished { 2 } else { 1 },
+            finished,
+            final_success,
+            best_success: final_success,
+            episodes: 10,
+            env_steps: 100,
+            updates: 20,
+            wall_seconds: 1.0,
+            subgoals: vec!["key".into(), "door".into(), "goal".into()],
+        };
+        std::fs::write(run_dir.join(SUMMARY), summary.to_json()).unwrap();
+    }
+
     #[test]
     fn states_from_directory_contents() {
         let dir = tempfile::tempdir().unwrap();
@@ -98,11 +115,11 @@ mod tests {
         std::fs::create_dir_all(&run).unwrap();
         std::fs::write(run.join("train.log"), "x").unwrap();
         assert_eq!(state(&run), CellState::Fresh);
-        std::fs::write(run.join("summary.json"), r#"{"finished": false, "profile": "smoke"}"#).unwrap();
+        write_summary(&run, false, "smoke", 0.0);
         assert_eq!(state(&run), CellState::Fresh);
         std::fs::create_dir(run.join("checkpoints")).unwrap();
         assert_eq!(state(&run), CellState::Resume);
-        std::fs::write(run.join("summary.json"), r#"{"finished": true, "final_success": 0.5}"#).unwrap();
+        write_summary(&run, true, "smoke", 0.5);
         assert_eq!(state(&run), CellState::Finished(Some(0.5)));
         // A half-written summary is not a finished one.
         std::fs::write(run.join("summary.json"), r#"{"finished": tr"#).unwrap();
@@ -116,7 +133,7 @@ mod tests {
         assert!(check_profile(dir.path(), "smoke").is_ok());
         let err = check_profile(dir.path(), "quick").unwrap_err().to_string();
         assert!(err.contains("`smoke`") && err.contains("--out"), "{err}");
-        std::fs::write(dir.path().join("summary.json"), r#"{"profile": "paper"}"#).unwrap();
+        write_summary(dir.path(), false, "paper", 0.0);
         assert_eq!(recorded_profile(dir.path()).as_deref(), Some("paper"));
         assert!(check_profile(&dir.path().join("absent"), "quick").is_ok());
     }

@@ -137,11 +137,8 @@ pub fn render(matrix: &Matrix, discovery: &Discovery, page: &Page<'_>) -> String
 
 /// The profiles named by the runs' summaries, in order.
 fn profiles(discovery: &Discovery) -> Vec<String> {
-    let profiles: std::collections::BTreeSet<String> = discovery
-        .runs
-        .iter()
-        .filter_map(|run| run.summary.as_ref().and_then(|summary| summary.profile.clone()))
-        .collect();
+    let profiles: std::collections::BTreeSet<String> =
+        discovery.runs.iter().filter_map(|run| run.summary.as_ref().map(|summary| summary.profile.clone())).collect();
     profiles.into_iter().collect()
 }
 

@@ -16,7 +16,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::run_dir::{EpochMetrics, RunLock, RunPaths, Summary, metrics_header, write_atomic};
+use cairn_run_dir::{EpochMetrics, Summary, metrics_header};
+
+use crate::run_dir::{RunLock, RunPaths, write_atomic};
 use crate::{Algo, TrainConfig, TrainError};
 
 mod checkpoint;

@@ -1,0 +1,102 @@
+//! `summary.json`: where a run stands.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::{RunDirError, SUMMARY};
+
+/// `summary.json`, rewritten (atomically) after every epoch and at the end of the run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// The run's name, `task__algo__variant__seed` (the directory's name).
+    pub name: String,
+    /// Task name.
+    pub task: String,
+    /// Algorithm name.
+    pub algo: String,
+    /// Variant name.
+    pub variant: String,
+    /// Seed.
+    pub seed: u64,
+    /// Profile name.
+    pub profile: String,
+    /// Epochs asked for.
+    pub epochs_planned: usize,
+    /// Epochs completed.
+    pub epochs_done: usize,
+    /// Every planned epoch ran and was written.
+    pub finished: bool,
+    /// Final-goal test success of the last epoch.
+    pub final_success: f32,
+    /// Best final-goal test success of any epoch.
+    pub best_success: f32,
+    /// Training episodes.
+    pub episodes: u64,
+    /// Training env steps.
+    pub env_steps: u64,
+    /// Updates.
+    pub updates: u64,
+    /// Training wall time, in seconds.
+    pub wall_seconds: f64,
+    /// Subgoal names, in order (the last is the final goal).
+    pub subgoals: Vec<String>,
+}
+
+impl Summary {
+    /// Reads `dir/summary.json`.
+    ///
+    /// # Errors
+    /// [`RunDirError::Io`] when it cannot be read (absent: the run has not finished an epoch), [`RunDirError::Json`]
+    /// when it is not a summary.
+    pub fn read(dir: &Path) -> Result<Self, RunDirError> {
+        let path = dir.join(SUMMARY);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| RunDirError::Io { path: path.display().to_string(), message: e.to_string() })?;
+        serde_json::from_str(&text)
+            .map_err(|e| RunDirError::Json { path: path.display().to_string(), message: e.to_string() })
+    }
+
+    /// The summary as the pretty JSON the trainer writes.
+    #[must_use]
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("a summary is plain data")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary() -> Summary {
+        Summary {
+            name: "bit-flip-10__dqn__ad__11".into(),
+            task: "bit-flip-10".into(),
+            algo: "dqn".into(),
+            variant: "ad".into(),
+            seed: 11,
+            profile: "smoke".into(),
+            epochs_planned: 2,
+            epochs_done: 1,
+            finished: false,
+            final_success: 0.25,
+            best_success: 0.5,
+            episodes: 32,
+            env_steps: 320,
+            updates: 64,
+            wall_seconds: 1.5,
+            subgoals: vec!["goal".into()],
+        }
+    }
+
+    #[test]
+    fn round_trips_and_names_a_bad_file() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join(SUMMARY), summary().to_json()).unwrap();
+        assert_eq!(Summary::read(dir.path()).unwrap(), summary());
+        std::fs::write(dir.path().join(SUMMARY), "{\"finished\": tr").unwrap();
+        let e = Summary::read(dir.path()).unwrap_err();
+        assert!(matches!(e, RunDirError::Json { .. }) && e.to_string().contains("summary.json"), "{e}");
+        assert!(matches!(Summary::read(&dir.path().join("absent")), Err(RunDirError::Io { .. })));
+    }
+}
