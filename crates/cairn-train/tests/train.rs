@@ -252,3 +252,88 @@ fn a_run_resumes_only_with_its_own_task() {
     let mut again = resume(&dir).unwrap();
     assert!(again.run(&mut Quiet, &AtomicBool::new(false)).unwrap().finished);
 }
+
+/// A tmpfs of a chosen size, unmounted on drop: a disk that fills up for real.
+struct Tmpfs {
+    dir: tempfile::TempDir,
+}
+
+impl Tmpfs {
+    /// Mounts a tmpfs of `bytes`, or says why it cannot (it needs root and the right to mount).
+    fn mount(bytes: u64) -> Result<Self, String> {
+        let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+        let out = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={bytes}"), "tmpfs"])
+            .arg(dir.path())
+            .output()
+            .map_err(|e| format!("cannot run mount: {e}"))?;
+        if !out.status.success() {
+            return Err(format!("mount -t tmpfs failed: {}", String::from_utf8_lossy(&out.stderr).trim()));
+        }
+        Ok(Self { dir })
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+
+    /// Frees space: the same files on a larger filesystem.
+    fn grow(&self, bytes: u64) {
+        let status = std::process::Command::new("mount")
+            .args(["-o", &format!("remount,size={bytes}")])
+            .arg(self.dir.path())
+            .status()
+            .unwrap();
+        assert!(status.success(), "remounting the tmpfs larger failed");
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(self.dir.path()).status();
+    }
+}
+
+/// Bytes of every file under `dir`.
+fn tree_size(dir: &Path) -> u64 {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|entry| {
+            let entry = entry.unwrap();
+            let meta = entry.metadata().unwrap();
+            if meta.is_dir() { tree_size(&entry.path()) } else { meta.len() }
+        })
+        .sum()
+}
+
+#[test]
+fn a_full_disk_stops_the_run_keeps_its_checkpoint_and_resumes_to_the_same_metrics() {
+    let c = config("point-reach", Algo::Ddpg, Variant::Ad, &["run.epochs=4"]);
+    let straight = tempfile::tempdir().unwrap();
+    let reference = metrics_without_wall_time(train(c.clone(), straight.path()).dir());
+    // The size of a run directory after its first epoch: room for it, not for the next checkpoint beside it.
+    let one = tempfile::tempdir().unwrap();
+    let first = train(config("point-reach", Algo::Ddpg, Variant::Ad, &["run.epochs=1"]), one.path());
+    let room = tree_size(first.dir()) * 3 / 2;
+    let disk = match Tmpfs::mount(room) {
+        Ok(disk) => disk,
+        Err(why) => {
+            eprintln!("skipped: no small filesystem to fill ({why}); this test needs root and mount");
+            return;
+        }
+    };
+    let mut trainer = create(c, disk.path()).unwrap();
+    let dir = trainer.dir().to_path_buf();
+    // The error names the full disk, whichever writer met it (metrics, learner, replay, state).
+    let err = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap_err();
+    assert!(err.to_string().contains("No space left on device"), "{err}");
+    drop(trainer);
+    // The last complete checkpoint is intact: a reader opens it at a finished epoch.
+    let saved = open(&dir).unwrap().progress().clone();
+    assert!(saved.epoch >= 1 && saved.epoch < 4 && saved.cycle == 0, "{saved:?}");
+    eprintln!("disk full after epoch {} of 4 ({} bytes): {err}", saved.epoch, room);
+    disk.grow(room * 8);
+    let mut resumed = resume(&dir).unwrap();
+    assert!(resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap().finished);
+    assert_eq!(metrics_without_wall_time(&dir), reference);
+}

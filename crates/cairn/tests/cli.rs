@@ -70,51 +70,127 @@ fn train_writes_a_finished_run_directory() {
 }
 
 /// Kill -9 at several points, resume each time: the finished metrics equal an uninterrupted run's.
-#[test]
-fn killed_runs_resume_to_the_same_metrics() {
-    let straight = tempfile::tempdir().unwrap();
-    let mut args = vec!["train"];
-    args.extend_from_slice(SMOKE);
-    args.extend_from_slice(&["--out", straight.path().to_str().unwrap()]);
-    let started = std::time::Instant::now();
-    assert!(cairn(&args).status.success());
-    let duration = started.elapsed();
-    let reference = metrics_without_wall_time(&straight.path().join("door-key-15__dqn__adae__11"));
+/// When to kill a training process.
+#[derive(Debug, Clone, Copy)]
+enum KillAt {
+    /// After this long.
+    After(std::time::Duration),
+    /// As soon as a checkpoint is being written (`checkpoints/.partial` exists), or after the duration if none is.
+    CheckpointWrite(std::time::Duration),
+}
 
-    let broken = tempfile::tempdir().unwrap();
-    let dir = broken.path().join("door-key-15__dqn__adae__11");
-    let mut args = vec!["train"];
-    args.extend_from_slice(SMOKE);
-    args.extend_from_slice(&["--out", broken.path().to_str().unwrap()]);
-    let mut kills = 0;
-    for attempt in 0..20 {
-        let mut command = Command::new(env!("CARGO_BIN_EXE_cairn"));
-        if attempt == 0 {
-            command.args(&args);
-        } else {
-            command.args(["train", "--resume", dir.to_str().unwrap(), "--quiet"]);
+/// A tiny deterministic generator for kill moments (xorshift64*).
+struct Moments(u64);
+
+impl Moments {
+    fn next_fraction(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Trains the smoke run, killing it with SIGKILL at each of `kills` and resuming after each, then to the end.
+/// After every kill the run directory must open (`cairn eval`, once it has a checkpoint) and resume. Returns the
+/// run directory and the number of kills that landed.
+fn train_through_kills(out: &std::path::Path, epochs: &str, kills: &[KillAt]) -> (std::path::PathBuf, usize) {
+    let dir = out.join("door-key-15__dqn__adae__11");
+    let mut fresh = vec!["train"];
+    fresh.extend(smoke_with_epochs(epochs));
+    fresh.extend_from_slice(&["--out", out.to_str().unwrap()]);
+    let resume = ["train", "--resume", dir.to_str().unwrap(), "--quiet"];
+    let mut landed = 0;
+    for (attempt, kill) in kills.iter().enumerate() {
+        let args: &[&str] = if dir.join("config.toml").exists() { &resume } else { &fresh };
+        let mut child = Command::new(env!("CARGO_BIN_EXE_cairn"))
+            .args(args)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let started = std::time::Instant::now();
+        let deadline = match *kill {
+            KillAt::After(d) | KillAt::CheckpointWrite(d) => d,
+        };
+        while started.elapsed() < deadline && child.try_wait().unwrap().is_none() {
+            if matches!(kill, KillAt::CheckpointWrite(_)) && dir.join("checkpoints/.partial").exists() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_micros(200));
         }
-        let mut child =
-            command.stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
-        // Kill points spread over the run: 15 %, 35 %, 55 %, ... of an uninterrupted run's duration.
-        let delay = duration.mul_f64(0.15 + 0.2 * f64::from(attempt % 4));
-        std::thread::sleep(delay);
         if child.try_wait().unwrap().is_none() {
             child.kill().unwrap();
-            kills += 1;
+            landed += 1;
         }
-        let status = child.wait().unwrap();
-        let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
-        if status.success() && summary.contains("\"finished\": true") {
+        child.wait().unwrap();
+        if dir.join("checkpoints/latest").exists() {
+            let o = cairn(&["eval", dir.to_str().unwrap(), "--episodes", "2"]);
+            assert!(o.status.success(), "after kill {attempt}: {}", String::from_utf8_lossy(&o.stderr));
+        }
+        if cairn_run_dir::Summary::read(&dir).is_ok_and(|s| s.finished) {
             break;
         }
     }
-    if !std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default().contains("\"finished\": true") {
-        let o = cairn(&["train", "--resume", dir.to_str().unwrap(), "--quiet"]);
+    if !cairn_run_dir::Summary::read(&dir).is_ok_and(|s| s.finished) {
+        let o = cairn(&resume);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    assert!(kills >= 1, "the run was never killed; the test proves nothing");
-    assert_eq!(metrics_without_wall_time(&dir), reference, "after {kills} kills");
+    (dir, landed)
+}
+
+/// [`SMOKE`] with another number of epochs.
+fn smoke_with_epochs(epochs: &str) -> Vec<&str> {
+    SMOKE.iter().map(|a| if *a == "4" { epochs } else { a }).collect()
+}
+
+/// The uninterrupted smoke run's metrics (without wall time) and how long it took.
+fn reference_run(epochs: &str) -> (Vec<String>, std::time::Duration) {
+    let straight = tempfile::tempdir().unwrap();
+    let mut args = vec!["train"];
+    args.extend(smoke_with_epochs(epochs));
+    args.extend_from_slice(&["--out", straight.path().to_str().unwrap()]);
+    let started = std::time::Instant::now();
+    assert!(cairn(&args).status.success());
+    (metrics_without_wall_time(&straight.path().join("door-key-15__dqn__adae__11")), started.elapsed())
+}
+
+#[test]
+fn killed_runs_resume_to_the_same_metrics() {
+    let (reference, duration) = reference_run("4");
+    let broken = tempfile::tempdir().unwrap();
+    // Three kill points: early, at a checkpoint write, late; then as many more as it takes to land them.
+    let mut kills = vec![
+        KillAt::After(duration.mul_f64(0.15)),
+        KillAt::CheckpointWrite(duration),
+        KillAt::After(duration.mul_f64(0.55)),
+    ];
+    kills.extend((0..17).map(|i| KillAt::After(duration.mul_f64(0.15 + 0.2 * f64::from(i % 4)))));
+    let (dir, landed) = train_through_kills(broken.path(), "4", &kills);
+    assert!(landed >= 1, "the run was never killed; the test proves nothing");
+    assert_eq!(metrics_without_wall_time(&dir), reference, "after {landed} kills");
+}
+
+/// The soak test of issue 14, opt in: a 24-epoch smoke run killed with SIGKILL 20 times, each after a random
+/// 2 % to 12 % of an uninterrupted run's duration (every fourth at a checkpoint write instead), a resume after
+/// each. `cargo test --workspace -- --ignored soak` (`CAIRN_SOAK_SEED` picks the moments).
+#[test]
+#[ignore = "a soak test of a few minutes: cargo test --workspace -- --ignored soak"]
+fn soak_twenty_random_kills_leave_a_usable_run_with_the_same_metrics() {
+    let (reference, duration) = reference_run("24");
+    let seed = std::env::var("CAIRN_SOAK_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(0x5EED_u64);
+    let mut moments = Moments(seed | 1);
+    let kills: Vec<KillAt> = (0..20)
+        .map(|i| {
+            let at = duration.mul_f64(0.02 + 0.1 * moments.next_fraction());
+            if i % 4 == 3 { KillAt::CheckpointWrite(at) } else { KillAt::After(at) }
+        })
+        .collect();
+    let broken = tempfile::tempdir().unwrap();
+    let (dir, landed) = train_through_kills(broken.path(), "24", &kills);
+    eprintln!("soak: {landed} of {} kills landed (seed {seed:#x})", kills.len());
+    assert!(landed >= 15, "too few kills landed ({landed}) to call it a soak");
+    assert_eq!(metrics_without_wall_time(&dir), reference, "after {landed} kills");
 }
 
 #[test]
@@ -188,7 +264,7 @@ fn a_run_being_trained_refuses_a_second_trainer() {
         }
     };
     let mut args: Vec<&str> = vec!["train"];
-    args.extend(SMOKE.iter().map(|a| if *a == "4" { "1000" } else { a }));
+    args.extend(smoke_with_epochs("1000"));
     args.extend_from_slice(&["--out", out.path().to_str().unwrap()]);
     let mut first = spawn(&args);
     wait_for(&|| dir.join("config.toml").exists());
