@@ -58,9 +58,13 @@ fn summary(run_dir: &Path) -> cairn_run_dir::Summary {
 }
 
 fn check_array(out: &Path, env: &[(&str, &str)]) {
+    check_array_within(out, env, Duration::from_secs(120));
+}
+
+fn check_array_within(out: &Path, env: &[(&str, &str)], limit: Duration) {
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("slurm/manifest.json")).unwrap()).unwrap();
-    let (ok, text) = sbatch_wait(&out.join("slurm/ablate.sbatch"), env, Duration::from_secs(120));
+    let (ok, text) = sbatch_wait(&out.join("slurm/ablate.sbatch"), env, limit);
     let logs = std::fs::read_dir(out.join("slurm/logs"))
         .map(|d| d.filter_map(|e| std::fs::read_to_string(e.ok()?.path()).ok()).collect::<Vec<_>>().join("\n"))
         .unwrap_or_default();
@@ -120,4 +124,39 @@ fn real_smoke_matrix_on_slurm() {
         .unwrap();
     assert!(status.success());
     check_array(&out, &[]);
+}
+
+/// A cell cut by its time limit: Slurm signals the array task before the limit, the trainer checkpoints and exits
+/// 130, the task requeues itself and the requeued task resumes the cell to the end. Takes about 3 minutes (Slurm
+/// delays a requeued job's start).
+#[test]
+fn a_cell_cut_by_its_time_limit_is_requeued_and_resumed() {
+    if let Some(why) = slurm_unavailable() {
+        eprintln!("SKIPPED a_cell_cut_by_its_time_limit_is_requeued_and_resumed: {why}");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("runs");
+    let calls = dir.path().join("calls");
+    let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .arg("ablate")
+        .arg("--cairn")
+        .arg(fixtures().join("fake-cairn.sh"))
+        .arg("--profiles-dir")
+        .arg(fixtures().join("profiles"))
+        // One minute is shorter than the signal's lead (120 s): the signal comes as soon as the cell runs.
+        .args(["--profile", "smoke", "--variants", "vanilla", "--emit", "slurm", "--time", "0:01:00", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let env = [("FAKE_CAIRN_SLEEP", "20"), ("FAKE_CAIRN_EPOCHS", "3"), ("FAKE_CAIRN_CALLS", calls.to_str().unwrap())];
+    check_array_within(&out, &env, Duration::from_secs(480));
+    let calls = std::fs::read_to_string(&calls).unwrap();
+    assert!(calls.lines().next().is_some_and(|l| l.ends_with(" fresh")), "{calls}");
+    assert!(calls.lines().skip(1).all(|l| l.ends_with(" resume")) && calls.lines().count() >= 2, "{calls}");
+    let run_dir = out.join("door-key-15__dqn__vanilla__11");
+    let log = std::fs::read_to_string(run_dir.join("train.log")).unwrap();
+    assert!(log.contains("interrupted with a checkpoint; requeueing array task"), "{log}");
+    assert_eq!(summary(&run_dir).epochs_done, 3);
 }

@@ -82,6 +82,10 @@ pub struct AblateArgs {
     /// Slurm: memory per cell (`#SBATCH --mem`, e.g. 4G). Default: the partition's.
     #[arg(long, requires = "emit")]
     pub mem: Option<String>,
+    /// Slurm: how many times an array task requeues itself when its time limit interrupts the cell (the trainer
+    /// checkpoints on the limit's signal and exits 130; the requeued task resumes it). 0: never.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub max_requeues: u32,
 }
 
 /// What `--emit` writes.
@@ -266,6 +270,7 @@ pub fn run(args: AblateArgs) -> Result<()> {
                 time: args.time.clone(),
                 cpus_per_task: args.cpus_per_task,
                 mem: args.mem.clone(),
+                max_requeues: args.max_requeues,
             };
             let cells: Vec<Cell> = plans.iter().map(|p| p.cell).collect();
             let written = slurm::emit(&cells, &inv, &opts)?;

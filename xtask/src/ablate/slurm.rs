@@ -32,6 +32,8 @@ pub struct SlurmOptions {
     pub cpus_per_task: u32,
     /// `--mem`, or the partition's.
     pub mem: Option<String>,
+    /// Times an array task requeues itself after its time limit interrupted the cell (0: never).
+    pub max_requeues: u32,
 }
 
 /// The files [`emit`] wrote.
@@ -72,6 +74,7 @@ pub fn sbatch_text(n: usize, inv: &Invocation, opts: &SlurmOptions) -> String {
     let _ = writeln!(s, "#SBATCH --cpus-per-task={}", opts.cpus_per_task);
     let _ = writeln!(s, "#SBATCH --output={}/logs/%a.out", slurm_dir.display());
     let _ = writeln!(s, "#SBATCH --signal=B:INT@120");
+    let _ = writeln!(s, "#SBATCH --requeue");
     for (key, value) in [("partition", &opts.partition), ("time", &opts.time), ("mem", &opts.mem)] {
         if let Some(v) = value {
             let _ = writeln!(s, "#SBATCH --{key}={v}");
@@ -91,6 +94,7 @@ out={out}
 workdir={workdir}
 profile={profile_q}
 extra=({epochs})
+max_requeues={max_requeues}
 
 : "${{SLURM_ARRAY_TASK_ID:?run this script with sbatch (or set SLURM_ARRAY_TASK_ID)}}"
 line=$(sed -n "$((SLURM_ARRAY_TASK_ID + 1))p" "$out/slurm/cells.tsv")
@@ -131,6 +135,17 @@ while :; do
     status=$?
     [[ $got_signal -eq 1 ]] || break
 done
+# 130: the trainer was interrupted (the time limit's signal) and wrote a checkpoint: requeue this array task, which
+# resumes the cell, up to max_requeues times; after that, resubmitting the array resumes it.
+if [[ $status -eq 130 ]]; then
+    restarts=${{SLURM_RESTART_COUNT:-0}}
+    if [[ $restarts -lt $max_requeues ]]; then
+        echo "$name: interrupted with a checkpoint; requeueing array task ${{SLURM_ARRAY_JOB_ID:-?}}_${{SLURM_ARRAY_TASK_ID}} (restart $((restarts + 1)) of $max_requeues)" | tee -a "$run_dir/train.log"
+        scontrol requeue "${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}"
+        exit 0
+    fi
+    echo "$name: interrupted with a checkpoint after $restarts requeues; resubmit the array to resume it" | tee -a "$run_dir/train.log"
+fi
 if [[ $status -eq 0 ]] && ! finished; then
     echo "$name: cairn exited 0 but $run_dir/summary.json does not say finished" | tee -a "$run_dir/train.log" >&2
     status=1
@@ -146,6 +161,7 @@ exit "$status"
         workdir = sh_quote(&inv.workdir.display().to_string()),
         profile_q = sh_quote(&inv.profile),
         stale = TRAINER_FILES.join(" "),
+        max_requeues = opts.max_requeues,
     );
     s
 }
@@ -259,6 +275,7 @@ mod tests {
             time: Some("1:00:00".into()),
             cpus_per_task: 1,
             mem: Some("4G".into()),
+            max_requeues: 7,
         };
         let text = sbatch_text(3, &inv(), &opts);
         assert!(text.starts_with("#!/usr/bin/env bash\n"));
@@ -273,10 +290,13 @@ mod tests {
             "out=/scratch/runs",
             "workdir=/src/cairn",
             "extra=(--epochs 2)",
+            "#SBATCH --requeue",
+            "max_requeues=7",
         ] {
             assert!(text.lines().any(|l| l == line), "missing `{line}` in:\n{text}");
         }
         assert!(text.contains(r#"args=(train --resume "$run_dir")"#));
+        assert!(text.contains(r#"scontrol requeue "${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}""#));
         assert!(text.contains(r#""$run_dir/train.log""#));
         // The #SBATCH lines must all come before the first command, or sbatch ignores them.
         let first_command = text.lines().position(|l| l.starts_with("set ")).unwrap();
