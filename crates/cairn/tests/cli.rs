@@ -300,3 +300,35 @@ fn two_processes_with_one_seed_write_identical_metrics() {
     assert_eq!(metrics[0].len(), 5);
     assert_eq!(metrics[0], metrics[1]);
 }
+
+/// SIGTERM, which Slurm sends at a job's time limit: the trainer checkpoints at the next cycle boundary and exits
+/// 130 ("interrupted, resume me"), and `--resume` continues from there.
+#[test]
+fn sigterm_checkpoints_and_exits_130_for_a_resume() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().join("door-key-15__dqn__adae__11");
+    let mut args: Vec<&str> = vec!["train"];
+    args.extend(smoke_with_epochs("1000"));
+    args.extend_from_slice(&["--out", out.path().to_str().unwrap()]);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cairn"))
+        .args(&args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    while !dir.join("checkpoints/latest").exists() {
+        assert!(started.elapsed().as_secs() < 120, "no checkpoint appeared");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let term = Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert!(term.success());
+    let output = child.wait_with_output().unwrap();
+    assert_eq!(output.status.code(), Some(130), "{}", String::from_utf8_lossy(&output.stderr));
+    assert!(String::from_utf8_lossy(&output.stderr).contains("resume with `cairn train --resume"));
+    let events = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    assert!(events.lines().last().is_some_and(|l| l.contains("\"interrupted\"")), "{events}");
+    // The checkpoint written at the interrupt opens.
+    let o = cairn(&["eval", dir.to_str().unwrap(), "--episodes", "2"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -136,11 +136,11 @@ while :; do
     [[ $got_signal -eq 1 ]] || break
 done
 # 130: the trainer was interrupted (the time limit's signal) and wrote a checkpoint: requeue this array task, which
-# resumes the cell, up to max_requeues times; after that, resubmitting the array resumes it.
-if [[ $status -eq 130 ]]; then
+# resumes the cell, up to max_requeues times; after that (or when run outside Slurm), resubmitting resumes it.
+if [[ $status -eq 130 && -n ${{SLURM_ARRAY_JOB_ID:-}} ]]; then
     restarts=${{SLURM_RESTART_COUNT:-0}}
     if [[ $restarts -lt $max_requeues ]]; then
-        echo "$name: interrupted with a checkpoint; requeueing array task ${{SLURM_ARRAY_JOB_ID:-?}}_${{SLURM_ARRAY_TASK_ID}} (restart $((restarts + 1)) of $max_requeues)" | tee -a "$run_dir/train.log"
+        echo "$name: interrupted with a checkpoint; requeueing array task ${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}} (restart $((restarts + 1)) of $max_requeues)" | tee -a "$run_dir/train.log"
         scontrol requeue "${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}"
         exit 0
     fi
