@@ -310,7 +310,7 @@ fn sigterm_checkpoints_and_exits_130_for_a_resume() {
     let mut args: Vec<&str> = vec!["train"];
     args.extend(smoke_with_epochs("1000"));
     args.extend_from_slice(&["--out", out.path().to_str().unwrap()]);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_cairn"))
+    let child = Command::new(env!("CARGO_BIN_EXE_cairn"))
         .args(&args)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
