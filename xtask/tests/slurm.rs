@@ -77,6 +77,23 @@ fn check_array_within(out: &Path, env: &[(&str, &str)], limit: Duration) {
     }
 }
 
+/// `xtask ablate --emit slurm` over the stand-in trainer and the fixture profile `smoke`, with `args` added.
+fn emit_fake_array(out: &Path, args: &[&str]) {
+    let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
+        .arg("ablate")
+        .arg("--cairn")
+        .arg(fixtures().join("fake-cairn.sh"))
+        .arg("--profiles-dir")
+        .arg(fixtures().join("profiles"))
+        .args(["--profile", "smoke", "--emit", "slurm"])
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
 #[test]
 fn emitted_array_runs_on_slurm() {
     if let Some(why) = slurm_unavailable() {
@@ -85,17 +102,7 @@ fn emitted_array_runs_on_slurm() {
     }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("runs");
-    let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .arg("ablate")
-        .arg("--cairn")
-        .arg(fixtures().join("fake-cairn.sh"))
-        .arg("--profiles-dir")
-        .arg(fixtures().join("profiles"))
-        .args(["--profile", "smoke", "--emit", "slurm", "--time", "0:05:00", "--out"])
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(status.success());
+    emit_fake_array(&out, &["--time", "0:05:00"]);
     check_array(&out, &[("FAKE_CAIRN_SLEEP", "0"), ("FAKE_CAIRN_FAIL", "")]);
     // Resubmitted, the finished cells are skipped.
     check_array(&out, &[("FAKE_CAIRN_FAIL", "")]);
@@ -138,18 +145,8 @@ fn a_cell_cut_by_its_time_limit_is_requeued_and_resumed() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("runs");
     let calls = dir.path().join("calls");
-    let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .arg("ablate")
-        .arg("--cairn")
-        .arg(fixtures().join("fake-cairn.sh"))
-        .arg("--profiles-dir")
-        .arg(fixtures().join("profiles"))
-        // One minute is shorter than the signal's lead (120 s): the signal comes as soon as the cell runs.
-        .args(["--profile", "smoke", "--variants", "vanilla", "--emit", "slurm", "--time", "0:01:00", "--out"])
-        .arg(&out)
-        .status()
-        .unwrap();
-    assert!(status.success());
+    // One minute is shorter than the signal's lead (120 s): the signal comes as soon as the cell runs.
+    emit_fake_array(&out, &["--variants", "vanilla", "--time", "0:01:00"]);
     let env = [("FAKE_CAIRN_SLEEP", "20"), ("FAKE_CAIRN_EPOCHS", "3"), ("FAKE_CAIRN_CALLS", calls.to_str().unwrap())];
     check_array_within(&out, &env, Duration::from_secs(480));
     let calls = std::fs::read_to_string(&calls).unwrap();
