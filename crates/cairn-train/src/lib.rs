@@ -39,9 +39,11 @@
 //! let summary = trainer.run(&mut cairn_train::Quiet, &AtomicBool::new(false)).unwrap();
 //! println!("final success {}", summary.final_success);
 //!
-//! // Resuming: the caller hands the task in again; its name is checked against the run's `config.toml`, its
-//! // env's spec against the checkpoint's.
-//! let resumed = Trainer::resume(task, trainer.dir()).unwrap();
+//! // Resuming (once the first trainer is gone: it holds the run's lock): the caller hands the task in again; its
+//! // name is checked against the run's `config.toml`, its env's spec against the checkpoint's.
+//! let dir = trainer.dir().to_path_buf();
+//! drop(trainer);
+//! let resumed = Trainer::resume(task, &dir).unwrap();
 //! # drop(resumed);
 //! ```
 
