@@ -235,6 +235,20 @@ fn the_full_matrix_gives_every_table_the_verdicts_and_valid_figures() {
     assert!(text.contains("vanilla not reached") || text.contains("then ad after"), "{text}");
     assert!(text.contains("not reached"), "vanilla's mean never reaches 0.9 in 20 epochs:\n{text}");
     assert!(text.contains("key: "), "{text}");
+    // Wall time to a test at 0.9: the mean over seeds of each seed's first raw 0.9 (61.3 s an epoch), every seed.
+    let first_epochs: Vec<u32> = SEEDS
+        .iter()
+        .map(|&seed| {
+            (1..=EPOCHS)
+                .find(|&epoch| format!("{:.4}", success("adae", seed, epoch, 0.0)).parse::<f64>().unwrap() >= 0.9)
+        })
+        .map(|epoch| epoch.expect("the synthetic adae curve reaches 0.9"))
+        .collect();
+    let mean = f64::from(first_epochs.iter().sum::<u32>()) * 61.3 / SEEDS.len() as f64;
+    let whole = mean.round() as u64;
+    let expected = format!("| {} min {:02} s (3 of 3 seeds) |", whole / 60, whole % 60);
+    let adae_row = text.lines().find(|line| line.starts_with("| chest-push | ddpg | adae |")).unwrap();
+    assert!(adae_row.ends_with(&expected), "{adae_row} should end with {expected}");
 
     let columns = 2;
     let fig3 = (PANEL.0 * columns, HEADER + PANEL.1 * 3);

@@ -58,6 +58,9 @@ pub struct CellStats {
     pub subgoals: Vec<SubgoalEnd>,
     /// Training wall time of each seed so far: spread over seeds.
     pub wall_seconds: Spread,
+    /// Wall time of each seed's first raw test at or above the last of [`THRESHOLDS`], over the seeds that reached
+    /// it (`None` when none did); [`Spread::n`] says how many.
+    pub wall_to_target: Option<Spread>,
 }
 
 impl CellStats {
@@ -89,6 +92,7 @@ impl CellStats {
             })
             .collect();
         let walls: Vec<f64> = with_data.iter().map(|run| run.rows()[run.rows().len() - 1].wall_seconds).collect();
+        let walls_to_target: Vec<f64> = with_data.iter().filter_map(|run| wall_to(run, THRESHOLDS[1])).collect();
         let epochs: Vec<f64> = with_data.iter().map(|run| f64::from(run.rows()[run.rows().len() - 1].epoch)).collect();
         let band = band(&curves);
         let reach = THRESHOLDS.map(|threshold| band_reaching(&band, threshold));
@@ -103,6 +107,7 @@ impl CellStats {
             // Epochs strictly increase (`parse_metrics` sees to it), so every run with data has an area.
             area: Spread::of(&areas)?,
             wall_seconds: Spread::of(&walls)?,
+            wall_to_target: Spread::of(&walls_to_target),
             subgoals: subgoal_ends(&with_data, window),
             band,
             reach,
@@ -113,6 +118,11 @@ impl CellStats {
     pub fn complete(&self) -> bool {
         self.finished == self.seeds.len() && self.seeds_without_data.is_empty()
     }
+}
+
+/// The `wall_seconds` of a run's first epoch whose raw final-goal test success is at or above `threshold`.
+fn wall_to(run: &Run, threshold: f64) -> Option<f64> {
+    run.rows().iter().find(|row| row.final_success >= threshold).map(|row| row.wall_seconds)
 }
 
 /// The last smoothed value of a subgoal's success column, or `None` when it has no values.

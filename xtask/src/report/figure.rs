@@ -426,6 +426,7 @@ mod tests {
             area: spread,
             subgoals: vec![],
             wall_seconds: spread,
+            wall_to_target: None,
         }
     }
 

@@ -233,7 +233,7 @@ fn final_table(out: &mut String, matrix: &Matrix, page: &Page<'_>) {
         out,
         "Final-goal test success over seeds (smoothed over the last {} epochs of each seed); episodes until the mean \
          curve first reaches 0.5 and 0.9; area under the success curve (mean success over the run); training wall \
-         time per seed.\n",
+         time per seed, and until each seed's first test at 0.9.\n",
         page.window
     )
     .unwrap();
@@ -244,15 +244,15 @@ fn final_table(out: &mut String, matrix: &Matrix, page: &Page<'_>) {
     writeln!(
         out,
         "| task | algorithm | variant | seeds | epochs | final success | std | min\u{2013}max | episodes to {} | \
-         episodes to {} | area | wall time per seed |",
-        THRESHOLDS[0], THRESHOLDS[1]
+         episodes to {} | area | wall time per seed | wall time to a test at {} |",
+        THRESHOLDS[0], THRESHOLDS[1], THRESHOLDS[1]
     )
     .unwrap();
-    writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|").unwrap();
+    writeln!(out, "|---|---|---|---|---|---|---|---|---|---|---|---|---|").unwrap();
     for cell in &matrix.cells {
         writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             cell.key.task,
             cell.key.algo,
             cell.key.variant,
@@ -265,10 +265,20 @@ fn final_table(out: &mut String, matrix: &Matrix, page: &Page<'_>) {
             reach_text(cell.reach[1]),
             area_text(&cell.area),
             duration_text(cell.wall_seconds.mean),
+            wall_to_target_text(cell),
         )
         .unwrap();
     }
     writeln!(out).unwrap();
+}
+
+/// `"3 min 12 s (2 of 3 seeds)"`: the mean over the seeds that reached the target, and how many did.
+fn wall_to_target_text(cell: &CellStats) -> String {
+    match &cell.wall_to_target {
+        None => "not reached".to_string(),
+        Some(spread) if cell.seeds.len() == 1 => duration_text(spread.mean),
+        Some(spread) => format!("{} ({} of {} seeds)", duration_text(spread.mean), spread.n, cell.seeds.len()),
+    }
 }
 
 fn area_text(area: &Spread) -> String {
@@ -533,7 +543,10 @@ fn definitions_section(out: &mut String, page: &Page<'_>) {
          - Area: the trapezoid rule on each seed's raw (epoch, final success) curve, divided by its epoch range, i.e. \
          the mean success over the run in [0, 1]; mean \u{b1} std over seeds.\n\
          - Wall time: the `wall_seconds` of each seed's last row (training time, excluding time not running), mean \
-         over seeds.\n"
+         over seeds.\n\
+         - Wall time to a test at 0.9: the `wall_seconds` of each seed's first epoch whose raw (unsmoothed) final-goal \
+         test is at or above 0.9, mean over the seeds that reach it; how many of the seeds did is given when there are \
+         several.\n"
     )
     .unwrap();
 }
@@ -558,6 +571,7 @@ mod tests {
             area: spread,
             subgoals: vec![],
             wall_seconds: spread,
+            wall_to_target: reach.map(|_| spread),
         }
     }
 
