@@ -107,9 +107,19 @@ pub fn device_from_env() -> Result<burn::tensor::Device, AgentError> {
 /// other core. Call before the first tensor operation; later calls, or a pool already set up, change only the
 /// calling thread's float mode.
 pub fn single_threaded() {
+    set_threads(std::num::NonZeroUsize::MIN);
+}
+
+/// Gives burn-flex (and everything else using rayon's global pool) `threads` threads, once per process, and flushes
+/// subnormal floats to zero on the calling thread and every pool thread ([`flush_denormals`]).
+///
+/// [`single_threaded`] is `set_threads(1)`, the default of every run. More threads pay only for one process alone
+/// on a machine with cores to spare (`docs/performance.md`). Call before the first tensor operation; later calls,
+/// or a pool already set up, change only the calling thread's float mode.
+pub fn set_threads(threads: std::num::NonZeroUsize) {
     flush_denormals();
     let _ = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
+        .num_threads(threads.get())
         .spawn_handler(|thread| {
             std::thread::Builder::new().name("cairn-rayon".into()).spawn(move || {
                 flush_denormals();

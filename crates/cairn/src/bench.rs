@@ -53,7 +53,7 @@ struct Row {
 
 /// Runs the chosen benchmarks and prints them.
 pub fn run(args: &BenchArgs) -> Result<()> {
-    cairn_agents::single_threaded();
+    crate::set_threads()?;
     let mut rows = Vec::new();
     if matches!(args.which, Which::Learner | Which::All) {
         for t in cairn_agents::bench::learner_suite(&burn::tensor::Device::flex(), args.rounds, args.updates)? {

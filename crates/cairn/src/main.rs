@@ -1,6 +1,7 @@
 //! The `cairn` command line: train, evaluate, render and benchmark goal-conditioned agents; list tasks.
 
 use std::io::IsTerminal;
+use std::num::NonZeroUsize;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -16,7 +17,14 @@ mod bench;
 
 /// Cairn: goal-conditioned RL with hindsight replay, abstract demonstrations and adaptive exploration.
 #[derive(Debug, Parser)]
-#[command(name = "cairn", version, about, long_about = None)]
+#[command(
+    name = "cairn",
+    version,
+    about,
+    long_about = None,
+    after_help = "Environment: RAYON_NUM_THREADS sets the threads of a run's matrix products (default 1: one run per \
+                  core; `cargo xtask ablate --slurm` sets it from --cpus-per-task)."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -189,7 +197,7 @@ fn task_of(dir: &std::path::Path) -> Result<cairn_train::Task> {
 }
 
 fn train(args: TrainArgs) -> Result<()> {
-    cairn_agents::single_threaded();
+    set_threads()?;
     let mut trainer = match &args.resume {
         Some(dir) => Trainer::resume(task_of(dir)?, dir)?,
         None => {
@@ -248,7 +256,7 @@ struct EvalRow {
 }
 
 fn eval(args: EvalArgs) -> Result<()> {
-    cairn_agents::single_threaded();
+    set_threads()?;
     if !args.run.join("checkpoints").join("latest").exists() {
         bail!("{} has no checkpoint yet (checkpoints/latest); train it first", args.run.display());
     }
@@ -282,7 +290,7 @@ fn render(args: RenderArgs) -> Result<()> {
     let (name, trained) = match (&args.run, args.scripted) {
         (Some(_), true) => bail!("give either a run directory or --scripted, not both"),
         (Some(dir), false) => {
-            cairn_agents::single_threaded();
+            set_threads()?;
             if !dir.join("checkpoints").join("latest").exists() {
                 bail!("{} has no checkpoint yet (checkpoints/latest); train it first", dir.display());
             }
@@ -432,6 +440,23 @@ fn list_tasks(json: bool) -> Result<()> {
     for t in &infos {
         println!("{}: {}", t.name, t.description);
     }
+    Ok(())
+}
+
+/// Gives the matrix products `$RAYON_NUM_THREADS` threads (what `cargo xtask ablate --slurm` exports from
+/// `--cpus-per-task`), 1 when unset; anything but a whole number of at least 1 is an error naming the variable.
+pub(crate) fn set_threads() -> Result<()> {
+    const VAR: &str = "RAYON_NUM_THREADS";
+    let threads = match std::env::var(VAR) {
+        Err(std::env::VarError::NotPresent) => NonZeroUsize::MIN,
+        Ok(text) => text
+            .trim()
+            .parse::<NonZeroUsize>()
+            .ok()
+            .with_context(|| format!("{VAR}={text}: expected a whole number of threads, at least 1"))?,
+        Err(error) => bail!("{VAR}: {error}"),
+    };
+    cairn_agents::set_threads(threads);
     Ok(())
 }
 

@@ -284,6 +284,28 @@ fn a_run_being_trained_refuses_a_second_trainer() {
 
 /// Two processes with one seed and configuration write the same metrics, byte for byte apart from wall time.
 #[test]
+fn the_thread_count_comes_from_rayon_num_threads() {
+    let out = tempfile::tempdir().unwrap();
+    let run = |threads: &str| {
+        let mut args = vec!["train"];
+        args.extend_from_slice(SMOKE);
+        args.extend_from_slice(&["--out", out.path().to_str().unwrap()]);
+        Command::new(env!("CARGO_BIN_EXE_cairn")).args(&args).env("RAYON_NUM_THREADS", threads).output().unwrap()
+    };
+    for bad in ["0", "two", "-1"] {
+        let o = run(bad);
+        assert!(!o.status.success(), "RAYON_NUM_THREADS={bad} was accepted");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(&format!("RAYON_NUM_THREADS={bad}: expected a whole number")), "{err}");
+        assert!(!out.path().join("door-key-15__dqn__adae__11").exists(), "a rejected run left a directory");
+    }
+    let o = run("2");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = cairn_run_dir::Summary::read(&out.path().join("door-key-15__dqn__adae__11")).unwrap();
+    assert!(summary.finished);
+}
+
+#[test]
 fn two_processes_with_one_seed_write_identical_metrics() {
     let dirs = [tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap()];
     let metrics: Vec<Vec<String>> = dirs
