@@ -282,7 +282,7 @@ fn a_run_being_trained_refuses_a_second_trainer() {
     resumed.wait().unwrap();
 }
 
-/// Two processes with one seed and configuration write the same metrics, byte for byte apart from wall time.
+/// `RAYON_NUM_THREADS` sets a run's threads; a value that is not a whole number of at least 1 is refused by name.
 #[test]
 fn the_thread_count_comes_from_rayon_num_threads() {
     let out = tempfile::tempdir().unwrap();
@@ -305,6 +305,7 @@ fn the_thread_count_comes_from_rayon_num_threads() {
     assert!(summary.finished);
 }
 
+/// Two processes with one seed and configuration write the same metrics, byte for byte apart from wall time.
 #[test]
 fn two_processes_with_one_seed_write_identical_metrics() {
     let dirs = [tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap()];
