@@ -30,6 +30,17 @@ fn slurm_unavailable() -> Option<String> {
 }
 
 /// `sbatch --wait SCRIPT` with a deadline; its stdout and stderr.
+/// A temporary directory and its `runs/` for a Slurm test, or `None` (saying why) when Slurm is not up.
+fn slurm_runs(test: &str) -> Option<(tempfile::TempDir, PathBuf)> {
+    if let Some(why) = slurm_unavailable() {
+        eprintln!("SKIPPED {test}: {why}");
+        return None;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("runs");
+    Some((dir, out))
+}
+
 fn sbatch_wait(script: &Path, env: &[(&str, &str)], limit: Duration) -> (bool, String) {
     let mut cmd = Command::new("sbatch");
     cmd.arg("--wait").arg(script).stdout(Stdio::piped()).stderr(Stdio::piped());
@@ -96,12 +107,7 @@ fn emit_fake_array(out: &Path, args: &[&str]) {
 
 #[test]
 fn emitted_array_runs_on_slurm() {
-    if let Some(why) = slurm_unavailable() {
-        eprintln!("SKIPPED emitted_array_runs_on_slurm: {why}");
-        return;
-    }
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("runs");
+    let Some((_dir, out)) = slurm_runs("emitted_array_runs_on_slurm") else { return };
     emit_fake_array(&out, &["--time", "0:05:00"]);
     check_array(&out, &[("FAKE_CAIRN_SLEEP", "0"), ("FAKE_CAIRN_FAIL", "")]);
     // Resubmitted, the finished cells are skipped.
@@ -116,12 +122,7 @@ fn emitted_array_runs_on_slurm() {
 /// The real smoke matrix through the real `cairn` (the one `cargo test --workspace` built) on Slurm.
 #[test]
 fn real_smoke_matrix_on_slurm() {
-    if let Some(why) = slurm_unavailable() {
-        eprintln!("SKIPPED real_smoke_matrix_on_slurm: {why}");
-        return;
-    }
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("runs");
+    let Some((_dir, out)) = slurm_runs("real_smoke_matrix_on_slurm") else { return };
     let status = Command::new(env!("CARGO_BIN_EXE_xtask"))
         .args(["ablate", "--profile", "smoke", "--emit", "slurm", "--cairn"])
         .arg(Path::new(env!("CARGO_BIN_EXE_xtask")).with_file_name("cairn"))
@@ -138,12 +139,7 @@ fn real_smoke_matrix_on_slurm() {
 /// delays a requeued job's start).
 #[test]
 fn a_cell_cut_by_its_time_limit_is_requeued_and_resumed() {
-    if let Some(why) = slurm_unavailable() {
-        eprintln!("SKIPPED a_cell_cut_by_its_time_limit_is_requeued_and_resumed: {why}");
-        return;
-    }
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("runs");
+    let Some((dir, out)) = slurm_runs("a_cell_cut_by_its_time_limit_is_requeued_and_resumed") else { return };
     let calls = dir.path().join("calls");
     // One minute is shorter than the signal's lead (120 s): the signal comes as soon as the cell runs.
     emit_fake_array(&out, &["--variants", "vanilla", "--time", "0:01:00"]);
