@@ -15,6 +15,11 @@ use serde::Serialize;
 
 mod bench;
 
+/// mimalloc, not glibc's malloc: a learner update allocates and frees a few hundred tensors of 0.5 to 256 KiB, and
+/// the 10-cycle ChestPush DDPG run is 8 % faster with it (`docs/performance.md`, "The allocator").
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Cairn: goal-conditioned RL with hindsight replay, abstract demonstrations and adaptive exploration.
 #[derive(Debug, Parser)]
 #[command(
