@@ -31,7 +31,9 @@ mod metrics;
 mod name;
 mod summary;
 
-pub use metrics::{EpochMetrics, Metrics, Row, WALL_CLOCK_COLUMNS, metrics_header, parse_metrics, without_wall_clock};
+pub use metrics::{
+    EpochMetrics, Metrics, Row, TrainingEpisodes, WALL_CLOCK_COLUMNS, metrics_header, parse_metrics, without_wall_clock,
+};
 pub use name::RunName;
 pub use summary::Summary;
 

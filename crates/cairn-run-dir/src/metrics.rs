@@ -43,6 +43,52 @@ pub struct EpochMetrics {
     /// Wall-clock, so it differs between reruns: it goes to the `epoch` event of `events.jsonl` and the epoch line,
     /// not to `metrics.csv`.
     pub update_ms: Option<f64>,
+    /// The epoch's training episodes and how many reached the final goal. Like `update_ms` it goes to the `epoch`
+    /// event and the epoch line, not to `metrics.csv`, whose columns stay those of runs already on disk.
+    pub training: TrainingEpisodes,
+}
+
+/// One epoch's training episodes by plan, and how many of each reached the final goal at some step: the behaviour
+/// policy's success (the reference logs it per cycle), beside the test's greedy one.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct TrainingEpisodes {
+    /// Episodes given the final goal throughout (all of them in a vanilla run; `1 - eta` of them with AD).
+    pub direct: u64,
+    /// Direct episodes that reached the final goal.
+    pub direct_reached: u64,
+    /// Demonstrated episodes (subgoals in order up to the final goal).
+    pub demonstrated: u64,
+    /// Demonstrated episodes that reached the final goal.
+    pub demonstrated_reached: u64,
+}
+
+impl TrainingEpisodes {
+    /// Counts one finished episode.
+    pub fn record(&mut self, demonstrated: bool, reached: bool) {
+        let (episodes, hits) = if demonstrated {
+            (&mut self.demonstrated, &mut self.demonstrated_reached)
+        } else {
+            (&mut self.direct, &mut self.direct_reached)
+        };
+        *episodes += 1;
+        *hits += u64::from(reached);
+    }
+
+    /// The share of direct episodes that reached the final goal (`None` without direct episodes).
+    #[must_use]
+    pub fn direct_success(&self) -> Option<f32> {
+        share(self.direct_reached, self.direct)
+    }
+
+    /// The share of demonstrated episodes that reached the final goal (`None` without demonstrated episodes).
+    #[must_use]
+    pub fn demonstrated_success(&self) -> Option<f32> {
+        share(self.demonstrated_reached, self.demonstrated)
+    }
+}
+
+fn share(hits: u64, of: u64) -> Option<f32> {
+    (of > 0).then(|| (hits as f64 / of as f64) as f32)
 }
 
 /// The header of `metrics.csv` for `subgoals` subgoals.
@@ -334,11 +380,23 @@ mod tests {
             sigma: vec![0.05; 3],
             std_scale: vec![1.0; 3],
             update_ms: Some(7.5),
+            training: TrainingEpisodes::default(),
         };
         let header = metrics_header(3);
         assert_eq!(header.split(',').count(), m.to_csv().split(',').count());
         assert!(header.starts_with("epoch,episodes,env_steps,updates,wall_seconds,final_success,mean_return"));
         assert!(header.contains("chained_success_2,direct_success_0") && header.ends_with("std_scale_2"));
+    }
+
+    #[test]
+    fn training_episodes_are_counted_by_plan() {
+        let mut counts = TrainingEpisodes::default();
+        assert_eq!((counts.direct_success(), counts.demonstrated_success()), (None, None));
+        for (demonstrated, reached) in [(true, true), (true, false), (true, true), (false, false), (true, true)] {
+            counts.record(demonstrated, reached);
+        }
+        assert_eq!(counts, TrainingEpisodes { direct: 1, direct_reached: 0, demonstrated: 4, demonstrated_reached: 3 });
+        assert_eq!((counts.direct_success(), counts.demonstrated_success()), (Some(0.0), Some(0.75)));
     }
 
     #[test]
@@ -370,6 +428,7 @@ mod tests {
             sigma: vec![0.05; 2],
             std_scale: vec![1.0; 2],
             update_ms: Some(7.0),
+            training: TrainingEpisodes::default(),
         };
         let text = format!("{}\n{}\n{}\n", metrics_header(2), row(1, 0.25).to_csv(), row(2, 0.5).to_csv());
         let (metrics, notes) = parse_metrics(&text).unwrap();

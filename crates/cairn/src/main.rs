@@ -178,12 +178,17 @@ impl Observer for Console {
         if self.quiet {
             return;
         }
+        let training = [("direct", m.training.direct_success()), ("demonstrated", m.training.demonstrated_success())]
+            .iter()
+            .filter_map(|(plan, share)| share.map(|s| format!(" {plan} {s:.2}")))
+            .collect::<String>();
         let line = format!(
-            "{} epoch {:>3}: final success {:.3}  chained {:?}  episodes {}  updates {}{}  {:.0}s",
+            "{} epoch {:>3}: final success {:.3}  chained {:?}  training reached{}  episodes {}  updates {}{}  {:.0}s",
             self.name,
             m.epoch,
             m.final_success,
             m.chained,
+            training,
             m.episodes,
             m.updates,
             m.update_ms.map_or_else(String::new, |ms| format!(" ({ms:.1} ms each)")),

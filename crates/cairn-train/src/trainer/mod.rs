@@ -16,7 +16,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use cairn_run_dir::{EpochMetrics, Summary, metrics_header};
+use cairn_run_dir::{EpochMetrics, Summary, TrainingEpisodes, metrics_header};
 
 use crate::run_dir::{RunLock, RunPaths, write_atomic};
 use crate::{Algo, TrainConfig, TrainError};
@@ -47,6 +47,9 @@ struct Accumulator {
     actor_loss: f64,
     actor_updates: u64,
     temperature: Option<f32>,
+    /// Training episodes by plan and how many reached the final goal (absent from checkpoints written before it).
+    #[serde(default)]
+    training: TrainingEpisodes,
 }
 
 /// Where a run stands; saved in every checkpoint.
@@ -411,6 +414,7 @@ impl Trainer {
             sigma,
             std_scale,
             update_ms: self.update_clock.take_mean_ms(),
+            training: acc.training,
         };
         crate::run_dir::append_line(&self.paths.metrics(), &metrics.to_csv())?;
         self.save_checkpoint()?;
@@ -422,6 +426,7 @@ impl Trainer {
                 "epoch": metrics.epoch,
                 "final_success": final_success,
                 "update_ms": metrics.update_ms,
+                "training": metrics.training,
             }),
         )?;
         Ok(metrics)

@@ -29,6 +29,8 @@ pub(super) struct Slot {
     pub(super) rollout: Rollout,
     /// Test mode: states achieving the tested subgoal while it was pursued.
     pub(super) hits: usize,
+    /// Training mode: whether some state of the episode achieved the final goal.
+    pub(super) reached_final: bool,
 }
 
 /// The learner's action space: `[-1, 1]` boxes for continuous learners, the env's choices for DQN.
@@ -68,7 +70,7 @@ impl Trainer {
             .zip(plans)
             .map(|(env, &plan)| {
                 let rollout = Rollout::start(env.as_mut(), demonstrator, plan, rng.random(), recording)?;
-                Ok(Slot { rollout, hits: 0 })
+                Ok(Slot { rollout, hits: 0, reached_final: false })
             })
             .collect()
     }
@@ -106,6 +108,10 @@ impl Trainer {
             }
             to_env_action(&self.spec.action_space, action, &mut env_action);
             slot.rollout.step_recording(envs[i].as_mut(), &self.demonstrator, &env_action, action)?;
+            if mode == Mode::Train && !slot.reached_final {
+                let now = &slot.rollout.observation().achieved_goal;
+                slot.reached_final = self.spec.reward.is_success(now, slot.rollout.final_goal());
+            }
             if let Mode::Test { subgoal: k } = mode
                 && slot.rollout.subtask() == k
             {
@@ -173,7 +179,9 @@ impl Trainer {
             }
             self.progress.env_steps += stepped as u64;
         }
-        for slot in &slots {
+        for (slot, plan) in slots.iter().zip(plans) {
+            let demonstrated = matches!(plan, Plan::Demonstrated);
+            self.progress.accumulator.training.record(demonstrated, slot.reached_final);
             for stored in slot.rollout.finish(&self.demonstrator)? {
                 self.buffer.push(&stored)?;
             }
