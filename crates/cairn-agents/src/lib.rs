@@ -53,6 +53,7 @@ mod learner;
 mod mlp;
 mod normalizer;
 pub mod optim;
+mod passes;
 mod policy;
 mod polyak;
 

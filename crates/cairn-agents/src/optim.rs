@@ -13,6 +13,8 @@ use burn::optim::{Adam, AdamConfig, AdamState, AdaptiveMomentumState, LearningRa
 use burn::tensor::{Device, Tensor};
 use burn_flex::{Flex, FlexTensor};
 
+use crate::passes::AdamStep;
+
 /// Adam (burn's defaults: beta1 0.9, beta2 0.999, epsilon 1e-5, the reference's choice of no weight decay) fused
 /// into one pass per parameter.
 #[derive(Clone)]
@@ -76,18 +78,15 @@ impl Optimizer for FusedAdam {
         let correction_2 = (1.0 - self.beta_2.powi(time_i32)).sqrt();
         let factor = correction_2 / (1.0 - self.beta_1.powi(time_i32));
         let epsilon = self.epsilon * correction_2;
-        let (b1, b2, lr) = (self.beta_1, self.beta_2, lr as f32);
-        let (c1, c2) = (1.0 - b1, 1.0 - b2);
+        let step = AdamStep { beta_1: self.beta_1, beta_2: self.beta_2, factor, epsilon, learning_rate: lr as f32 };
         let n = g.layout().num_elements();
-        let gs = &g.storage::<f32>()[..n];
-        let ps = &mut p.storage_mut::<f32>()[..n];
-        let ms = &mut m.storage_mut::<f32>()[..n];
-        let vs = &mut v.storage_mut::<f32>()[..n];
-        for (((p, m), v), &g) in ps.iter_mut().zip(ms.iter_mut()).zip(vs.iter_mut()).zip(gs) {
-            *m = *m * b1 + g * c1;
-            *v = *v * b2 + g * g * c2;
-            *p -= (*m * factor) / (v.sqrt() + epsilon) * lr;
-        }
+        crate::passes::adam(
+            step,
+            &mut p.storage_mut::<f32>()[..n],
+            &mut m.storage_mut::<f32>()[..n],
+            &mut v.storage_mut::<f32>()[..n],
+            &g.storage::<f32>()[..n],
+        );
         let momentum =
             AdaptiveMomentumState::new(time, Tensor::from_primitive::<Flex>(m), Tensor::from_primitive::<Flex>(v));
         (Tensor::from_primitive::<Flex>(p), Some(AdamState::new(momentum)))

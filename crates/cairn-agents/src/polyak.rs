@@ -54,10 +54,7 @@ impl ModuleMapper for Mix {
                 drop(target);
                 let keep = 1.0 - tau;
                 let n = o.layout().num_elements();
-                let os = &o.storage::<f32>()[..n];
-                for (t, &o) in t.storage_mut::<f32>()[..n].iter_mut().zip(os) {
-                    *t = *t * keep + o * tau;
-                }
+                crate::passes::polyak(&mut t.storage_mut::<f32>()[..n], &o.storage::<f32>()[..n], keep, tau);
                 return Tensor::from_primitive::<Flex>(t);
             }
             target.mul_scalar(1.0 - tau).add(online.reshape(shape).mul_scalar(tau))
