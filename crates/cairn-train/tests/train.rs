@@ -115,6 +115,41 @@ fn an_interrupted_run_resumes_to_the_same_metrics() {
 }
 
 #[test]
+fn a_finished_run_extended_has_the_metrics_of_one_planned_longer() {
+    let straight = tempfile::tempdir().unwrap();
+    let longer = config("door-key-15", Algo::Dqn, Variant::Adae, &["run.epochs=3"]);
+    let reference = metrics_without_wall_time(train(longer.clone(), straight.path()).dir());
+    let out = tempfile::tempdir().unwrap();
+    let dir = train(config("door-key-15", Algo::Dqn, Variant::Adae, &["run.epochs=1"]), out.path()).dir().to_path_buf();
+    let mut resumed = resume(&dir).unwrap();
+    // No epochs at all is refused naming the key.
+    let err = resumed.set_epochs(0).unwrap_err().to_string();
+    assert!(err.contains("run.epochs = 0"), "{err}");
+    // Extended to 2, then killed (dropped) before training: config.toml and summary.json already say 2.
+    resumed.set_epochs(2).unwrap();
+    drop(resumed);
+    assert!(!cairn_run_dir::Summary::read(&dir).unwrap().finished);
+    let mut resumed = resume(&dir).unwrap();
+    assert_eq!(resumed.progress().epochs, 2);
+    assert!(resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap().finished);
+    drop(resumed);
+    // Extended again, to 3, from a checkpoint written under the 2-epoch budget.
+    let mut resumed = resume(&dir).unwrap();
+    // Fewer epochs than are trained are refused, and nothing changes.
+    let err = resumed.set_epochs(1).unwrap_err().to_string();
+    assert!(err.contains("at least 2"), "{err}");
+    assert_eq!(cairn_train::read_config(&dir).unwrap().run.epochs, 2);
+    resumed.set_epochs(3).unwrap();
+    let summary = resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert!(summary.finished);
+    assert_eq!(summary.epochs_planned, 3);
+    assert_eq!(metrics_without_wall_time(&dir), reference);
+    assert_eq!(cairn_train::read_config(&dir).unwrap(), longer);
+    // A run opened read-only cannot change its budget.
+    assert!(open(&dir).unwrap().set_epochs(4).unwrap_err().to_string().contains("read-only"));
+}
+
+#[test]
 fn resume_refuses_a_changed_config_and_a_corrupt_checkpoint() {
     let out = tempfile::tempdir().unwrap();
     let trainer = train(config("door-key-15", Algo::Dqn, Variant::Ad, &[]), out.path());

@@ -76,7 +76,8 @@ struct TrainArgs {
     /// One override `key=value` (dotted key, TOML value), applied after --config; repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
-    /// Epochs to train (default: the profile's for the task).
+    /// Epochs to train (default: the profile's for the task). With --resume: the run's new budget, to train a
+    /// finished run further (or stop one sooner); every other field stays as the run was created.
     #[arg(long)]
     epochs: Option<usize>,
     /// Directory under which the run directory is created.
@@ -85,8 +86,9 @@ struct TrainArgs {
     /// A decomposition file to use instead of the task's own.
     #[arg(long)]
     decomposition: Option<PathBuf>,
-    /// Continue the killed or interrupted run in this directory from its last checkpoint (no other option allowed).
-    #[arg(long, conflicts_with_all = ["task", "algo", "config", "sets", "epochs", "decomposition"])]
+    /// Continue the killed, interrupted or finished run in this directory from its last checkpoint (only --epochs
+    /// and --quiet go with it).
+    #[arg(long, conflicts_with_all = ["task", "algo", "variant", "seed", "profile", "config", "sets", "out", "decomposition"])]
     resume: Option<PathBuf>,
     /// Print only errors (no progress bar, no per-epoch lines).
     #[arg(long)]
@@ -209,7 +211,13 @@ fn task_of(dir: &std::path::Path) -> Result<cairn_train::Task> {
 fn train(args: TrainArgs) -> Result<()> {
     set_threads()?;
     let mut trainer = match &args.resume {
-        Some(dir) => Trainer::resume(task_of(dir)?, dir)?,
+        Some(dir) => {
+            let mut trainer = Trainer::resume(task_of(dir)?, dir)?;
+            if let Some(epochs) = args.epochs {
+                trainer.set_epochs(epochs)?;
+            }
+            trainer
+        }
         None => {
             let task = cairn_tasks::find(args.task.as_deref().context("--task is required")?)?;
             let run = RunConfig {

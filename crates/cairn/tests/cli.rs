@@ -67,6 +67,15 @@ fn train_writes_a_finished_run_directory() {
     assert!(eval.status.success(), "{}", String::from_utf8_lossy(&eval.stderr));
     let rows: serde_json::Value = serde_json::from_slice(&eval.stdout).unwrap();
     assert_eq!(rows.as_array().unwrap().len(), 3);
+    // A finished run trains further with a larger budget; --resume takes no option that would change the run.
+    let extend = cairn(&["train", "--resume", dir.to_str().unwrap(), "--epochs", "5", "--quiet"]);
+    assert!(extend.status.success(), "{}", String::from_utf8_lossy(&extend.stderr));
+    assert_eq!(metrics_without_wall_time(&dir).len(), 6);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!((summary["finished"].as_bool(), summary["epochs_done"].as_u64()), (Some(true), Some(5)));
+    let refused = cairn(&["train", "--resume", dir.to_str().unwrap(), "--seed", "22"]);
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("cannot be used with"), "{refused:?}");
 }
 
 /// Kill -9 at several points, resume each time: the finished metrics equal an uninterrupted run's.

@@ -1,4 +1,5 @@
-//! Checkpoints: the learner, the replay and the trainer's state, written atomically; and loading them back.
+//! Checkpoints: the learner, the replay and the trainer's state, written atomically; loading them back; and
+//! changing a resumed run's epoch budget, the one field of its configuration a checkpoint does not fix.
 
 use std::path::Path;
 use std::time::Instant;
@@ -83,10 +84,13 @@ impl Trainer {
         if state.format != STATE_FORMAT {
             return Err(refuse(format!("checkpoint format {} is not {STATE_FORMAT}", state.format)));
         }
-        let saved = TrainConfig::from_toml(&state.config).map_err(|e| refuse(e.to_string()))?;
+        let mut saved = TrainConfig::from_toml(&state.config).map_err(|e| refuse(e.to_string()))?;
         let current = TrainConfig::from_toml(config_text).map_err(|e| refuse(e.to_string()))?;
+        // The budget bounds the loop and nothing else (no schedule reads it), so `config.toml`'s may differ: it
+        // is how `Trainer::set_epochs` extends a run, and it survives a kill before the next checkpoint.
+        saved.run.epochs = current.run.epochs;
         if saved != current {
-            return Err(refuse("config.toml differs from the configuration the checkpoint was written with; a resumed run keeps its configuration".into()));
+            return Err(refuse("config.toml differs from the configuration the checkpoint was written with; a resumed run keeps its configuration (only run.epochs may change: `cairn train --resume DIR --epochs N`)".into()));
         }
         if let Some(spec) = &state.spec
             && *spec != self.spec
@@ -112,8 +116,44 @@ impl Trainer {
         self.rng = rng;
         self.buffer = buffer;
         self.progress = state.progress;
+        self.progress.epochs = self.config.run.epochs;
         self.started = Instant::now();
         Ok(())
+    }
+
+    /// Sets the run's epoch budget to `epochs` (`run.epochs`), to train a resumed run further than it was planned
+    /// (or stop it sooner). Every other field stays as the run was created, and the epochs already trained are
+    /// kept, so a run extended from N to M epochs has the metrics of one planned for M from the start. The new
+    /// budget is written to `config.toml` (and `summary.json`) at once and logged as an `epochs` event.
+    ///
+    /// # Errors
+    /// A run opened read-only ([`Trainer::open`]); `epochs` of 0, or fewer than the epochs trained or begun
+    /// (`run.epochs` is named); I/O errors writing `config.toml`. Nothing is changed then.
+    pub fn set_epochs(&mut self, epochs: usize) -> Result<(), TrainError> {
+        if self.lock.is_none() {
+            return Err(TrainError::Config(format!(
+                "{} was opened read-only (Trainer::open); change its epochs through Trainer::resume",
+                self.paths.dir.display()
+            )));
+        }
+        let begun = self.progress.epoch + usize::from(self.progress.cycle > 0);
+        if epochs == 0 || epochs < begun {
+            return Err(TrainError::Config(format!(
+                "run.epochs = {epochs} is out of range: the run has {begun} epoch(s) trained or begun, so at least {}",
+                begun.max(1)
+            )));
+        }
+        let from = self.config.run.epochs;
+        let mut config = self.config.clone();
+        config.run.epochs = epochs;
+        write_atomic(&self.paths.config(), config.to_toml()?.as_bytes())?;
+        self.config = config;
+        self.progress.epochs = epochs;
+        if self.progress.epoch > 0 {
+            // `summary.json` exists once an epoch is done; it now says how far the new budget is from done.
+            self.write_summary()?;
+        }
+        self.paths.event(self.wall_seconds(), "epochs", serde_json::json!({ "from": from, "to": epochs }))
     }
 }
 
