@@ -158,6 +158,36 @@ fn ctrl_c_checkpoints_the_children_and_the_next_run_resumes() {
 }
 
 #[test]
+fn a_larger_epochs_extends_finished_cells_from_their_checkpoints() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("runs");
+    let calls = dir.path().join("calls");
+    let (ok, text) = run(ablate(&out, "smoke").env("FAKE_CAIRN_CALLS", &calls));
+    assert!(ok, "{text}");
+    // The same or fewer epochs: nothing to do. More: every cell resumes to the new budget, keeping its epochs.
+    for epochs in ["2", "1"] {
+        let (ok, text) = run(ablate(&out, "smoke").args(["--epochs", epochs]));
+        assert!(ok && text.matches("skipped (finished)").count() == 3, "{text}");
+    }
+    let (ok, text) = run(ablate(&out, "smoke").args(["--epochs", "4", "--dry-run"]));
+    assert!(ok && text.matches(" resume ").count() == 3, "{text}");
+    assert!(text.contains("train --resume") && text.contains("--epochs 4"), "{text}");
+    let (ok, text) = run(ablate(&out, "smoke").args(["--epochs", "4"]).env("FAKE_CAIRN_CALLS", &calls));
+    assert!(ok, "{text}");
+    for name in SMOKE_CELLS {
+        let s = summary(&out.join(name));
+        assert!(s.finished && s.epochs_done == 4, "{name}: {s:?}");
+        assert_eq!(read(&out.join(name).join("metrics.csv")).lines().count(), 5, "{name}: epochs 1-2 kept");
+        assert!(read(&calls).lines().any(|l| l == format!("{name} resume")));
+    }
+    // A finished cell whose checkpoint is gone cannot be extended, and is not restarted either.
+    std::fs::remove_dir_all(out.join(SMOKE_CELLS[0]).join("checkpoints")).unwrap();
+    let (ok, text) = run(ablate(&out, "smoke").args(["--epochs", "6"]));
+    assert!(!ok && text.contains("no checkpoint"), "{text}");
+    assert_eq!(summary(&out.join(SMOKE_CELLS[0])).epochs_done, 4);
+}
+
+#[test]
 fn a_run_killed_before_its_first_checkpoint_starts_afresh() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("runs");
@@ -300,6 +330,16 @@ fn emitted_sbatch_script_runs_each_cell() {
     assert!(ok, "{text}");
     assert!(text.contains("train --resume"), "{text}");
     assert_eq!(summary(&out.join(SMOKE_CELLS[0])).epochs_done, 50);
+
+    // Emitted again with more epochs: a cell finished with fewer is trained further, one with as many is skipped.
+    let (ok, text) = run(ablate(&out, "smoke").args(["--emit", "slurm", "--epochs", "3"]));
+    assert!(ok, "{text}");
+    let (ok, text) = run(&mut task(1));
+    assert!(ok && text.contains("train --resume") && text.contains("--epochs 3"), "{text}");
+    assert_eq!(summary(&out.join(SMOKE_CELLS[1])).epochs_done, 3);
+    assert_eq!(read(&out.join(SMOKE_CELLS[1]).join("metrics.csv")).lines().count(), 4);
+    let (ok, text) = run(&mut task(0));
+    assert!(ok && text.contains("skipped (finished)"), "{text}");
 }
 
 /// The real smoke matrix through the real `cairn` binary (built with the dev profile), then `xtask report` over it.

@@ -209,8 +209,8 @@ pub fn run(plans: Vec<Plan>, inv: &Invocation, jobs: usize) -> Result<()> {
             let r = running.swap_remove(i);
             let took = r.started.elapsed();
             let name = r.plan.cell.name();
-            let event = match rundir::state(&r.plan.run_dir) {
-                CellState::Finished(success) if status.success() => {
+            let event = match rundir::state(&r.plan.run_dir, inv.epochs) {
+                Ok(CellState::Finished(success)) if status.success() => {
                     progress.done += 1;
                     progress.durations.push(took);
                     let success = success.map_or_else(String::new, |s| format!(" (final success {s:.2})"));

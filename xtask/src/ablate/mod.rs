@@ -51,7 +51,8 @@ pub struct AblateArgs {
     /// Cells running at once. Default: the number of cores.
     #[arg(long, value_name = "N")]
     pub jobs: Option<usize>,
-    /// Override the profile's epochs for every cell (`cairn train --epochs N`).
+    /// Override the profile's epochs for every cell (`cairn train --epochs N`). Finished cells with fewer are
+    /// trained further from their checkpoints (`cairn train --resume RUN_DIR --epochs N`).
     #[arg(long, value_name = "N")]
     pub epochs: Option<u32>,
     /// Use this `cairn` binary instead of building it.
@@ -143,23 +144,28 @@ impl Invocation {
         .map(|s| (*s).to_owned())
         .collect();
         args.push(self.out.display().to_string());
-        if let Some(e) = self.epochs {
-            args.extend(["--epochs".to_owned(), e.to_string()]);
-        }
+        args.extend(self.epochs_args());
         args
     }
 
-    /// The arguments of `cairn` that resume the run in `run_dir`.
+    /// The arguments of `cairn` that resume the run in `run_dir` (to `--epochs`, when overridden).
     #[must_use]
-    pub fn resume_args(run_dir: &Path) -> Vec<String> {
-        vec!["train".to_owned(), "--resume".to_owned(), run_dir.display().to_string()]
+    pub fn resume_args(&self, run_dir: &Path) -> Vec<String> {
+        let mut args = vec!["train".to_owned(), "--resume".to_owned(), run_dir.display().to_string()];
+        args.extend(self.epochs_args());
+        args
+    }
+
+    /// `--epochs N` when overridden, else nothing.
+    fn epochs_args(&self) -> Vec<String> {
+        self.epochs.map(|e| vec!["--epochs".to_owned(), e.to_string()]).unwrap_or_default()
     }
 
     /// The arguments for a plan: resume when its run directory has a checkpoint, else start afresh.
     #[must_use]
     pub fn args(&self, plan: &Plan) -> Vec<String> {
         match plan.state {
-            CellState::Resume => Self::resume_args(&plan.run_dir),
+            CellState::Resume => self.resume_args(&plan.run_dir),
             _ => self.fresh_args(&plan.cell),
         }
     }
@@ -225,7 +231,7 @@ pub fn run(args: AblateArgs) -> Result<()> {
         .map(|cell| {
             let run_dir = out.join(cell.name());
             rundir::check_profile(&run_dir, &args.profile)?;
-            Ok(Plan { state: rundir::state(&run_dir), cell, run_dir })
+            Ok(Plan { state: rundir::state(&run_dir, args.epochs)?, cell, run_dir })
         })
         .collect::<Result<_>>()?;
 

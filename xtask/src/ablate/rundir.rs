@@ -12,22 +12,39 @@ pub const TRAINER_FILES: [&str; 4] = [CONFIG, METRICS, EVENTS, SUMMARY];
 /// What to do with a cell, judged from its run directory.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CellState {
-    /// `summary.json` says `"finished": true`: skip it. Holds its final success, when recorded.
+    /// `summary.json` says `"finished": true` (with at least the epochs asked for): skip it. Holds its final
+    /// success, when recorded.
     Finished(Option<f64>),
-    /// Unfinished, with `checkpoints/`: `cairn train --resume RUN_DIR`.
+    /// Unfinished, or finished with fewer epochs than asked for, with `checkpoints/`: `cairn train --resume
+    /// RUN_DIR` (with `--epochs N` when asked for).
     Resume,
     /// Neither: start afresh.
     Fresh,
 }
 
-/// The state of the cell whose run directory is `run_dir` (which need not exist). A `summary.json` that cannot be
-/// read (absent, or cut short by a kill) is no finished run.
-#[must_use]
-pub fn state(run_dir: &Path) -> CellState {
+/// The state of the cell whose run directory is `run_dir` (which need not exist), when `epochs` (`--epochs`, if
+/// given) are asked for. A `summary.json` that cannot be read (absent, or cut short by a kill) is no finished run;
+/// a finished one with fewer epochs than asked for is extended from its checkpoint.
+///
+/// # Errors
+///
+/// A run finished with fewer epochs than asked for whose checkpoint is gone: it can be neither extended nor, without
+/// losing it, started afresh.
+pub fn state(run_dir: &Path, epochs: Option<u32>) -> Result<CellState> {
+    let has_checkpoint = run_dir.join(CHECKPOINTS).is_dir();
     if let Some(s) = Summary::read(run_dir).ok().filter(|s| s.finished) {
-        return CellState::Finished(Some(f64::from(s.final_success)));
+        match epochs.filter(|&e| s.epochs_done < e as usize) {
+            None => return Ok(CellState::Finished(Some(f64::from(s.final_success)))),
+            Some(e) if !has_checkpoint => bail!(
+                "{} finished {} epochs and holds no checkpoint to train it to {e} from: leave --epochs out, or remove \
+                 the directory to start it afresh",
+                run_dir.display(),
+                s.epochs_done
+            ),
+            Some(_) => return Ok(CellState::Resume),
+        }
     }
-    if run_dir.join(CHECKPOINTS).is_dir() { CellState::Resume } else { CellState::Fresh }
+    Ok(if has_checkpoint { CellState::Resume } else { CellState::Fresh })
 }
 
 /// The profile the run in `run_dir` was made with, from `summary.json` or else `config.toml`'s `[run]` table.
@@ -111,19 +128,33 @@ mod tests {
     fn states_from_directory_contents() {
         let dir = tempfile::tempdir().unwrap();
         let run = dir.path().join("door-key-15__dqn__ad__11");
-        assert_eq!(state(&run), CellState::Fresh);
+        let state = |epochs| state(&run, epochs).unwrap();
+        assert_eq!(state(None), CellState::Fresh);
         std::fs::create_dir_all(&run).unwrap();
         std::fs::write(run.join("train.log"), "x").unwrap();
-        assert_eq!(state(&run), CellState::Fresh);
+        assert_eq!(state(None), CellState::Fresh);
         write_summary(&run, false, "smoke", 0.0);
-        assert_eq!(state(&run), CellState::Fresh);
+        assert_eq!(state(None), CellState::Fresh);
         std::fs::create_dir(run.join("checkpoints")).unwrap();
-        assert_eq!(state(&run), CellState::Resume);
+        assert_eq!(state(None), CellState::Resume);
         write_summary(&run, true, "smoke", 0.5);
-        assert_eq!(state(&run), CellState::Finished(Some(0.5)));
+        assert_eq!(state(None), CellState::Finished(Some(0.5)));
+        // Finished with its 2 epochs: done when 2 or fewer are asked for, extended when more are.
+        assert_eq!(state(Some(2)), CellState::Finished(Some(0.5)));
+        assert_eq!(state(Some(1)), CellState::Finished(Some(0.5)));
+        assert_eq!(state(Some(3)), CellState::Resume);
         // A half-written summary is not a finished one.
         std::fs::write(run.join("summary.json"), r#"{"finished": tr"#).unwrap();
-        assert_eq!(state(&run), CellState::Resume);
+        assert_eq!(state(None), CellState::Resume);
+    }
+
+    #[test]
+    fn a_finished_run_without_its_checkpoint_is_not_restarted_to_extend_it() {
+        let dir = tempfile::tempdir().unwrap();
+        write_summary(dir.path(), true, "smoke", 0.5);
+        let err = state(dir.path(), Some(3)).unwrap_err().to_string();
+        assert!(err.contains("finished 2 epochs") && err.contains("no checkpoint"), "{err}");
+        assert_eq!(state(dir.path(), None).unwrap(), CellState::Finished(Some(0.5)));
     }
 
     #[test]

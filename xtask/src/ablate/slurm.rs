@@ -81,6 +81,7 @@ pub fn sbatch_text(n: usize, inv: &Invocation, opts: &SlurmOptions) -> String {
         }
     }
     let epochs = inv.epochs.map_or_else(String::new, |e| format!("--epochs {e}"));
+    let epochs_n = inv.epochs.map_or_else(String::new, |e| e.to_string());
     let _ = write!(
         s,
         r#"#
@@ -94,6 +95,7 @@ out={out}
 workdir={workdir}
 profile={profile_q}
 extra=({epochs})
+epochs={epochs_n}
 max_requeues={max_requeues}
 
 : "${{SLURM_ARRAY_TASK_ID:?run this script with sbatch (or set SLURM_ARRAY_TASK_ID)}}"
@@ -105,14 +107,24 @@ fi
 IFS=$'\t' read -r name task algo variant seed <<<"$line"
 run_dir=$out/$name
 
-finished() {{ grep -Eq '"finished"[[:space:]]*:[[:space:]]*true' "$run_dir/summary.json" 2>/dev/null; }}
+# Finished, with at least the epochs asked for (a finished run with fewer is trained further from its checkpoint).
+finished() {{
+    grep -Eq '"finished"[[:space:]]*:[[:space:]]*true' "$run_dir/summary.json" 2>/dev/null || return 1
+    [[ -z $epochs ]] && return 0
+    local done
+    done=$(grep -Eo '"epochs_done"[[:space:]]*:[[:space:]]*[0-9]+' "$run_dir/summary.json" | grep -Eo '[0-9]+$')
+    [[ ${{done:-0}} -ge $epochs ]]
+}}
 if finished; then
     echo "$name skipped (finished)"
     exit 0
 fi
 mkdir -p "$run_dir"
 if [[ -d $run_dir/checkpoints ]]; then
-    args=(train --resume "$run_dir")
+    args=(train --resume "$run_dir" "${{extra[@]}}")
+elif grep -Eq '"finished"[[:space:]]*:[[:space:]]*true' "$run_dir/summary.json" 2>/dev/null; then
+    echo "$name finished fewer epochs than $epochs and holds no checkpoint to train it further from" >&2
+    exit 2
 else
     # Killed before its first checkpoint: nothing to resume, start afresh (train.log is kept).
     (cd "$run_dir" && rm -f {stale})
@@ -184,7 +196,7 @@ pub fn manifest(cells: &[Cell], inv: &Invocation, opts: &SlurmOptions) -> serde_
                 "seed": c.seed,
                 "run_dir": run_dir,
                 "args": inv.fresh_args(c),
-                "resume_args": Invocation::resume_args(&run_dir),
+                "resume_args": inv.resume_args(&run_dir),
             })
         })
         .collect();
@@ -295,7 +307,8 @@ mod tests {
         ] {
             assert!(text.lines().any(|l| l == line), "missing `{line}` in:\n{text}");
         }
-        assert!(text.contains(r#"args=(train --resume "$run_dir")"#));
+        assert!(text.contains(r#"args=(train --resume "$run_dir" "${extra[@]}")"#));
+        assert!(text.lines().any(|l| l == "epochs=2"), "{text}");
         assert!(text.contains(r#"scontrol requeue "${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}""#));
         assert!(text.contains(r#""$run_dir/train.log""#));
         // The #SBATCH lines must all come before the first command, or sbatch ignores them.

@@ -144,6 +144,9 @@ impl Trainer {
             )));
         }
         let from = self.config.run.epochs;
+        if epochs == from {
+            return Ok(());
+        }
         let mut config = self.config.clone();
         config.run.epochs = epochs;
         write_atomic(&self.paths.config(), config.to_toml()?.as_bytes())?;
