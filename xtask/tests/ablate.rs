@@ -169,6 +169,8 @@ fn a_larger_epochs_extends_finished_cells_from_their_checkpoints() {
         let (ok, text) = run(ablate(&out, "smoke").args(["--epochs", epochs]));
         assert!(ok && text.matches("skipped (finished)").count() == 3, "{text}");
     }
+    let (ok, text) = run(ablate(&out, "smoke").args(["--epochs", "2", "--dry-run"]));
+    assert!(ok && text.matches("skip (finished)\n").count() == 3 && !text.contains(" train "), "{text}");
     let (ok, text) = run(ablate(&out, "smoke").args(["--epochs", "4", "--dry-run"]));
     assert!(ok && text.matches(" resume ").count() == 3, "{text}");
     assert!(text.contains("train --resume") && text.contains("--epochs 4"), "{text}");

@@ -246,7 +246,10 @@ pub fn run(args: AblateArgs) -> Result<()> {
         };
         for plan in &plans {
             let what = match plan.state {
-                CellState::Finished(_) => "skip (finished)",
+                CellState::Finished(_) => {
+                    println!("{:<34} skip (finished)", plan.cell.name());
+                    continue;
+                }
                 CellState::Resume => "resume",
                 CellState::Fresh => "start",
             };
