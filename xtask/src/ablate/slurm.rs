@@ -111,9 +111,9 @@ run_dir=$out/$name
 finished() {{
     grep -Eq '"finished"[[:space:]]*:[[:space:]]*true' "$run_dir/summary.json" 2>/dev/null || return 1
     [[ -z $epochs ]] && return 0
-    local done
-    done=$(grep -Eo '"epochs_done"[[:space:]]*:[[:space:]]*[0-9]+' "$run_dir/summary.json" | grep -Eo '[0-9]+$')
-    [[ ${{done:-0}} -ge $epochs ]]
+    local epochs_done
+    epochs_done=$(grep -Eo '"epochs_done"[[:space:]]*:[[:space:]]*[0-9]+' "$run_dir/summary.json" | grep -Eo '[0-9]+$')
+    [[ ${{epochs_done:-0}} -ge $epochs ]]
 }}
 if finished; then
     echo "$name skipped (finished)"
