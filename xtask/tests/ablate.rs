@@ -342,6 +342,13 @@ fn emitted_sbatch_script_runs_each_cell() {
     assert_eq!(read(&out.join(SMOKE_CELLS[1]).join("metrics.csv")).lines().count(), 4);
     let (ok, text) = run(&mut task(0));
     assert!(ok && text.contains("skipped (finished)"), "{text}");
+    // A cell finished with fewer epochs whose checkpoint is gone is refused, not started afresh.
+    let (ok, text) = run(ablate(&out, "smoke").args(["--emit", "slurm", "--epochs", "4"]));
+    assert!(ok, "{text}");
+    std::fs::remove_dir_all(out.join(SMOKE_CELLS[1]).join("checkpoints")).unwrap();
+    let (ok, text) = run(&mut task(1));
+    assert!(!ok && text.contains("holds no checkpoint"), "{text}");
+    assert_eq!(summary(&out.join(SMOKE_CELLS[1])).epochs_done, 3);
 }
 
 /// The real smoke matrix through the real `cairn` binary (built with the dev profile), then `xtask report` over it.

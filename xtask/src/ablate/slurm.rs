@@ -107,9 +107,10 @@ fi
 IFS=$'\t' read -r name task algo variant seed <<<"$line"
 run_dir=$out/$name
 
+summary_finished() {{ grep -Eq '"finished"[[:space:]]*:[[:space:]]*true' "$run_dir/summary.json" 2>/dev/null; }}
 # Finished, with at least the epochs asked for (a finished run with fewer is trained further from its checkpoint).
 finished() {{
-    grep -Eq '"finished"[[:space:]]*:[[:space:]]*true' "$run_dir/summary.json" 2>/dev/null || return 1
+    summary_finished || return 1
     [[ -z $epochs ]] && return 0
     local epochs_done
     epochs_done=$(grep -Eo '"epochs_done"[[:space:]]*:[[:space:]]*[0-9]+' "$run_dir/summary.json" | grep -Eo '[0-9]+$')
@@ -122,7 +123,7 @@ fi
 mkdir -p "$run_dir"
 if [[ -d $run_dir/checkpoints ]]; then
     args=(train --resume "$run_dir" "${{extra[@]}}")
-elif grep -Eq '"finished"[[:space:]]*:[[:space:]]*true' "$run_dir/summary.json" 2>/dev/null; then
+elif summary_finished; then
     echo "$name finished fewer epochs than $epochs and holds no checkpoint to train it further from" >&2
     exit 2
 else
