@@ -213,6 +213,8 @@ fn a_run_killed_before_its_first_checkpoint_starts_afresh() {
         updates: 0,
         wall_seconds: 0.0,
         subgoals: vec!["key".into(), "door".into(), "goal".into()],
+        final_evaluation: None,
+        provenance: Vec::new(),
     };
     std::fs::write(run_dir.join("summary.json"), killed.to_json()).unwrap();
     std::fs::write(run_dir.join("train.log"), "the log of the killed run\n").unwrap();

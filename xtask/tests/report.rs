@@ -121,6 +121,8 @@ fn summary_json(spec: &Spec<'_>) -> String {
         updates: u64::from(spec.epochs_done) * 32_000,
         wall_seconds: f64::from(spec.epochs_done) * 61.3,
         subgoals: subgoals(spec.task).iter().map(|s| (*s).to_string()).collect(),
+        final_evaluation: None,
+        provenance: Vec::new(),
     };
     summary.to_json()
 }

@@ -7,9 +7,10 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use burn::module::Module;
+use burn::module::{Module, ModuleVisitor, Param};
 use burn::optim::ModuleOptimizer;
 use burn::store::{BurnpackStore, ModuleSnapshot};
+use burn::tensor::Tensor;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
@@ -67,6 +68,23 @@ pub(crate) struct Writer {
     temporary: PathBuf,
 }
 
+/// The first NaN or infinity among the float parameters of `module`, if any.
+fn first_non_finite<M: Module>(module: &M) -> Option<f32> {
+    struct Scan(Option<f32>);
+    impl ModuleVisitor for Scan {
+        fn visit_float<const D: usize>(&mut self, param: &Param<Tensor<D>>) {
+            if self.0.is_none() {
+                let values = param.val().into_data();
+                let values = values.as_slice::<f32>().unwrap_or(&[]);
+                self.0 = values.iter().copied().find(|v| !v.is_finite());
+            }
+        }
+    }
+    let mut scan = Scan(None);
+    module.visit(&mut scan);
+    scan.0
+}
+
 impl Writer {
     pub fn new(target: &Path) -> Result<Self, AgentError> {
         let name = target.file_name().map_or_else(|| "checkpoint".into(), |n| n.to_string_lossy().into_owned());
@@ -78,7 +96,11 @@ impl Writer {
         Ok(Self { target: target.to_path_buf(), temporary })
     }
 
+    /// Saves `module` as `name.bpk`, refusing one with a non-finite weight (every resume from it would diverge).
     pub fn module<M: Module>(&self, name: &str, module: &M) -> Result<(), AgentError> {
+        if let Some(value) = first_non_finite(module) {
+            return Err(AgentError::NonFiniteWeights { module: name.to_string(), value });
+        }
         let path = self.temporary.join(format!("{name}.bpk"));
         let mut store = BurnpackStore::from_file(&path).overwrite(true).auto_extension(false);
         module.save_into(&mut store).map_err(|e| corrupt(&path, format!("saving module `{name}`: {e}")))
@@ -197,4 +219,36 @@ pub(crate) fn load_optimizer(dir: &Path, name: &str, optimizer: &mut ModuleOptim
     let loaded = optimizer.clone().load(&path).map_err(|e| corrupt(&path, format!("unreadable: {e:?}")))?;
     *optimizer = loaded;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use burn::module::{Module, ModuleMapper, Param};
+    use burn::tensor::Tensor;
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::MlpConfig;
+
+    #[test]
+    fn a_module_with_a_non_finite_weight_is_refused_and_nothing_is_written() {
+        let device = crate::device("flex").unwrap();
+        let config = MlpConfig { input: 3, hidden: vec![4], output: 2, output_gain: 1.0 };
+        let mlp = config.init(&device, &mut ChaCha8Rng::seed_from_u64(1));
+        assert_eq!(first_non_finite(&mlp), None);
+        struct Poison;
+        impl ModuleMapper for Poison {
+            fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+                param.map(|t| t.div_scalar(0.0))
+            }
+        }
+        let poisoned = mlp.map(&mut Poison);
+        assert!(first_non_finite(&poisoned).is_some_and(|v| !v.is_finite()));
+        let root = tempfile::tempdir().unwrap();
+        let writer = Writer::new(&root.path().join("learner")).unwrap();
+        let err = writer.module("actor", &poisoned).unwrap_err();
+        assert!(matches!(&err, AgentError::NonFiniteWeights { module, .. } if module == "actor"), "{err}");
+        assert!(!writer.temporary.join("actor.bpk").exists());
+        writer.module("actor", &config.init(&device, &mut ChaCha8Rng::seed_from_u64(1))).unwrap();
+    }
 }

@@ -31,6 +31,14 @@ pub enum AgentError {
         /// Index of the first bad entry.
         index: usize,
     },
+    /// A module to be saved holds a NaN or an infinity in its weights; nothing of it was written.
+    #[error("module `{module}` holds a non-finite weight ({value}); it was not saved")]
+    NonFiniteWeights {
+        /// The module's name in the checkpoint (`critics`, `actor`, ...).
+        module: String,
+        /// The first non-finite weight found.
+        value: f32,
+    },
     /// A checkpoint cannot be read: missing, corrupt, truncated, or of another learner or task.
     #[error("checkpoint {path}: {reason}")]
     Checkpoint {

@@ -122,6 +122,17 @@ pub enum HerError {
         /// The shapes in the file.
         found: Shapes,
     },
+    /// The file holds a buffer of another configuration (capacity, relabelling) than the one asked for; refused
+    /// before anything is allocated for it.
+    #[error("`{}` holds a buffer configured {found:?}, expected {expected:?}", path.display())]
+    ConfigMismatch {
+        /// The file.
+        path: PathBuf,
+        /// The configuration asked for.
+        expected: crate::HerConfig,
+        /// The configuration in the file's header.
+        found: crate::HerConfig,
+    },
     /// The file is damaged: a checksum does not match, it is truncated or too long, or its contents are inconsistent.
     #[error("`{}` is corrupt: {reason}", path.display())]
     Corrupt {

@@ -79,7 +79,20 @@ impl ReplayBuffer {
     /// [`HerError::UnsupportedVersion`] or [`HerError::Corrupt`] (checksum mismatch, truncated or overlong file,
     /// inconsistent contents) for a file that cannot be trusted; [`HerError::Io`] when reading fails.
     pub fn load(path: impl AsRef<Path>, shapes: Shapes) -> Result<Self, HerError> {
-        let path = path.as_ref();
+        Self::load_checked(path.as_ref(), shapes, None)
+    }
+
+    /// Loads a buffer saved by [`ReplayBuffer::save`] with `shapes` and configuration `config`: as
+    /// [`ReplayBuffer::load`], and a header of another configuration (a damaged or foreign file claiming a huge
+    /// capacity, say) is refused before anything is allocated.
+    ///
+    /// # Errors
+    /// As [`ReplayBuffer::load`], and [`HerError::ConfigMismatch`].
+    pub fn load_expecting(path: impl AsRef<Path>, shapes: Shapes, config: &HerConfig) -> Result<Self, HerError> {
+        Self::load_checked(path.as_ref(), shapes, Some(config))
+    }
+
+    fn load_checked(path: &Path, shapes: Shapes, config: Option<&HerConfig>) -> Result<Self, HerError> {
         let corrupt = |reason: String| HerError::Corrupt { path: path.to_path_buf(), reason };
         let read_error = |source| HerError::Io { action: "cannot read", path: path.to_path_buf(), source };
         let file = File::open(path).map_err(read_error)?;
@@ -112,6 +125,13 @@ impl ReplayBuffer {
 
         if header.shapes != shapes {
             return Err(HerError::ShapeMismatch { path: path.to_path_buf(), expected: shapes, found: header.shapes });
+        }
+        if let Some(expected) = config.filter(|&c| *c != header.config) {
+            return Err(HerError::ConfigMismatch {
+                path: path.to_path_buf(),
+                expected: *expected,
+                found: header.config,
+            });
         }
         header.shapes.validate().map_err(|e| corrupt(e.to_string()))?;
         header.config.validate().map_err(|e| corrupt(e.to_string()))?;

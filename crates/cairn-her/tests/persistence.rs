@@ -188,3 +188,15 @@ proptest! {
         prop_assert!(ReplayBuffer::load(&damaged, MARKED).is_err(), "damaged byte {} went unnoticed", at);
     }
 }
+
+#[test]
+fn a_file_of_another_configuration_is_refused_before_it_is_allocated() {
+    let buffer = wrapped_buffer();
+    let (_dir, path, _) = saved(&buffer);
+    assert_eq!(ReplayBuffer::load_expecting(&path, MARKED, buffer.config()).unwrap(), buffer);
+    // What a configuration asks for is what gets allocated: a header claiming more is not trusted.
+    let other = HerConfig { capacity: 1 << 40, ..*buffer.config() };
+    let err = ReplayBuffer::load_expecting(&path, MARKED, &other).unwrap_err();
+    assert!(matches!(err, HerError::ConfigMismatch { .. }), "{err}");
+    assert!(err.to_string().contains("replay.bin") && err.to_string().contains("1099511627776"), "{err}");
+}

@@ -2,7 +2,8 @@
 //! every tool that reads it (`cargo xtask ablate`, `cargo xtask report`, the tests).
 //!
 //! - The directory's name, `task__algo__variant__seed`, is a [`RunName`].
-//! - `summary.json` is a [`Summary`].
+//! - `summary.json` is a [`Summary`], with the run's [`FinalEvaluation`] and the [`Provenance`] of every process
+//!   that trained it.
 //! - A row of `metrics.csv` is an [`EpochMetrics`], its header [`metrics_header`], as written; [`parse_metrics`]
 //!   reads the file back, tolerant of what a live or resumed run leaves (a cut last line, repeated epochs).
 //! - The file names: [`CONFIG`], [`METRICS`], [`EVENTS`], [`SUMMARY`], [`CHECKPOINTS`].
@@ -29,13 +30,15 @@
 
 mod metrics;
 mod name;
+mod provenance;
 mod summary;
 
 pub use metrics::{
     EpochMetrics, Metrics, Row, TrainingEpisodes, WALL_CLOCK_COLUMNS, metrics_header, parse_metrics, without_wall_clock,
 };
 pub use name::RunName;
-pub use summary::Summary;
+pub use provenance::{Provenance, kernels, processor};
+pub use summary::{FinalEvaluation, Summary};
 
 /// The resolved configuration of the run.
 pub const CONFIG: &str = "config.toml";

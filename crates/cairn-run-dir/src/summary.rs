@@ -4,7 +4,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::{RunDirError, SUMMARY};
+use crate::{Provenance, RunDirError, SUMMARY};
 
 /// `summary.json`, rewritten (atomically) after every epoch and at the end of the run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -41,6 +41,28 @@ pub struct Summary {
     pub wall_seconds: f64,
     /// Subgoal names, in order (the last is the final goal).
     pub subgoals: Vec<String>,
+    /// The test of the last policy at the end of the run, `schedule.final_test_episodes` episodes (absent from
+    /// runs written before it existed, from unfinished runs, and where `schedule.final_test_episodes = 0`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub final_evaluation: Option<FinalEvaluation>,
+    /// The processes that trained the run, in order: its creation and each resume (empty for runs written before
+    /// it was recorded; a run resumed since lists only the resumes).
+    #[serde(default)]
+    pub provenance: Vec<Provenance>,
+}
+
+/// The final evaluation of a finished run: its last policy, tested on the final goal with more episodes than an
+/// epoch's tests, from its own random stream (so it changes nothing a later extension of the run would do).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FinalEvaluation {
+    /// The completed epochs whose policy was tested.
+    pub epoch: usize,
+    /// Test episodes per mode.
+    pub episodes: usize,
+    /// Success on the final goal given directly from the reset state (what `final_success` measures each epoch).
+    pub final_success: f32,
+    /// Success on the final goal with the subgoals handed over in order.
+    pub chained_success: f32,
 }
 
 impl Summary {
@@ -86,6 +108,13 @@ mod tests {
             updates: 64,
             wall_seconds: 1.5,
             subgoals: vec!["goal".into()],
+            final_evaluation: Some(FinalEvaluation {
+                epoch: 2,
+                episodes: 100,
+                final_success: 0.5,
+                chained_success: 0.75,
+            }),
+            provenance: vec![Provenance::of_this_process("created", 0, "0.1.0", None, None)],
         }
     }
 
@@ -98,5 +127,15 @@ mod tests {
         let e = Summary::read(dir.path()).unwrap_err();
         assert!(matches!(e, RunDirError::Json { .. }) && e.to_string().contains("summary.json"), "{e}");
         assert!(matches!(Summary::read(&dir.path().join("absent")), Err(RunDirError::Io { .. })));
+    }
+
+    #[test]
+    fn a_summary_written_before_provenance_and_the_final_evaluation_still_reads() {
+        let mut json: serde_json::Value = serde_json::from_str(&summary().to_json()).unwrap();
+        let object = json.as_object_mut().unwrap();
+        object.remove("final_evaluation");
+        object.remove("provenance");
+        let old: Summary = serde_json::from_value(json).unwrap();
+        assert_eq!((old.final_evaluation, old.provenance.len()), (None, 0));
     }
 }

@@ -132,6 +132,10 @@ pub struct RunConfig {
     pub decomposition: Option<String>,
 }
 
+/// The most test episodes of one test (`schedule.test_episodes`, `schedule.final_test_episodes`): each runs in
+/// an env of its own, so the bound keeps a typo from allocating thousands of simulators.
+pub const MAX_TEST_EPISODES: usize = 10_000;
+
 /// The schedule of one epoch. Defaults: the reference's (50 cycles of 16 episodes, 40 updates per episode).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -151,6 +155,11 @@ pub struct ScheduleConfig {
     pub warmup_transitions: usize,
     /// Test episodes per subgoal and mode after every epoch (reference: 30).
     pub test_episodes: usize,
+    /// Test episodes of the final evaluation: the last policy on the final goal, direct and chained, once the
+    /// run's last epoch is done, from a random stream of its own (`summary.json`'s `final_evaluation`). Not in the
+    /// paper, whose curves end at an epoch's 30 episodes; 100 gives a 95 % interval of about +-0.06 at 0.9
+    /// instead of +-0.11. 0: none.
+    pub final_test_episodes: usize,
     /// A test episode succeeds when its goal holds on at least this many steps (reference: 3); in an env that
     /// terminates on its goal, reaching it once suffices.
     pub success_hold_steps: usize,
@@ -165,6 +174,7 @@ impl Default for ScheduleConfig {
             batch_size: 128,
             warmup_transitions: 128,
             test_episodes: 30,
+            final_test_episodes: 100,
             success_hold_steps: 3,
         }
     }
@@ -319,8 +329,15 @@ impl TrainConfig {
                 &format!("a divisor of demonstrator.episodes_per_cycle ({per_cycle})"),
             );
         }
-        if s.test_episodes == 0 {
-            return bad("schedule.test_episodes", "0".into(), ">= 1");
+        if s.test_episodes == 0 || s.test_episodes > MAX_TEST_EPISODES {
+            return bad("schedule.test_episodes", s.test_episodes.to_string(), &format!("1 to {MAX_TEST_EPISODES}"));
+        }
+        if s.final_test_episodes > MAX_TEST_EPISODES {
+            return bad(
+                "schedule.final_test_episodes",
+                s.final_test_episodes.to_string(),
+                &format!("0 (none) to {MAX_TEST_EPISODES}"),
+            );
         }
         if s.success_hold_steps == 0 {
             return bad("schedule.success_hold_steps", "0".into(), ">= 1");

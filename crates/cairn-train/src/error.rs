@@ -57,7 +57,7 @@ pub enum TrainError {
     /// end of the last complete epoch (or at an interrupt), is untouched.
     #[error(
         "training diverged in epoch {epoch}, cycle {cycle} (update {update}): {source}; the last good checkpoint is \
-         in {path}/checkpoints/latest"
+         {path}/checkpoints/LATEST"
     )]
     Diverged {
         /// The run directory.
@@ -69,6 +69,22 @@ pub enum TrainError {
         /// Updates done before the one that diverged.
         update: u64,
         /// What the learner reported: the quantity and its value.
+        source: cairn_agents::AgentError,
+    },
+    /// The learner's weights turned non-finite during training: the checkpoint that would have held them was not
+    /// committed, and the last good one is untouched.
+    #[error(
+        "a non-finite weight after epoch {epoch}, cycle {cycle}: {source}; no checkpoint was written, the last good \
+         one is {path}/checkpoints/LATEST"
+    )]
+    NonFiniteWeights {
+        /// The run directory.
+        path: PathBuf,
+        /// Completed epochs.
+        epoch: usize,
+        /// Completed cycles of the running epoch.
+        cycle: usize,
+        /// The module and the value.
         source: cairn_agents::AgentError,
     },
     /// An environment refused an action or a goal.

@@ -49,7 +49,9 @@
 
 #![warn(missing_docs)]
 
+mod checkpoints;
 mod config;
+mod disk;
 mod error;
 mod profile;
 pub mod run_dir;
@@ -57,7 +59,7 @@ mod trainer;
 
 pub use cairn_demo::Task;
 pub use cairn_run_dir::{EpochMetrics, Summary};
-pub use config::{Algo, LearnerSection, RunConfig, ScheduleConfig, TrainConfig, Variant};
+pub use config::{Algo, LearnerSection, MAX_TEST_EPISODES, RunConfig, ScheduleConfig, TrainConfig, Variant};
 pub use error::TrainError;
 pub use profile::{Profile, resolve};
 pub use run_dir::read_config;

@@ -7,19 +7,18 @@ use std::path::{Path, PathBuf};
 use cairn_run_dir::{CHECKPOINTS, CONFIG, EVENTS, METRICS, SUMMARY};
 
 use crate::TrainError;
+use crate::checkpoints::POINTER;
+use crate::disk::Disk;
 
-/// Writes `bytes` to `path` through a temporary file and a rename, so a kill never leaves half a file.
+/// Writes `bytes` to `path` through a temporary file, fsynced, and a rename, then fsyncs the directory: `path`
+/// holds the old file or the whole new one, after a kill or a power loss.
 ///
 /// # Errors
 /// [`TrainError::Io`].
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), TrainError> {
-    let tmp = path.with_extension("tmp");
-    let mut file = fs::File::create(&tmp).map_err(|e| TrainError::io(&tmp, e))?;
-    file.write_all(bytes).and_then(|()| file.sync_all()).map_err(|e| TrainError::io(&tmp, e))?;
-    fs::rename(&tmp, path).map_err(|e| TrainError::io(path, e))
+    Disk::new().write_atomic(path, bytes)
 }
 
-/// Appends lines to a file, flushing each.
 /// The resolved configuration of the run in `dir` (its `config.toml`): how a caller learns which task to hand
 /// [`Trainer::resume`](crate::Trainer::resume) or [`Trainer::open`](crate::Trainer::open).
 ///
@@ -31,9 +30,13 @@ pub fn read_config(dir: &Path) -> Result<crate::TrainConfig, TrainError> {
     crate::TrainConfig::from_toml(&text).map_err(|e| refuse(e.to_string()))
 }
 
-pub(crate) fn append_line(path: &Path, line: &str) -> Result<(), TrainError> {
-    let mut file = fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| TrainError::io(path, e))?;
-    writeln!(file, "{line}").and_then(|()| file.flush()).map_err(|e| TrainError::io(path, e))
+/// Whether the run in `dir` has a committed checkpoint to resume, evaluate or render from (`checkpoints/LATEST`,
+/// or the layout before it, `checkpoints/latest/`).
+///
+/// # Errors
+/// [`TrainError::Resume`] when `checkpoints/LATEST` exists but cannot be used.
+pub fn has_checkpoint(dir: &Path) -> Result<bool, TrainError> {
+    Ok(crate::checkpoints::committed(&dir.join(CHECKPOINTS))?.is_some())
 }
 
 /// An exclusive OS lock on a run directory (`.lock`), held while a process trains it. The kernel drops it with its
@@ -108,39 +111,89 @@ impl RunPaths {
     pub fn checkpoints(&self) -> PathBuf {
         self.dir.join(CHECKPOINTS)
     }
-    /// `checkpoints/latest`, the checkpoint a resume starts from.
+    /// `checkpoints/LATEST`, the pointer to the checkpoint a resume starts from (`docs/run-directory.md`); a run
+    /// has a checkpoint once it exists.
     #[must_use]
-    pub fn latest(&self) -> PathBuf {
-        self.checkpoints().join("latest")
+    pub fn pointer(&self) -> PathBuf {
+        self.checkpoints().join(POINTER)
     }
 
     /// Appends an event to `events.jsonl`.
-    ///
-    /// # Errors
-    /// [`TrainError::Io`].
-    pub fn event(&self, time: f64, event: &str, fields: serde_json::Value) -> Result<(), TrainError> {
+    pub(crate) fn event(
+        &self,
+        disk: &Disk,
+        time: f64,
+        event: &str,
+        fields: serde_json::Value,
+    ) -> Result<(), TrainError> {
         let mut object = serde_json::json!({ "time": (time * 1000.0).round() / 1000.0, "event": event });
         if let (Some(map), serde_json::Value::Object(extra)) = (object.as_object_mut(), fields) {
             map.extend(extra);
         }
-        append_line(&self.events(), &object.to_string())
+        disk.append_line(&self.events(), &object.to_string())
     }
 
-    /// Keeps the header and the first `epochs` rows of `metrics.csv` (rows written after the checkpoint a resume
-    /// starts from are written again).
+    /// Makes `metrics.csv` hold its header and exactly the first `epochs` rows, the rows a resume from a checkpoint
+    /// after `epochs` epochs keeps (rows written after it, and half a row a crash left, are written again).
     ///
     /// # Errors
-    /// [`TrainError::Io`].
-    pub fn truncate_metrics(&self, epochs: usize, header: &str) -> Result<(), TrainError> {
+    /// [`TrainError::Resume`] naming the file, which is left as it is: it cannot be read, its header is not
+    /// `header`, or it has fewer than `epochs` rows (or is missing while `epochs` > 0): rows were lost.
+    pub(crate) fn settle_metrics(&self, disk: &Disk, epochs: usize, header: &str) -> Result<(), TrainError> {
         let path = self.metrics();
-        let text = fs::read_to_string(&path).unwrap_or_default();
-        let mut lines: Vec<&str> = text.lines().collect();
-        if lines.first() != Some(&header) {
-            lines = vec![header];
+        let refuse = |reason: String| TrainError::Resume {
+            path: self.dir.clone(),
+            reason: format!("{}: {reason}; nothing was changed", path.display()),
+        };
+        let text = match fs::read(&path) {
+            Ok(bytes) => String::from_utf8(bytes).map_err(|e| refuse(format!("not UTF-8 text ({e})")))?,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound && epochs == 0 => String::new(),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(refuse(format!("missing, but the checkpoint has {epochs} epochs of rows")));
+            }
+            Err(e) => return Err(refuse(e.to_string())),
+        };
+        // Only whole lines count: a crash may have cut the last one.
+        let whole = match text.rfind('\n') {
+            Some(end) => &text[..=end],
+            None => "",
+        };
+        let mut lines: Vec<&str> = whole.lines().collect();
+        match lines.first() {
+            None if epochs == 0 => lines.push(header),
+            None => return Err(refuse(format!("empty, but the checkpoint has {epochs} epochs of rows"))),
+            Some(found) if *found != header => {
+                return Err(refuse(format!(
+                    "its header is not this trainer's:\n  found:    {found}\n  expected: {header}"
+                )));
+            }
+            Some(_) => {}
+        }
+        let rows = lines.len() - 1;
+        if rows < epochs {
+            return Err(refuse(format!("it has {rows} rows, but the checkpoint has {epochs} epochs: rows were lost")));
         }
         lines.truncate(epochs + 1);
         let mut out = lines.join("\n");
         out.push('\n');
-        write_atomic(&path, out.as_bytes())
+        if out != text {
+            disk.write_atomic(&path, out.as_bytes())?;
+        }
+        Ok(())
+    }
+
+    /// Drops the half line a crash may have left at the end of `events.jsonl`, so that every line is one event.
+    pub(crate) fn settle_events(&self, disk: &Disk) -> Result<(), TrainError> {
+        let path = self.events();
+        let text = match fs::read(&path) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+            Err(e) => return Err(TrainError::io(&path, e)),
+        };
+        if text.last().is_some_and(|&b| b != b'\n') {
+            let whole = text.iter().rposition(|&b| b == b'\n').map_or(0, |end| end + 1);
+            disk.write_atomic(&path, &text[..whole])?;
+        }
+        Ok(())
     }
 }

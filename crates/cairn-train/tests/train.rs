@@ -118,7 +118,8 @@ fn an_interrupted_run_resumes_to_the_same_metrics() {
 fn a_finished_run_extended_has_the_metrics_of_one_planned_longer() {
     let straight = tempfile::tempdir().unwrap();
     let longer = config("door-key-15", Algo::Dqn, Variant::Adae, &["run.epochs=3"]);
-    let reference = metrics_without_wall_time(train(longer.clone(), straight.path()).dir());
+    let straight_dir = train(longer.clone(), straight.path()).dir().to_path_buf();
+    let reference = metrics_without_wall_time(&straight_dir);
     let out = tempfile::tempdir().unwrap();
     let dir = train(config("door-key-15", Algo::Dqn, Variant::Adae, &["run.epochs=1"]), out.path()).dir().to_path_buf();
     let mut resumed = resume(&dir).unwrap();
@@ -145,6 +146,19 @@ fn a_finished_run_extended_has_the_metrics_of_one_planned_longer() {
     assert_eq!(summary.epochs_planned, 3);
     assert_eq!(metrics_without_wall_time(&dir), reference);
     assert_eq!(cairn_train::read_config(&dir).unwrap(), longer);
+    // The final evaluation tests the last policy from a stream of its own: the straight run's, and it changed
+    // nothing the extensions did.
+    let evaluation = summary.final_evaluation.clone().expect("a finished run has its final evaluation");
+    assert_eq!((evaluation.epoch, evaluation.episodes), (3, longer.schedule.final_test_episodes));
+    assert_eq!(cairn_run_dir::Summary::read(&straight_dir).unwrap().final_evaluation, Some(evaluation));
+    // Every process that trained the run is recorded, and config.toml names the last that wrote it.
+    let roles: Vec<(&str, usize)> = summary.provenance.iter().map(|p| (p.role.as_str(), p.epoch)).collect();
+    assert_eq!(roles, [("created", 0), ("resumed", 1), ("resumed", 1), ("resumed", 2)]);
+    let writer = &summary.provenance[0];
+    assert!(writer.cairn_version == env!("CARGO_PKG_VERSION") && !writer.processor.is_empty(), "{writer:?}");
+    assert!(writer.commit.is_some(), "built from a git checkout, the commit is recorded: {writer:?}");
+    let text = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(text.starts_with("# Written by cairn ") && text.contains("resumed at epoch 2"), "{text}");
     // A run opened read-only cannot change its budget.
     assert!(open(&dir).unwrap().set_epochs(4).unwrap_err().to_string().contains("read-only"));
 }

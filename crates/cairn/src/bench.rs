@@ -25,10 +25,10 @@ pub struct BenchArgs {
     #[arg(value_enum, default_value = "all")]
     which: Which,
     /// Rounds per measurement (the minimum and the median over rounds are reported).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = at_least_one)]
     rounds: usize,
     /// Updates per round for the learner benchmark.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = at_least_one)]
     updates: usize,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -40,8 +40,16 @@ pub struct BenchArgs {
     #[arg(long, default_value = "ddpg,sac", value_delimiter = ',')]
     algos: Vec<String>,
     /// Cycles of 16 episodes (640 updates each) the training benchmark runs.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = at_least_one)]
     cycles: usize,
+}
+
+/// A count of at least 1 (a benchmark of no rounds has no minimum or median to report).
+fn at_least_one(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if n >= 1 => Ok(n),
+        _ => Err(format!("`{text}` is not a whole number of at least 1")),
+    }
 }
 
 #[derive(Debug, Serialize)]

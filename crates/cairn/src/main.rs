@@ -8,7 +8,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, bail};
 use cairn_train::{
-    Algo, EpochMetrics, Observer, Profile, Progress, RunConfig, TrainError, Trainer, Variant, read_config, resolve,
+    Algo, EpochMetrics, MAX_TEST_EPISODES, Observer, Profile, Progress, RunConfig, TrainError, Trainer, Variant,
+    read_config, resolve, run_dir::has_checkpoint,
 };
 use clap::{Args, Parser, Subcommand};
 use serde::Serialize;
@@ -99,8 +100,8 @@ struct TrainArgs {
 struct EvalArgs {
     /// The run directory.
     run: PathBuf,
-    /// Test episodes per subgoal and mode.
-    #[arg(long, default_value_t = 30)]
+    /// Test episodes per subgoal and mode (1 to 10000).
+    #[arg(long, default_value_t = 30, value_parser = test_episodes)]
     episodes: usize,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -126,6 +127,14 @@ struct RenderArgs {
     /// Manipulation tasks: the camera, `front` (the whole workspace) or `side` (heights of stacks and the lid).
     #[arg(long, default_value = "front")]
     view: String,
+}
+
+/// `--episodes`: a whole number from 1 to [`MAX_TEST_EPISODES`].
+fn test_episodes(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(n) if (1..=MAX_TEST_EPISODES).contains(&n) => Ok(n),
+        _ => Err(format!("`{text}` is not a number of test episodes from 1 to {MAX_TEST_EPISODES}")),
+    }
 }
 
 /// Progress bar and per-epoch lines.
@@ -209,7 +218,19 @@ fn task_of(dir: &std::path::Path) -> Result<cairn_train::Task> {
 }
 
 fn train(args: TrainArgs) -> Result<()> {
+    // Signals are caught from the start: one that comes while a run loads (a large replay takes seconds) stops it
+    // before it trains, with its checkpoint as it was, and the exit status 130 that the Slurm script requeues.
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)).context("installing the Ctrl-C handler")?;
+    let interrupted_early = || {
+        eprintln!("interrupted before training began; the run directory is as it was (resume it with --resume)");
+        std::process::exit(130);
+    };
     set_threads()?;
+    if stop.load(Ordering::SeqCst) {
+        interrupted_early();
+    }
     let mut trainer = match &args.resume {
         Some(dir) => {
             let mut trainer = Trainer::resume(task_of(dir)?, dir)?;
@@ -235,9 +256,6 @@ fn train(args: TrainArgs) -> Result<()> {
             Trainer::create(task, config, &args.out)?
         }
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&stop);
-    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)).context("installing the Ctrl-C handler")?;
     let mut console = Console::new(&trainer, args.quiet);
     let result = trainer.run(&mut console, &stop);
     if let Some(bar) = &console.bar {
@@ -275,10 +293,10 @@ struct EvalRow {
 
 fn eval(args: EvalArgs) -> Result<()> {
     set_threads()?;
-    if !args.run.join("checkpoints").join("latest").exists() {
-        bail!("{} has no checkpoint yet (checkpoints/latest); train it first", args.run.display());
+    if !has_checkpoint(&args.run)? {
+        bail!("{} has no checkpoint yet (checkpoints/LATEST); train it first", args.run.display());
     }
-    let mut trainer = Trainer::open(task_of(&args.run)?, &args.run)?;
+    let mut trainer = Trainer::open_policy(task_of(&args.run)?, &args.run)?;
     let (chained, direct) = trainer.evaluate(args.episodes)?;
     let rows: Vec<EvalRow> = trainer
         .subgoal_names()
@@ -309,10 +327,10 @@ fn render(args: RenderArgs) -> Result<()> {
         (Some(_), true) => bail!("give either a run directory or --scripted, not both"),
         (Some(dir), false) => {
             set_threads()?;
-            if !dir.join("checkpoints").join("latest").exists() {
-                bail!("{} has no checkpoint yet (checkpoints/latest); train it first", dir.display());
+            if !has_checkpoint(dir)? {
+                bail!("{} has no checkpoint yet (checkpoints/LATEST); train it first", dir.display());
             }
-            let mut trainer = Trainer::open(task_of(dir)?, dir)?;
+            let mut trainer = Trainer::open_policy(task_of(dir)?, dir)?;
             (trainer.config().run.task.clone(), Some(trainer.play(args.seed)?))
         }
         (None, true) => (args.task.clone().context("--scripted needs --task")?, None),

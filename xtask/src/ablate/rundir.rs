@@ -3,11 +3,7 @@
 use std::path::Path;
 
 use anyhow::{Result, bail};
-use cairn_run_dir::{CHECKPOINTS, CONFIG, EVENTS, METRICS, SUMMARY, Summary};
-
-/// The files `cairn train` writes in a run directory, which a fresh start clears when no checkpoint makes them worth
-/// resuming (`train.log` is kept: the runner appends to it).
-pub const TRAINER_FILES: [&str; 4] = [CONFIG, METRICS, EVENTS, SUMMARY];
+use cairn_run_dir::{CHECKPOINTS, CONFIG, Summary};
 
 /// What to do with a cell, judged from its run directory.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,20 +68,15 @@ pub fn check_profile(run_dir: &Path, profile: &str) -> Result<()> {
     }
 }
 
-/// Prepares a cell's run directory for a fresh start: creates it, and removes trainer files left by a run killed
-/// before its first checkpoint (nothing there can be resumed). Keeps `train.log`.
+/// Prepares a cell's run directory for a fresh start: creates it. What a run killed before its first checkpoint
+/// left there is cleared by `cairn train` itself, under the run's lock, so a second scheduler cannot wipe a live
+/// run (and a run whose files say it had a checkpoint is refused, not restarted).
 ///
 /// # Errors
 ///
-/// When the directory cannot be created or a stale file removed.
+/// When the directory cannot be created.
 pub fn prepare_fresh(run_dir: &Path) -> Result<()> {
     std::fs::create_dir_all(run_dir)?;
-    for file in TRAINER_FILES {
-        let path = run_dir.join(file);
-        if path.exists() {
-            std::fs::remove_file(&path)?;
-        }
-    }
     Ok(())
 }
 
@@ -120,6 +111,8 @@ mod tests {
             updates: 20,
             wall_seconds: 1.0,
             subgoals: vec!["key".into(), "door".into(), "goal".into()],
+            final_evaluation: None,
+            provenance: Vec::new(),
         };
         std::fs::write(run_dir.join(SUMMARY), summary.to_json()).unwrap();
     }
@@ -170,7 +163,7 @@ mod tests {
     }
 
     #[test]
-    fn fresh_start_clears_stale_files_but_keeps_the_log() {
+    fn a_fresh_start_removes_nothing_itself() {
         let dir = tempfile::tempdir().unwrap();
         let run = dir.path().join("cell");
         std::fs::create_dir_all(&run).unwrap();
@@ -178,8 +171,9 @@ mod tests {
             std::fs::write(run.join(f), "x").unwrap();
         }
         prepare_fresh(&run).unwrap();
-        assert!(!run.join("config.toml").exists() && !run.join("metrics.csv").exists());
-        assert!(run.join("train.log").exists());
+        prepare_fresh(&dir.path().join("new")).unwrap();
+        assert!(["config.toml", "metrics.csv", "train.log"].iter().all(|f| run.join(f).exists()));
+        assert!(dir.path().join("new").is_dir());
     }
 
     #[test]

@@ -19,7 +19,6 @@ use anyhow::{Context, Result, bail};
 
 use super::Invocation;
 use super::matrix::Cell;
-use super::rundir::TRAINER_FILES;
 
 /// The `#SBATCH` options that the command line sets.
 #[derive(Debug, Clone, Default)]
@@ -127,8 +126,8 @@ elif summary_finished; then
     echo "$name finished fewer epochs than $epochs and holds no checkpoint to train it further from" >&2
     exit 2
 else
-    # Killed before its first checkpoint: nothing to resume, start afresh (train.log is kept).
-    (cd "$run_dir" && rm -f {stale})
+    # New, or killed before its first checkpoint: `cairn train` clears what such a run left, under the run's lock
+    # (a duplicate submission of a live cell is refused there, and removes nothing).
     args=(train --task "$task" --algo "$algo" --variant "$variant" --seed "$seed" --profile "$profile" --out "$out" "${{extra[@]}}")
 fi
 echo "==> slurm job ${{SLURM_ARRAY_JOB_ID:-?}}_${{SLURM_ARRAY_TASK_ID}} on $(hostname): $cairn ${{args[*]}}" | tee -a "$run_dir/train.log"
@@ -173,7 +172,6 @@ exit "$status"
         out = sh_quote(&inv.out.display().to_string()),
         workdir = sh_quote(&inv.workdir.display().to_string()),
         profile_q = sh_quote(&inv.profile),
-        stale = TRAINER_FILES.join(" "),
         max_requeues = opts.max_requeues,
     );
     s

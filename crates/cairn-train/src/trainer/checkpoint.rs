@@ -1,21 +1,27 @@
-//! Checkpoints: the learner, the replay and the trainer's state, written atomically; loading them back; and
+//! Checkpoints: the learner, the replay and the trainer's state, committed in one step (`crate::checkpoints`);
+//! loading them back; and
 //! changing a resumed run's epoch budget, the one field of its configuration a checkpoint does not fix.
 
-use std::path::Path;
 use std::time::Instant;
 
+use cairn_demo::Decomposition;
 use cairn_env::EnvSpec;
 use cairn_explore::AdaptiveRecord;
 use cairn_her::{ReplayBuffer, Shapes};
+use cairn_run_dir::Provenance;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::{Progress, Trainer};
-use crate::run_dir::write_atomic;
+use crate::checkpoints::{self, Committed};
 use crate::{TrainConfig, TrainError};
 
 const STATE_FORMAT: u32 = 1;
+/// A checkpoint's files: the trainer's state, the replay, the learner's directory.
+const STATE: &str = "state.json";
+const REPLAY: &str = "replay.bin";
+const LEARNER: &str = "learner";
 
 /// The JSON part of a trainer checkpoint.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -29,20 +35,33 @@ struct TrainerState {
     /// checkpoints written before it was recorded).
     #[serde(default)]
     spec: Option<EnvSpec>,
+    /// The processes that trained the run so far (absent in checkpoints written before it was recorded).
+    #[serde(default)]
+    provenance: Vec<Provenance>,
+    /// The decomposition in force, checked on resume (absent in checkpoints written before it was recorded).
+    #[serde(default)]
+    decomposition: Option<Decomposition>,
 }
 
 impl Trainer {
-    /// Writes `checkpoints/latest` atomically: a complete `.partial` directory renamed over the old one.
+    /// Writes the next checkpoint and switches `checkpoints/LATEST` to it (the `checkpoints` module): every file
+    /// fsynced and listed with its checksum before the one rename that commits it.
     pub(super) fn save_checkpoint(&mut self) -> Result<(), TrainError> {
-        let checkpoints = self.paths.checkpoints();
-        std::fs::create_dir_all(&checkpoints).map_err(|e| TrainError::io(&checkpoints, e))?;
-        let partial = checkpoints.join(".partial");
-        if partial.exists() {
-            std::fs::remove_dir_all(&partial).map_err(|e| TrainError::io(&partial, e))?;
-        }
-        std::fs::create_dir_all(&partial).map_err(|e| TrainError::io(&partial, e))?;
-        self.learner.save(&partial.join("learner"))?;
-        self.buffer.save(partial.join("replay.bin"))?;
+        let pending = checkpoints::begin(&self.disk, &self.paths.checkpoints())?;
+        let learner_dir = pending.dir.join(LEARNER);
+        self.disk.external("save the learner", &learner_dir, || {
+            self.learner.save(&learner_dir).map_err(|error| match error {
+                cairn_agents::AgentError::NonFiniteWeights { .. } => TrainError::NonFiniteWeights {
+                    path: self.paths.dir.clone(),
+                    epoch: self.progress.epoch,
+                    cycle: self.progress.cycle,
+                    source: error,
+                },
+                other => other.into(),
+            })
+        })?;
+        let replay = pending.dir.join(REPLAY);
+        self.disk.external("save the replay", &pending.dir, || self.buffer.save(&replay))?;
         let mut progress = self.progress.clone();
         progress.wall_seconds = self.wall_seconds();
         let state = TrainerState {
@@ -52,33 +71,33 @@ impl Trainer {
             rng: (self.rng.get_word_pos().to_string(), self.rng.get_seed(), self.rng.get_stream()),
             record: self.explorer.record().cloned(),
             spec: Some(self.spec.clone()),
+            provenance: self.provenance.clone(),
+            decomposition: Some(self.task.decomposition().clone()),
         };
-        let text = serde_json::to_string_pretty(&state).map_err(|e| TrainError::io(&partial, e))?;
-        write_atomic(&partial.join("state.json"), text.as_bytes())?;
-        let latest = self.paths.latest();
-        let old = checkpoints.join(".old");
-        if old.exists() {
-            std::fs::remove_dir_all(&old).map_err(|e| TrainError::io(&old, e))?;
-        }
-        if latest.exists() {
-            std::fs::rename(&latest, &old).map_err(|e| TrainError::io(&latest, e))?;
-        }
-        std::fs::rename(&partial, &latest).map_err(|e| TrainError::io(&latest, e))?;
-        if old.exists() {
-            std::fs::remove_dir_all(&old).map_err(|e| TrainError::io(&old, e))?;
-        }
+        let text = serde_json::to_string_pretty(&state).map_err(|e| TrainError::io(&pending.dir, e))?;
+        self.disk.write_new(&pending.dir.join(STATE), text.as_bytes())?;
+        pending.commit(&self.disk)?;
         self.paths.event(
+            &self.disk,
             self.wall_seconds(),
             "checkpoint",
             serde_json::json!({ "epoch": self.progress.epoch, "cycle": self.progress.cycle }),
         )
     }
 
-    /// Loads the checkpoint in `dir`, refusing one of another configuration or another env.
-    pub(super) fn load_checkpoint(&mut self, dir: &Path, config_text: &str) -> Result<(), TrainError> {
+    /// Loads `checkpoint` (its files verified against its manifest first), refusing one of another configuration,
+    /// env or decomposition. Without `with_replay` the replay is neither verified nor loaded (evaluation needs only
+    /// the policy).
+    pub(super) fn load_checkpoint(
+        &mut self,
+        checkpoint: &Committed,
+        config_text: &str,
+        with_replay: bool,
+    ) -> Result<(), TrainError> {
         let refuse = |reason: String| TrainError::Resume { path: self.paths.dir.clone(), reason };
-        let text =
-            std::fs::read_to_string(dir.join("state.json")).map_err(|e| refuse(format!("checkpoint state: {e}")))?;
+        checkpoints::verify(checkpoint, if with_replay { &[] } else { &[REPLAY] })?;
+        let dir = &checkpoint.dir;
+        let text = std::fs::read_to_string(dir.join(STATE)).map_err(|e| refuse(format!("checkpoint state: {e}")))?;
         let state: TrainerState =
             serde_json::from_str(&text).map_err(|e| refuse(format!("checkpoint state is malformed: {e}")))?;
         if state.format != STATE_FORMAT {
@@ -104,8 +123,25 @@ impl Trainer {
                 ),
             });
         }
-        let buffer = ReplayBuffer::load(dir.join("replay.bin"), Shapes::of_spec(&self.spec))?;
-        self.learner.load(&dir.join("learner"))?;
+        if let Some(decomposition) = &state.decomposition
+            && decomposition != self.task.decomposition()
+        {
+            let source =
+                self.config.run.decomposition.as_ref().map_or_else(
+                    || format!("task `{}`'s own", self.config.run.task),
+                    |file| format!("the file {file}"),
+                );
+            return Err(refuse(format!(
+                "the decomposition in force ({source}) differs from the one the run was trained with (kept in {}); \
+                 a resumed run keeps its decomposition: restore the file, or train a new run",
+                dir.join(STATE).display()
+            )));
+        }
+        if with_replay {
+            self.buffer =
+                ReplayBuffer::load_expecting(dir.join(REPLAY), Shapes::of_spec(&self.spec), &self.config.her)?;
+        }
+        self.learner.load(&dir.join(LEARNER))?;
         if let Some(record) = state.record {
             self.explorer.restore_record(record)?;
         }
@@ -114,9 +150,9 @@ impl Trainer {
         rng.set_stream(stream);
         rng.set_word_pos(word_pos.parse().map_err(|_| refuse("bad RNG position".into()))?);
         self.rng = rng;
-        self.buffer = buffer;
         self.progress = state.progress;
         self.progress.epochs = self.config.run.epochs;
+        self.provenance = state.provenance;
         self.started = Instant::now();
         Ok(())
     }
@@ -149,14 +185,17 @@ impl Trainer {
         }
         let mut config = self.config.clone();
         config.run.epochs = epochs;
-        write_atomic(&self.paths.config(), config.to_toml()?.as_bytes())?;
-        self.config = config;
+        let previous = std::mem::replace(&mut self.config, config);
+        if let Err(error) = self.disk.write_atomic(&self.paths.config(), self.config_text()?.as_bytes()) {
+            self.config = previous;
+            return Err(error);
+        }
         self.progress.epochs = epochs;
         if self.progress.epoch > 0 {
             // `summary.json` exists once an epoch is done; it now says how far the new budget is from done.
             self.write_summary()?;
         }
-        self.paths.event(self.wall_seconds(), "epochs", serde_json::json!({ "from": from, "to": epochs }))
+        self.paths.event(&self.disk, self.wall_seconds(), "epochs", serde_json::json!({ "from": from, "to": epochs }))
     }
 }
 

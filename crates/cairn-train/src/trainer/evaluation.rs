@@ -2,6 +2,9 @@
 
 use cairn_agents::ActMode;
 use cairn_demo::{Plan, Recording};
+use cairn_run_dir::FinalEvaluation;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
 
 use super::Trainer;
 use super::rollout::{Mode, to_env_action};
@@ -53,15 +56,46 @@ impl Trainer {
         Ok(tests)
     }
 
+    /// Makes sure there is an env for each of `episodes` test episodes.
+    fn ensure_test_envs(&mut self, episodes: usize) {
+        if episodes > self.test_envs.len() {
+            let more = episodes - self.test_envs.len();
+            self.test_envs.extend((0..more).map(|_| self.task.make_env()));
+        }
+    }
+
+    /// The final evaluation (`schedule.final_test_episodes` episodes of the final goal, direct and chained), drawn
+    /// from a random stream of its own so that the run's own stream, and so any later extension of the run, is
+    /// what it would have been without it. `None` when `schedule.final_test_episodes` is 0.
+    pub(super) fn final_evaluation(&mut self) -> Result<Option<FinalEvaluation>, TrainError> {
+        /// The stream of the final evaluation's resets (the run's own is stream 0).
+        const FINAL_EVALUATION_STREAM: u64 = 0xF1A1;
+        let episodes = self.config.schedule.final_test_episodes;
+        if episodes == 0 {
+            return Ok(None);
+        }
+        self.ensure_test_envs(episodes);
+        let mut own = ChaCha8Rng::seed_from_u64(self.config.run.seed);
+        own.set_stream(FINAL_EVALUATION_STREAM);
+        let run_rng = std::mem::replace(&mut self.rng, own);
+        let last = self.subgoal_names.len() - 1;
+        let direct = self.test(Plan::Direct { subtask: last }, last, episodes);
+        let chained = self.test(Plan::Chained { up_to: last }, last, episodes);
+        self.rng = run_rng;
+        Ok(Some(FinalEvaluation {
+            epoch: self.progress.epoch,
+            episodes,
+            final_success: direct?.0,
+            chained_success: chained?.0,
+        }))
+    }
+
     /// The per-subgoal success of the current policy in both test modes: `(chained, direct)`, `episodes` each.
     ///
     /// # Errors
     /// Env or learner failures.
     pub fn evaluate(&mut self, episodes: usize) -> Result<(Vec<f32>, Vec<f32>), TrainError> {
-        if episodes > self.test_envs.len() {
-            let more = episodes - self.test_envs.len();
-            self.test_envs.extend((0..more).map(|_| self.task.make_env()));
-        }
+        self.ensure_test_envs(episodes);
         let mut chained = Vec::new();
         let mut direct = Vec::new();
         for k in 0..self.subgoal_names.len() {

@@ -16,9 +16,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use cairn_run_dir::{EpochMetrics, Summary, TrainingEpisodes, metrics_header};
+use cairn_run_dir::{EpochMetrics, FinalEvaluation, Provenance, Summary, TrainingEpisodes, metrics_header};
 
-use crate::run_dir::{RunLock, RunPaths, write_atomic};
+use crate::checkpoints;
+use crate::disk::Disk;
+use crate::run_dir::{RunLock, RunPaths};
 use crate::{Algo, TrainConfig, TrainError};
 
 mod checkpoint;
@@ -98,6 +100,24 @@ pub struct Trainer {
     update_clock: UpdateClock,
     /// Held by runs that write their directory ([`Trainer::create`], [`Trainer::resume`]).
     lock: Option<RunLock>,
+    /// The processes that trained the run, this one last once it writes the run (saved in checkpoints).
+    provenance: Vec<Provenance>,
+    /// The final evaluation of this process's last finished `run`, for `summary.json`.
+    final_evaluation: Option<FinalEvaluation>,
+    /// Every write to the run directory goes through it: durable steps in order, counted.
+    disk: Disk,
+}
+
+/// The provenance of this process taking a run over in `role` after `epoch` epochs: this crate's version and the
+/// commit it was built from (`build.rs`).
+fn this_process(role: &str, epoch: usize) -> Provenance {
+    Provenance::of_this_process(
+        role,
+        epoch,
+        env!("CARGO_PKG_VERSION"),
+        option_env!("CAIRN_GIT_COMMIT"),
+        option_env!("CAIRN_GIT_DIRTY").map(|dirty| dirty == "true"),
+    )
 }
 
 /// Wall time spent in updates since the epoch began (or the run resumed); not saved, being wall-clock.
@@ -151,20 +171,22 @@ impl Trainer {
         config.validate()?;
         let dir = out.join(config.run_name());
         check_task(&task, &config, &dir)?;
-        std::fs::create_dir_all(&dir).map_err(|e| TrainError::io(&dir, e))?;
-        let lock = RunLock::acquire(&dir)?;
-        if dir.join("config.toml").exists() || dir.join("checkpoints").exists() {
-            return Err(TrainError::Config(format!(
-                "{} already holds a run; continue it with `cairn train --resume {}` or remove it",
-                dir.display(),
-                dir.display()
-            )));
+        let disk = Disk::new();
+        if !dir.is_dir() {
+            disk.create_dir(&dir)?;
         }
-        let mut trainer = Self::build(task, config, RunPaths { dir })?;
+        let lock = RunLock::acquire(&dir)?;
+        let paths = RunPaths { dir };
+        clear_unstarted(&disk, &paths)?;
+        let mut trainer = Self::build(task, config, paths, true)?;
+        trainer.disk = disk;
         trainer.lock = Some(lock);
-        write_atomic(&trainer.paths.config(), trainer.config.to_toml()?.as_bytes())?;
-        trainer.paths.truncate_metrics(0, &metrics_header(trainer.subgoal_names.len()))?;
-        trainer.paths.event(0.0, "start", serde_json::json!({ "name": trainer.config.run_name() }))?;
+        trainer.provenance.push(this_process("created", 0));
+        trainer.disk.write_atomic(&trainer.paths.config(), trainer.config_text()?.as_bytes())?;
+        trainer.paths.settle_metrics(&trainer.disk, 0, &metrics_header(trainer.subgoal_names.len()))?;
+        trainer.paths.settle_events(&trainer.disk)?;
+        let name = trainer.config.run_name();
+        trainer.paths.event(&trainer.disk, 0.0, "start", serde_json::json!({ "name": name }))?;
         Ok(trainer)
     }
 
@@ -183,11 +205,15 @@ impl Trainer {
             });
         }
         let lock = RunLock::acquire(dir)?;
-        let mut trainer = Self::open(task, dir)?;
+        let mut trainer = Self::load(task, dir, true)?;
         trainer.lock = Some(lock);
-        trainer.paths.truncate_metrics(trainer.progress.epoch, &metrics_header(trainer.subgoal_names.len()))?;
+        trainer.provenance.push(this_process("resumed", trainer.progress.epoch));
+        let header = metrics_header(trainer.subgoal_names.len());
+        trainer.paths.settle_metrics(&trainer.disk, trainer.progress.epoch, &header)?;
+        trainer.paths.settle_events(&trainer.disk)?;
         let p = &trainer.progress;
-        trainer.paths.event(p.wall_seconds, "resume", serde_json::json!({ "epoch": p.epoch, "cycle": p.cycle }))?;
+        let fields = serde_json::json!({ "epoch": p.epoch, "cycle": p.cycle });
+        trainer.paths.event(&trainer.disk, p.wall_seconds, "resume", fields)?;
         Ok(trainer)
     }
 
@@ -198,24 +224,56 @@ impl Trainer {
     /// # Errors
     /// As [`Trainer::resume`], except that a run being trained elsewhere is no error.
     pub fn open(task: Task, dir: &Path) -> Result<Self, TrainError> {
+        Self::load(task, dir, true)
+    }
+
+    /// Loads the policy of the run of `task` in `dir` at its last checkpoint, for evaluation and rendering: as
+    /// [`Trainer::open`], without the replay (neither read nor allocated), and from one checkpoint even while
+    /// another process trains the run (the trainer keeps the checkpoint before the last until its next save; a
+    /// checkpoint removed while it is read is read again from the new pointer).
+    ///
+    /// # Errors
+    /// As [`Trainer::open`].
+    pub fn open_policy(task: Task, dir: &Path) -> Result<Self, TrainError> {
+        const ATTEMPTS: usize = 3;
+        let checkpoints = RunPaths { dir: dir.to_path_buf() }.checkpoints();
+        let committed_dir = || checkpoints::committed(&checkpoints).ok().flatten().map(|c| c.dir);
+        let mut attempt = 1;
+        loop {
+            let before = committed_dir();
+            match Self::load(task.clone(), dir, false) {
+                Err(_) if attempt < ATTEMPTS && committed_dir() != before => attempt += 1,
+                result => return result,
+            }
+        }
+    }
+
+    /// Opens the run in `dir` at its committed checkpoint (with or without its replay), or at its start when it
+    /// has none, refusing a run whose files say it had one.
+    fn load(task: Task, dir: &Path, with_replay: bool) -> Result<Self, TrainError> {
         let paths = RunPaths { dir: dir.to_path_buf() };
         let refuse = |reason: String| TrainError::Resume { path: dir.to_path_buf(), reason };
         let text = std::fs::read_to_string(paths.config()).map_err(|e| refuse(format!("config.toml: {e}")))?;
         let config = TrainConfig::from_toml(&text).map_err(|e| refuse(e.to_string()))?;
         config.validate().map_err(|e| refuse(e.to_string()))?;
         check_task(&task, &config, dir)?;
-        let mut trainer = Self::build(task, config, paths)?;
-        let latest = trainer.paths.latest();
-        if latest.exists() {
-            trainer.load_checkpoint(&latest, &text).map_err(|e| match e {
+        let checkpoint = checkpoints::committed(&paths.checkpoints())?;
+        if checkpoint.is_none() {
+            refuse_lost_checkpoint(&paths)?;
+        }
+        let mut trainer = Self::build(task, config, paths, with_replay)?;
+        if let Some(checkpoint) = checkpoint {
+            trainer.load_checkpoint(&checkpoint, &text, with_replay).map_err(|e| match e {
                 TrainError::Resume { .. } | TrainError::TaskMismatch { .. } => e,
-                other => refuse(other.to_string()),
+                other => refuse(format!("checkpoint {}: {other}", checkpoint.dir.display())),
             })?;
         }
         Ok(trainer)
     }
 
-    fn build(task: Task, config: TrainConfig, paths: RunPaths) -> Result<Self, TrainError> {
+    /// The parts of a run at its start. Without `with_replay` the replay is the smallest that holds one episode
+    /// (the run is read-only then, for its policy).
+    fn build(task: Task, config: TrainConfig, paths: RunPaths, with_replay: bool) -> Result<Self, TrainError> {
         let task = match &config.run.decomposition {
             Some(file) => task.with_decomposition(Decomposition::from_file(file)?),
             None => task,
@@ -227,7 +285,12 @@ impl Trainer {
         let test_envs: Vec<_> = (0..config.schedule.test_episodes).map(|_| task.make_env()).collect();
         let spec = train_envs[0].spec().clone();
         let learner = make_learner(&config, &spec)?;
-        let buffer = ReplayBuffer::new(Shapes::of_spec(&spec), config.her)?;
+        let her = if with_replay {
+            config.her
+        } else {
+            cairn_her::HerConfig { capacity: spec.max_episode_steps + 1, ..config.her }
+        };
+        let buffer = ReplayBuffer::new(Shapes::of_spec(&spec), her)?;
         let explorer = config.exploration.init(subgoal_names.len())?;
         let rng = ChaCha8Rng::seed_from_u64(config.run.seed);
         let progress = Progress {
@@ -261,6 +324,9 @@ impl Trainer {
             subgoal_names,
             update_clock: UpdateClock::default(),
             lock: None,
+            provenance: Vec::new(),
+            final_evaluation: None,
+            disk: Disk::new(),
         })
     }
 
@@ -300,6 +366,19 @@ impl Trainer {
         &self.subgoal_names
     }
 
+    /// The processes that trained the run, in order (its creation and each resume; this one last when it writes
+    /// the run). Runs written before provenance was recorded list only their later resumes.
+    #[must_use]
+    pub fn provenance(&self) -> &[Provenance] {
+        &self.provenance
+    }
+
+    /// `config.toml`'s text: a comment naming the process that writes it, then the configuration.
+    fn config_text(&self) -> Result<String, TrainError> {
+        let comment = self.provenance.last().map(Provenance::comment).unwrap_or_default();
+        Ok(comment + &self.config.to_toml()?)
+    }
+
     fn wall_seconds(&self) -> f64 {
         self.progress.wall_seconds + self.started.elapsed().as_secs_f64()
     }
@@ -318,6 +397,10 @@ impl Trainer {
         }
         // Subnormal floats in Adam's moments slow updates 1.5x; see `cairn_agents::flush_denormals`.
         cairn_agents::flush_denormals();
+        if stop.load(Ordering::SeqCst) {
+            // Stopped before a cycle ran (a signal while the run loaded): the checkpoint is where the run stands.
+            return Err(self.interrupted());
+        }
         while self.progress.epoch < self.config.run.epochs {
             while self.progress.cycle < self.config.schedule.cycles_per_epoch {
                 self.train_cycle()?;
@@ -326,27 +409,31 @@ impl Trainer {
                 if stop.load(Ordering::SeqCst) {
                     self.save_checkpoint()?;
                     self.paths.event(
+                        &self.disk,
                         self.wall_seconds(),
                         "interrupted",
                         serde_json::json!({ "epoch": self.progress.epoch, "cycle": self.progress.cycle }),
                     )?;
-                    return Err(TrainError::Interrupted {
-                        path: self.paths.dir.clone(),
-                        epoch: self.progress.epoch,
-                        cycle: self.progress.cycle,
-                    });
+                    return Err(self.interrupted());
                 }
             }
             let metrics = self.finish_epoch()?;
             observer.epoch(&metrics);
         }
+        self.final_evaluation = self.final_evaluation()?;
         let summary = self.write_summary()?;
         self.paths.event(
+            &self.disk,
             self.wall_seconds(),
             "finished",
             serde_json::json!({ "final_success": summary.final_success }),
         )?;
         Ok(summary)
+    }
+
+    /// The interruption error of the run as it stands.
+    fn interrupted(&self) -> TrainError {
+        TrainError::Interrupted { path: self.paths.dir.clone(), epoch: self.progress.epoch, cycle: self.progress.cycle }
     }
 
     /// Writes `summary.json` as the run stands (finished once every planned epoch is done).
@@ -369,9 +456,11 @@ impl Trainer {
             updates: self.progress.updates,
             wall_seconds: self.wall_seconds(),
             subgoals: self.subgoal_names.clone(),
+            final_evaluation: self.final_evaluation.clone().filter(|e| e.epoch == self.progress.epoch),
+            provenance: self.provenance.clone(),
         };
         let text = serde_json::to_string_pretty(&summary).map_err(|e| TrainError::io(self.paths.summary(), e))?;
-        write_atomic(&self.paths.summary(), text.as_bytes())?;
+        self.disk.write_atomic(&self.paths.summary(), text.as_bytes())?;
         Ok(summary)
     }
 
@@ -416,10 +505,11 @@ impl Trainer {
             update_ms: self.update_clock.take_mean_ms(),
             training: acc.training,
         };
-        crate::run_dir::append_line(&self.paths.metrics(), &metrics.to_csv())?;
+        self.disk.append_line(&self.paths.metrics(), &metrics.to_csv())?;
         self.save_checkpoint()?;
         self.write_summary()?;
         self.paths.event(
+            &self.disk,
             metrics.wall_seconds,
             "epoch",
             serde_json::json!({
@@ -444,6 +534,45 @@ impl Trainer {
             },
             other => other.into(),
         }
+    }
+}
+
+/// Clears what a run killed before its first checkpoint left in its directory (under the run's lock): nothing
+/// there can be resumed, and a fresh start trains the same epochs again. Refuses a directory that holds a run with
+/// a checkpoint, or one whose files say it had one.
+fn clear_unstarted(disk: &Disk, paths: &RunPaths) -> Result<(), TrainError> {
+    let holds_run = |reason: &str| {
+        TrainError::Config(format!(
+            "{} already holds a run ({reason}); continue it with `cairn train --resume {}` or remove it",
+            paths.dir.display(),
+            paths.dir.display()
+        ))
+    };
+    if checkpoints::committed(&paths.checkpoints())?.is_some() {
+        return Err(holds_run("it has a checkpoint"));
+    }
+    refuse_lost_checkpoint(paths).map_err(|_| holds_run("its summary.json counts finished epochs"))?;
+    for file in [paths.config(), paths.metrics(), paths.summary()] {
+        disk.remove_file(&file)?;
+    }
+    Ok(())
+}
+
+/// Refuses a run without a committed checkpoint whose `summary.json` says epochs were done: its checkpoint was
+/// lost (removed by hand, or a disk's fault), and opening it at its start would silently train it again.
+fn refuse_lost_checkpoint(paths: &RunPaths) -> Result<(), TrainError> {
+    match Summary::read(&paths.dir) {
+        Ok(summary) if summary.epochs_done > 0 => Err(TrainError::Resume {
+            path: paths.dir.clone(),
+            reason: format!(
+                "summary.json says {} epochs were done, but {} holds no checkpoint ({} is missing); nothing was \
+                 changed or deleted: restore the checkpoint, or remove the directory to train the run again",
+                summary.epochs_done,
+                paths.checkpoints().display(),
+                paths.pointer().display()
+            ),
+        }),
+        _ => Ok(()),
     }
 }
 
