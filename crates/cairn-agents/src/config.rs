@@ -42,6 +42,11 @@ pub(crate) fn out_of_range(key: &str, value: impl std::fmt::Display, allowed: &s
     AgentError::Config { key: key.to_string(), value: value.to_string(), allowed: allowed.to_string() }
 }
 
+/// The most hidden layers a network may have (`hidden`'s length).
+pub const MAX_HIDDEN_LAYERS: usize = 64;
+/// The widest a hidden layer may be.
+pub const MAX_HIDDEN_WIDTH: usize = 65_536;
+
 impl LearnerConfig {
     /// Checks every range; `prefix` names the table in errors (e.g. `ddpg.learner`).
     ///
@@ -58,8 +63,15 @@ impl LearnerConfig {
         if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
             return Err(out_of_range(&key("learning_rate"), self.learning_rate, "a positive number"));
         }
-        if self.hidden.is_empty() || self.hidden.contains(&0) {
-            return Err(out_of_range(&key("hidden"), format!("{:?}", self.hidden), "one or more positive widths"));
+        if self.hidden.is_empty()
+            || self.hidden.len() > MAX_HIDDEN_LAYERS
+            || self.hidden.iter().any(|&w| w == 0 || w > MAX_HIDDEN_WIDTH)
+        {
+            return Err(out_of_range(
+                &key("hidden"),
+                format!("{:?}", self.hidden),
+                &format!("1 to {MAX_HIDDEN_LAYERS} widths, each 1 to {MAX_HIDDEN_WIDTH}"),
+            ));
         }
         if self.normalizer_clip.is_nan() || self.normalizer_clip <= 0.0 {
             return Err(out_of_range(&key("normalizer_clip"), self.normalizer_clip, "> 0"));

@@ -136,6 +136,13 @@ pub struct RunConfig {
 /// an env of its own, so the bound keeps a typo from allocating thousands of simulators.
 pub const MAX_TEST_EPISODES: usize = 10_000;
 
+/// The most epochs, cycles an epoch or updates an episode a run may ask for.
+const MAX_COUNT: usize = 1_000_000;
+/// The largest update batch (its transitions are sampled into memory at once).
+const MAX_BATCH: usize = 1 << 20;
+/// The most episodes a cycle may run side by side (each in an env of its own).
+const MAX_LOCKSTEP: usize = 10_000;
+
 /// The schedule of one epoch. Defaults: the reference's (50 cycles of 16 episodes, 40 updates per episode).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -311,15 +318,18 @@ impl TrainConfig {
         let bad = |key: &str, value: String, allowed: &str| {
             Err(TrainError::Config(format!("`{key}` = {value} is out of range: {allowed}")))
         };
-        if self.run.epochs == 0 {
-            return bad("run.epochs", "0".into(), ">= 1");
-        }
         let s = &self.schedule;
-        if s.cycles_per_epoch == 0 {
-            return bad("schedule.cycles_per_epoch", "0".into(), ">= 1");
-        }
-        if s.batch_size == 0 {
-            return bad("schedule.batch_size", "0".into(), ">= 1");
+        let counts = [
+            ("run.epochs", self.run.epochs, 1, MAX_COUNT),
+            ("schedule.cycles_per_epoch", s.cycles_per_epoch, 1, MAX_COUNT),
+            ("schedule.updates_per_episode", s.updates_per_episode, 0, MAX_COUNT),
+            ("schedule.batch_size", s.batch_size, 1, MAX_BATCH),
+            ("demonstrator.episodes_per_cycle", self.demonstrator.episodes_per_cycle, 1, MAX_LOCKSTEP),
+        ];
+        for (key, value, low, high) in counts {
+            if !(low..=high).contains(&value) {
+                return bad(key, value.to_string(), &format!("{low} to {high}"));
+            }
         }
         let per_cycle = self.demonstrator.episodes_per_cycle;
         if s.lockstep == 0 || !per_cycle.is_multiple_of(s.lockstep) {

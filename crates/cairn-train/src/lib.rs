@@ -53,6 +53,7 @@ mod checkpoints;
 mod config;
 mod disk;
 mod error;
+mod memory;
 mod profile;
 pub mod run_dir;
 mod trainer;

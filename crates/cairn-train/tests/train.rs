@@ -44,6 +44,12 @@ fn train(config: TrainConfig, out: &Path) -> Trainer {
     trainer
 }
 
+/// The checkpoint directory `checkpoints/LATEST` names.
+fn committed_checkpoint(dir: &Path) -> std::path::PathBuf {
+    let name = std::fs::read_to_string(dir.join("checkpoints/LATEST")).unwrap();
+    dir.join("checkpoints").join(name.trim())
+}
+
 /// The rows of `metrics.csv` (header left out) without the wall-clock column.
 fn metrics_without_wall_time(dir: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join(cairn_run_dir::METRICS)).unwrap();
@@ -69,7 +75,7 @@ fn every_algo_and_variant_runs_end_to_end() {
     for (task, algo, variant) in cells {
         let trainer = train(config(task, algo, variant, &[]), out.path());
         let dir = trainer.dir();
-        for file in ["config.toml", "metrics.csv", "events.jsonl", "summary.json", "checkpoints/latest/state.json"] {
+        for file in ["config.toml", "metrics.csv", "events.jsonl", "summary.json", "checkpoints/LATEST"] {
             assert!(dir.join(file).exists(), "{}: {file} missing", dir.display());
         }
         let rows = metrics_without_wall_time(dir);
@@ -96,6 +102,15 @@ fn one_seed_gives_identical_metrics() {
     assert_eq!(metrics_without_wall_time(ta.dir()), metrics_without_wall_time(tb.dir()));
 }
 
+/// Raises the stop flag after the first cycle, as a Ctrl-C then would.
+struct StopAfterFirstCycle<'a>(&'a AtomicBool);
+
+impl cairn_train::Observer for StopAfterFirstCycle<'_> {
+    fn cycle(&mut self, _progress: &cairn_train::Progress) {
+        self.0.store(true, std::sync::atomic::Ordering::SeqCst);
+    }
+}
+
 #[test]
 fn an_interrupted_run_resumes_to_the_same_metrics() {
     let straight = tempfile::tempdir().unwrap();
@@ -105,7 +120,8 @@ fn an_interrupted_run_resumes_to_the_same_metrics() {
     let mut trainer = create(c, broken.path()).unwrap();
     let dir = trainer.dir().to_path_buf();
     // Interrupt after the first cycle: a checkpoint in the middle of an epoch.
-    let err = trainer.run(&mut Quiet, &AtomicBool::new(true)).unwrap_err();
+    let stop = AtomicBool::new(false);
+    let err = trainer.run(&mut StopAfterFirstCycle(&stop), &stop).unwrap_err();
     assert!(matches!(err, TrainError::Interrupted { epoch: 0, cycle: 1, .. }), "{err}");
     drop(trainer);
     let mut resumed = resume(&dir).unwrap();
@@ -175,10 +191,10 @@ fn resume_refuses_a_changed_config_and_a_corrupt_checkpoint() {
     let err = resume(&dir).err().unwrap().to_string();
     assert!(err.contains("differs"), "{err}");
     std::fs::write(&config_path, &original).unwrap();
-    let state = dir.join("checkpoints/latest/state.json");
+    let state = committed_checkpoint(&dir).join("state.json");
     std::fs::write(&state, "{ truncated").unwrap();
     let err = resume(&dir).err().unwrap().to_string();
-    assert!(err.contains("malformed"), "{err}");
+    assert!(err.contains("state.json is damaged") && err.contains("nothing was changed"), "{err}");
     // The run directory is left as it was: the metrics are intact.
     assert_eq!(metrics_without_wall_time(&dir).len(), 2);
 }

@@ -84,7 +84,8 @@ fn train_writes_a_finished_run_directory() {
 enum KillAt {
     /// After this long.
     After(std::time::Duration),
-    /// As soon as a checkpoint is being written (`checkpoints/.partial` exists), or after the duration if none is.
+    /// As soon as a checkpoint is being written (a `checkpoints/ckpt-*` directory without its manifest exists), or
+    /// after the duration if none is.
     CheckpointWrite(std::time::Duration),
 }
 
@@ -98,6 +99,15 @@ impl Moments {
         self.0 ^= self.0 >> 27;
         (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
     }
+}
+
+/// Whether a checkpoint of the run in `dir` is being written: a numbered directory without its manifest yet.
+fn checkpoint_being_written(dir: &std::path::Path) -> bool {
+    std::fs::read_dir(dir.join("checkpoints")).is_ok_and(|entries| {
+        entries
+            .flatten()
+            .any(|e| e.file_name().to_string_lossy().starts_with("ckpt-") && !e.path().join("manifest.json").exists())
+    })
 }
 
 /// Trains the smoke run, killing it with SIGKILL at each of `kills` and resuming after each, then to the end.
@@ -123,7 +133,7 @@ fn train_through_kills(out: &std::path::Path, epochs: &str, kills: &[KillAt]) ->
             KillAt::After(d) | KillAt::CheckpointWrite(d) => d,
         };
         while started.elapsed() < deadline && child.try_wait().unwrap().is_none() {
-            if matches!(kill, KillAt::CheckpointWrite(_)) && dir.join("checkpoints/.partial").exists() {
+            if matches!(kill, KillAt::CheckpointWrite(_)) && checkpoint_being_written(&dir) {
                 break;
             }
             std::thread::sleep(std::time::Duration::from_micros(200));
@@ -133,7 +143,7 @@ fn train_through_kills(out: &std::path::Path, epochs: &str, kills: &[KillAt]) ->
             landed += 1;
         }
         child.wait().unwrap();
-        if dir.join("checkpoints/latest").exists() {
+        if dir.join("checkpoints/LATEST").exists() {
             let o = cairn(&["eval", dir.to_str().unwrap(), "--episodes", "2"]);
             assert!(o.status.success(), "after kill {attempt}: {}", String::from_utf8_lossy(&o.stderr));
         }
@@ -349,7 +359,7 @@ fn sigterm_checkpoints_and_exits_130_for_a_resume() {
         .spawn()
         .unwrap();
     let started = std::time::Instant::now();
-    while !dir.join("checkpoints/latest").exists() {
+    while !dir.join("checkpoints/LATEST").exists() {
         assert!(started.elapsed().as_secs() < 120, "no checkpoint appeared");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }

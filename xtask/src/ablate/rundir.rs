@@ -91,6 +91,7 @@ pub fn tail(path: &Path, n: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use cairn_run_dir::SUMMARY;
 
     /// A `summary.json` as the trainer writes it.
     fn write_summary(run_dir: &Path, finished: bool, profile: &str, final_success: f32) {

@@ -4,10 +4,13 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use super::runs::{ALGO_ORDER, Run, Status, TASK_ORDER, VARIANT_ORDER, compare_ids, compare_names};
-use super::stats::{BandPoint, SeedCurve, Spread, band, band_reaching, normalised_area, smooth};
+use super::stats::{BandPoint, SeedCurve, Spread, band, band_reaching, effective_window, normalised_area, smooth};
 
 /// The success thresholds whose first crossing the report gives.
 pub const THRESHOLDS: [f64; 2] = [0.5, 0.9];
+
+/// How far apart the seeds' final values must be for a cell to be drawn seed by seed rather than as a mean.
+pub const SPLIT: f64 = 0.5;
 
 /// One cell's key: task, algorithm, variant.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -48,6 +51,8 @@ pub struct CellStats {
     pub epochs_done: Spread,
     /// The smoothed curves aggregated over seeds, epoch by epoch.
     pub band: Vec<BandPoint>,
+    /// Each seed's smoothed curve, in seed order.
+    pub curves: Vec<SeedCurve>,
     /// Final success (smoothed, at each seed's last epoch): spread over seeds.
     pub final_success: Spread,
     /// Where the band's mean first reaches each of [`THRESHOLDS`]: `(epoch, episodes)`.
@@ -71,6 +76,9 @@ impl CellStats {
         if with_data.is_empty() {
             return None;
         }
+        let longest = with_data.iter().map(|run| run.rows().len()).max().unwrap_or(1);
+        let planned = runs.iter().filter_map(|run| run.epochs_planned()).max().map_or(longest, |p| p as usize);
+        let window = effective_window(window, planned.max(longest));
         let seeds_without_data =
             runs.iter().filter(|run| run.rows().is_empty()).map(|run| run.id.seed).collect::<Vec<_>>();
         let curves: Vec<SeedCurve> = with_data
@@ -82,7 +90,12 @@ impl CellStats {
                 rows.iter().zip(smoothed).map(|(row, value)| (row.epoch, row.episodes, value)).collect()
             })
             .collect();
-        let finals: Vec<f64> = curves.iter().map(|curve| curve[curve.len() - 1].2).collect();
+        // A finished run's final evaluation where it has one, else its smoothed last test.
+        let finals: Vec<f64> = with_data
+            .iter()
+            .zip(&curves)
+            .map(|(run, curve)| final_evaluation(run).unwrap_or(curve[curve.len() - 1].2))
+            .collect();
         let areas: Vec<f64> = with_data
             .iter()
             .filter_map(|run| {
@@ -110,14 +123,28 @@ impl CellStats {
             wall_to_target: Spread::of(&walls_to_target),
             subgoals: subgoal_ends(&with_data, window),
             band,
+            curves,
             reach,
         })
+    }
+
+    /// Whether the seeds split into outcomes too far apart for a mean to describe (their final smoothed values
+    /// span at least [`SPLIT`]): such a cell is drawn seed by seed.
+    pub fn split(&self) -> bool {
+        self.final_success.n > 1 && self.final_success.max - self.final_success.min >= SPLIT
     }
 
     /// True when every seed with data is finished and no seed lacks data.
     pub fn complete(&self) -> bool {
         self.finished == self.seeds.len() && self.seeds_without_data.is_empty()
     }
+}
+
+/// The final evaluation of a run, when it was made at its last epoch.
+pub fn final_evaluation(run: &Run) -> Option<f64> {
+    let last = run.rows().last()?;
+    let evaluation = run.summary.as_ref()?.final_evaluation.as_ref()?;
+    (evaluation.epoch == last.epoch as usize).then(|| f64::from(evaluation.final_success))
 }
 
 /// The `wall_seconds` of a run's first epoch whose raw final-goal test success is at or above `threshold`.

@@ -37,7 +37,7 @@ fn register_font() -> Result<()> {
 }
 
 /// Colours for variants: the paper's blue (vanilla) and green (AD), then a fixed palette.
-fn variant_colour(variants: &[String], variant: &str) -> RGBColor {
+pub(crate) fn variant_colour(variants: &[String], variant: &str) -> RGBColor {
     const KNOWN: [(&str, RGBColor); 4] = [
         ("vanilla", RGBColor(31, 119, 180)),
         ("ad", RGBColor(44, 160, 44)),
@@ -205,6 +205,11 @@ pub(crate) fn write_both(
     Ok(())
 }
 
+/// Episode axis labels: `12k` for thousands.
+fn episodes_label(x: &f64) -> String {
+    if *x >= 1000.0 { format!("{:.0}k", x / 1000.0) } else { format!("{x:.0}") }
+}
+
 /// Epoch axis labels: whole numbers only (a fractional tick gets no label).
 fn epoch_label(x: &f64) -> String {
     if x.fract().abs() < 1e-9 { format!("{x:.0}") } else { String::new() }
@@ -221,7 +226,7 @@ fn fig3_title(window: usize, scale: Scale<'_>) -> String {
         Scale::Relative(_) => "Final-goal test success relative to the task's ceiling",
     };
     let smoothing = if window > 1 { format!("smoothed over {window} epochs") } else { "not smoothed".to_string() };
-    format!("{what}: mean over seeds, min\u{2013}max band, {smoothing}")
+    format!("{what}: mean over seeds, 95 % CI band, {smoothing}")
 }
 
 fn draw_fig3<DB: DrawingBackend>(
@@ -291,49 +296,65 @@ where
         inner.draw_text("no runs", &centre, ((width as i32 + 44) / 2, (height as i32 - 37) / 2))?;
         return Ok(());
     }
-    let last_epoch = cells
+    // The x axis is training episodes, so panels compare with each other and with the paper's episode counts.
+    let last_episodes = cells
         .iter()
-        .flat_map(|cell| cell.band.last().map(|point| point.epoch).into_iter().chain(cell.epochs_planned))
-        .max()
-        .unwrap_or(1)
-        .max(2);
+        .flat_map(|cell| {
+            let planned = cell.band.last().and_then(|point| {
+                let per_epoch = point.episodes / f64::from(point.epoch.max(1));
+                cell.epochs_planned.map(|epochs| per_epoch * f64::from(epochs))
+            });
+            cell.band.last().map(|point| point.episodes).into_iter().chain(planned)
+        })
+        .fold(1.0_f64, f64::max);
     let top =
         cells.iter().flat_map(|cell| cell.band.iter().map(|point| point.max / divide)).fold(1.0_f64, f64::max).min(2.0);
-    let y_top = if top > 1.0 { top * 1.05 } else { 1.0 };
+    let y_top = if top > 1.0 { top * 1.05 } else { 1.03 };
+    let seeds: Vec<String> = cells.iter().map(|cell| format!("{} {}", cell.key.variant, cell.seeds.len())).collect();
+    let caption = format!("{caption} (seeds: {})", seeds.join(", "));
 
     let mut chart = ChartBuilder::on(panel)
-        .caption(caption, font(15))
+        .caption(caption, font(13))
         .margin(8)
         .margin_right(22)
         .x_label_area_size(36)
         .y_label_area_size(44)
-        .build_cartesian_2d(1.0..f64::from(last_epoch), 0.0..y_top)?;
+        // Below zero, so that a curve at 0 (vanilla, often) is drawn above the axis, not hidden under it.
+        .build_cartesian_2d(0.0..last_episodes, -0.04..y_top)?;
     chart
         .configure_mesh()
-        .x_desc("epoch")
+        .x_desc("training episodes")
         .y_desc(if ceiling.is_some() { "success / ceiling" } else { "success" })
         .label_style(font(12))
         .axis_desc_style(font(13))
         .light_line_style(RGBColor(235, 235, 235))
         .bold_line_style(RGBColor(215, 215, 215))
-        .x_labels(6)
+        .x_labels(5)
         .y_labels(6)
-        .x_label_formatter(&epoch_label)
+        .x_label_formatter(&episodes_label)
         .draw()?;
-    if y_top > 1.0 {
-        let at_ceiling = vec![(1.0, 1.0), (f64::from(last_epoch), 1.0)];
+    if y_top > 1.03 {
+        let at_ceiling = vec![(0.0, 1.0), (last_episodes, 1.0)];
         chart.draw_series(DashedLineSeries::new(at_ceiling, 6, 4, RGBColor(120, 120, 120).stroke_width(1)))?;
     }
     for cell in cells {
         let colour = variant_colour(variants, &cell.key.variant);
-        let upper = cell.band.iter().map(|point| (f64::from(point.epoch), point.max / divide));
-        let lower = cell.band.iter().rev().map(|point| (f64::from(point.epoch), point.min / divide));
+        if cell.split() {
+            // A two-way outcome: each seed's curve, no mean that no seed ever had.
+            for curve in &cell.curves {
+                let line: Vec<(f64, f64)> =
+                    curve.iter().map(|&(_, episodes, value)| (episodes, value / divide)).collect();
+                chart.draw_series(LineSeries::new(line, colour.stroke_width(1)))?;
+            }
+            continue;
+        }
+        let upper = cell.band.iter().map(|point| (point.episodes, point.high / divide));
+        let lower = cell.band.iter().rev().map(|point| (point.episodes, point.low / divide));
         let outline: Vec<(f64, f64)> = upper.chain(lower).collect();
-        if cell.band.len() > 1 {
+        if cell.band.len() > 1 && cell.seeds.len() > 1 {
             chart.draw_series(std::iter::once(Polygon::new(outline, colour.mix(0.18).filled())))?;
         }
-        let mean: Vec<(f64, f64)> =
-            cell.band.iter().map(|point| (f64::from(point.epoch), point.mean / divide)).collect();
+        let mean: Vec<(f64, f64)> = cell.band.iter().map(|point| (point.episodes, point.mean / divide)).collect();
         chart.draw_series(LineSeries::new(mean.clone(), colour.stroke_width(2)))?;
         if mean.len() == 1 {
             chart.draw_series(mean.iter().map(|&point| Circle::new(point, 3, colour.filled())))?;
@@ -421,6 +442,7 @@ mod tests {
             epochs_planned: Some(3),
             epochs_done: spread,
             band: vec![],
+            curves: vec![],
             final_success: spread,
             reach: [None, None],
             area: spread,

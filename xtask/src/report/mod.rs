@@ -4,7 +4,10 @@
 //! half-written files) are reported as such, not as errors.
 
 mod cells;
+mod evidence;
 mod figure;
+mod intervals;
+mod profiles;
 mod runs;
 mod stats;
 mod table;
@@ -91,7 +94,7 @@ pub fn run(args: &ReportArgs) -> Result<()> {
         }
     }
 
-    let page = table::Page {
+    let mut page = table::Page {
         runs_dir: args.runs.display().to_string(),
         window,
         ceilings: ceilings.as_ref().zip(args.ceilings.as_ref().map(|path| path.display().to_string())),
@@ -100,7 +103,22 @@ pub fn run(args: &ReportArgs) -> Result<()> {
         empty_panels: figure::empty_panels(&matrix),
         figure_errors,
     };
-    let report = table::render(&matrix, &discovery, &page);
+    let evidence = evidence::cells(&discovery.runs, window);
+    if !evidence.is_empty() {
+        match profiles::write(&out, &evidence) {
+            Ok(size) => page.figures.push(("profiles.png".to_string(), size)),
+            Err(error) => page.figure_errors.push(format!("profiles: {error:#}")),
+        }
+    }
+    let mut report = table::render(&matrix, &discovery, &page);
+    if !evidence.is_empty() {
+        report.push('\n');
+        let estimates = evidence::estimate(&evidence);
+        report.push_str(&evidence::render(&estimates));
+        let scores_path = out.join("scores.json");
+        fs::write(&scores_path, evidence::to_json(&estimates))
+            .with_context(|| format!("cannot write `{}`", scores_path.display()))?;
+    }
     let report_path = out.join("report.md");
     fs::write(&report_path, report).with_context(|| format!("cannot write `{}`", report_path.display()))?;
 

@@ -22,6 +22,14 @@ pub fn smooth(values: &[f64], window: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The smoothing window used on a run of `epochs` epochs: `window`, but never more than a tenth of the run
+/// (rounded up), so that a short run is not smoothed into another verdict than its own tests give (a 10-epoch run
+/// is not smoothed at all).
+#[must_use]
+pub fn effective_window(window: usize, epochs: usize) -> usize {
+    window.clamp(1, epochs.div_ceil(10).max(1))
+}
+
 /// Area under the piecewise-linear curve through `(xs[i], ys[i])` (trapezoid rule), divided by the x range: the
 /// curve's mean value. One point gives its value; no points, or x not increasing, give `None`.
 pub fn normalised_area(xs: &[f64], ys: &[f64]) -> Option<f64> {
@@ -87,9 +95,16 @@ pub struct BandPoint {
     pub min: f64,
     /// Maximum over seeds.
     pub max: f64,
+    /// The 95 % stratified-bootstrap interval of the mean over seeds (the point itself for one seed).
+    pub low: f64,
+    /// Its upper end.
+    pub high: f64,
     /// How many seeds have this epoch.
     pub n: usize,
 }
+
+/// Bootstrap replicates of a band's interval at each epoch (a tenth of the tables', enough for a drawn band).
+pub const BAND_REPLICATES: usize = super::intervals::REPLICATES / 10;
 
 /// One seed's curve: `(epoch, episodes, value)` in increasing epoch order.
 pub type SeedCurve = Vec<(u32, f64, f64)>;
@@ -111,12 +126,16 @@ pub fn band(curves: &[SeedCurve]) -> Vec<BandPoint> {
             let episodes: Vec<f64> = points.iter().map(|point| point.0).collect();
             // `values` is not empty: the epoch came from one of the curves.
             let spread = Spread::of(&values).unwrap();
+            let interval =
+                super::intervals::interval(&[values], super::intervals::mean, BAND_REPLICATES, super::intervals::SEED);
             BandPoint {
                 epoch,
                 episodes: Spread::of(&episodes).unwrap().mean,
                 mean: spread.mean,
                 min: spread.min,
                 max: spread.max,
+                low: interval.low,
+                high: interval.high,
                 n: spread.n,
             }
         })
@@ -148,6 +167,16 @@ mod tests {
         // A step from 0 to 1 takes `window` points to come through fully.
         let step = smooth(&[0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0], 5);
         assert!(close(step[4], 0.6) && close(step[6], 1.0), "{step:?}");
+    }
+
+    #[test]
+    fn short_runs_are_smoothed_over_at_most_a_tenth_of_their_epochs() {
+        assert_eq!(effective_window(5, 10), 1);
+        assert_eq!(effective_window(5, 20), 2);
+        assert_eq!(effective_window(5, 31), 4);
+        assert_eq!(effective_window(5, 85), 5);
+        assert_eq!(effective_window(1, 120), 1);
+        assert_eq!(effective_window(0, 0), 1);
     }
 
     #[test]
@@ -191,6 +220,8 @@ mod tests {
         let points = band(&[a, b]);
         assert_eq!(points.len(), 3);
         assert!(close(points[0].mean, 0.3) && points[0].min == 0.2 && points[0].max == 0.4 && points[0].n == 2);
+        assert!(points[0].low >= 0.2 && points[0].low <= 0.3 && points[0].high >= 0.3 && points[0].high <= 0.4);
+        assert_eq!((points[2].low, points[2].high), (1.0, 1.0), "one seed: the interval is the point");
         assert!(close(points[1].mean, 0.7));
         assert_eq!((points[2].mean, points[2].n), (1.0, 1));
         assert_eq!(band_reaching(&points, 0.5), Some((2, 1600.0)));

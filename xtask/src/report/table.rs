@@ -231,7 +231,8 @@ fn final_table(out: &mut String, matrix: &Matrix, page: &Page<'_>) {
     writeln!(out, "{}\n", SECTIONS[1]).unwrap();
     writeln!(
         out,
-        "Final-goal test success over seeds (smoothed over the last {} epochs of each seed); episodes until the mean \
+        "Final-goal test success over seeds (each seed's final evaluation where it has one, else its smoothed last test, \
+         smoothed over the last {} epochs, or a tenth of a shorter run); episodes until the mean \
          curve first reaches 0.5 and 0.9; area under the success curve (mean success over the run); training wall \
          time per seed, and until each seed's first test at 0.9.\n",
         page.window
@@ -506,10 +507,13 @@ fn figures_section(out: &mut String, page: &Page<'_>) {
     writeln!(out, "{}\n", SECTIONS[5]).unwrap();
     writeln!(
         out,
-        "Fig. 3 layout: one row per algorithm, one column per task (algorithms sharing tasks share columns); x = epoch, \
-         y = final-goal test success; per variant the mean over seeds and a min\u{2013}max band, each seed's curve \
-         smoothed over {} epochs. Each PNG has an SVG beside it.\n",
-        page.window
+        "Fig. 3 layout: one row per algorithm, one column per task (algorithms sharing tasks share columns); x = \
+         training episodes, y = final-goal test success (from -0.04, so a curve at 0 shows); per variant the mean over \
+         seeds with its 95 % bootstrap band, each seed's curve smoothed over {} epochs; a cell whose seeds end {:.1} or \
+         more apart is drawn seed by seed; each panel's title gives its seed counts. `profiles.png`: performance \
+         profiles of the final scores (section \"Intervals over seeds\"). Each PNG has an SVG beside it.\n",
+        page.window,
+        super::cells::SPLIT
     )
     .unwrap();
     if page.figures.is_empty() {
@@ -533,9 +537,13 @@ fn definitions_section(out: &mut String, page: &Page<'_>) {
     writeln!(
         out,
         "- Smoothing: a trailing moving average over the last {window} epochs (fewer at the start), per seed, so no \
-         smoothed value uses a later test; the figures and the final and per-subgoal success use it.\n\
-         - Final success: each seed's smoothed final-goal test success at its last epoch (the mean of its last \
-         {window} tests); mean, std and min\u{2013}max over seeds.\n\
+         smoothed value uses a later test, and never over more than a tenth of a cell's epochs (rounded up: a \
+         10-epoch run is not smoothed), so a short run is not smoothed into another verdict than its tests give; the \
+         figures and the final and per-subgoal success use it.\n\
+         - Final success: each seed's final evaluation (`summary.json`'s `final_evaluation`, \
+         `schedule.final_test_episodes` episodes of the last policy) where it has one, else its smoothed final-goal \
+         test success at its last epoch (the mean of its last {window} tests); mean, std and min\u{2013}max over \
+         seeds.\n\
          - Std: the sample standard deviation over seeds (divisor n \u{2212} 1); \u{2013} for a single seed.\n\
          - Episodes to 0.5 / 0.9: the training episodes (`episodes` column, mean over seeds) at the first epoch at \
          which the mean over seeds of the smoothed curves is at or above the threshold; at each epoch the mean is over \
@@ -566,6 +574,7 @@ mod tests {
             epochs_planned: Some(10),
             epochs_done: Spread::of(&[10.0]).unwrap(),
             band: vec![],
+            curves: vec![],
             final_success: spread,
             reach: [None, reach.map(|episodes| (5, episodes))],
             area: spread,

@@ -268,6 +268,14 @@ impl Trainer {
                 other => refuse(format!("checkpoint {}: {other}", checkpoint.dir.display())),
             })?;
         }
+        // A process that wrote the run after its last checkpoint without checkpointing itself (it changed the
+        // budget, then stopped) is in `summary.json`'s list, which extends the checkpoint's.
+        if let Ok(summary) = Summary::read(&trainer.paths.dir)
+            && summary.provenance.len() > trainer.provenance.len()
+            && summary.provenance.starts_with(&trainer.provenance)
+        {
+            trainer.provenance = summary.provenance;
+        }
         Ok(trainer)
     }
 
@@ -281,9 +289,12 @@ impl Trainer {
         let bound = task.bind()?;
         let subgoal_names = bound.labels();
         let demonstrator = Demonstrator::new(config.demonstrator, bound)?;
-        let train_envs: Vec<_> = (0..config.schedule.lockstep).map(|_| task.make_env()).collect();
+        let first = task.make_env();
+        let spec = first.spec().clone();
+        crate::memory::check(&config, &spec, with_replay)?;
+        let train_envs: Vec<_> =
+            std::iter::once(first).chain((1..config.schedule.lockstep).map(|_| task.make_env())).collect();
         let test_envs: Vec<_> = (0..config.schedule.test_episodes).map(|_| task.make_env()).collect();
-        let spec = train_envs[0].spec().clone();
         let learner = make_learner(&config, &spec)?;
         let her = if with_replay {
             config.her

@@ -1,0 +1,120 @@
+//! The memory a run will allocate, estimated from its configuration and its env's sizes before anything is
+//! allocated, and checked against what the machine has available: a configuration that cannot fit is an error
+//! naming the key that takes the most, not an out-of-memory kill minutes later.
+
+use cairn_agents::LearnerConfig;
+use cairn_env::{ActionSpace, EnvSpec};
+use cairn_her::{ReplayBuffer, Shapes};
+
+use crate::{Algo, TrainConfig, TrainError};
+
+/// One part of a run's memory: the configuration key that sizes it, its value, and its bytes.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Part {
+    pub(crate) key: String,
+    pub(crate) value: String,
+    pub(crate) bytes: u64,
+}
+
+/// Bytes of one float.
+const FLOAT: u64 = 4;
+/// Copies of each online weight a learner keeps: the weight, its target network's copy, Adam's two moments.
+const COPIES: u64 = 4;
+
+/// The parts of the memory a run of `config` on an env of `spec` allocates: the replay (when `with_replay`) and
+/// the learner's networks with their targets, optimiser state and one batch's activations.
+pub(crate) fn estimate(config: &TrainConfig, spec: &EnvSpec, with_replay: bool) -> Vec<Part> {
+    let mut parts = Vec::new();
+    if with_replay {
+        let bytes = ReplayBuffer::memory_bytes_for(Shapes::of_spec(spec), config.her.capacity);
+        parts.push(Part { key: "her.capacity".into(), value: config.her.capacity.to_string(), bytes: bytes as u64 });
+    }
+    let (obs, goal) = (spec.observation_dim() as u64, spec.goal_dim() as u64);
+    let actions = match spec.action_space {
+        ActionSpace::Discrete { n } => n as u64,
+        ActionSpace::Box { .. } => spec.action_dim() as u64,
+    };
+    // (section, its learner settings, networks as (inputs, outputs, count)).
+    let (section, learner, networks): (&str, &LearnerConfig, Vec<(u64, u64, u64)>) = match config.run.algo {
+        Algo::Dqn => ("dqn", &config.dqn.learner, vec![(obs + goal, actions, 1)]),
+        Algo::Ddpg => (
+            "ddpg",
+            &config.ddpg.learner,
+            vec![(obs + goal, actions, 1), (obs + goal + actions, 1, config.ddpg.critics as u64)],
+        ),
+        Algo::Sac => (
+            "sac",
+            &config.sac.learner,
+            vec![(obs + goal, 2 * actions, 1), (obs + goal + actions, 1, config.sac.critics as u64)],
+        ),
+    };
+    let hidden: Vec<u64> = learner.hidden.iter().map(|&w| w as u64).collect();
+    let batch = config.schedule.batch_size as u64;
+    let mut bytes = 0u64;
+    for (inputs, outputs, count) in networks {
+        let widths: Vec<u64> = std::iter::once(inputs).chain(hidden.iter().copied()).chain([outputs]).collect();
+        let weights: u64 = widths.windows(2).map(|w| (w[0] + 1).saturating_mul(w[1])).sum();
+        // Forward activations and their gradients for one batch, twice over (the target's forward pass).
+        let activations = batch.saturating_mul(widths.iter().sum::<u64>()).saturating_mul(4);
+        bytes = bytes.saturating_add(
+            count.saturating_mul(weights.saturating_mul(COPIES).saturating_add(activations).saturating_mul(FLOAT)),
+        );
+    }
+    parts.push(Part { key: format!("{section}.learner.hidden"), value: format!("{:?}", learner.hidden), bytes });
+    parts
+}
+
+/// The memory this machine has available for a new run (Linux: `MemAvailable` in `/proc/meminfo`), or `None`
+/// where it cannot tell.
+fn available_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+/// Refuses a run whose estimated memory exceeds what the machine has available, naming the largest part's key.
+///
+/// # Errors
+/// [`TrainError::Config`] naming the key, its value, its bytes and the run's total against what is available.
+pub(crate) fn check(config: &TrainConfig, spec: &EnvSpec, with_replay: bool) -> Result<(), TrainError> {
+    let Some(available) = available_bytes() else { return Ok(()) };
+    check_against(&estimate(config, spec, with_replay), available)
+}
+
+fn check_against(parts: &[Part], available: u64) -> Result<(), TrainError> {
+    let total = parts.iter().fold(0u64, |sum, p| sum.saturating_add(p.bytes));
+    if total <= available {
+        return Ok(());
+    }
+    let largest = parts.iter().max_by_key(|p| p.bytes).expect("a run has a learner");
+    Err(TrainError::Config(format!(
+        "`{}` = {} is out of range for this machine: it takes {} of the run's estimated {}, and {} is available",
+        largest.key,
+        largest.value,
+        gib(largest.bytes),
+        gib(total),
+        gib(available)
+    )))
+}
+
+fn gib(bytes: u64) -> String {
+    format!("{:.1} GiB", bytes as f64 / f64::from(1u32 << 30))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_largest_part_is_named_and_a_fitting_run_passes() {
+        let parts = vec![
+            Part { key: "her.capacity".into(), value: "4000000000".into(), bytes: 900 << 30 },
+            Part { key: "ddpg.learner.hidden".into(), value: "[256, 256]".into(), bytes: 10 << 20 },
+        ];
+        let err = check_against(&parts, 20 << 30).unwrap_err().to_string();
+        assert!(err.contains("`her.capacity` = 4000000000") && err.contains("900.0 GiB"), "{err}");
+        assert!(err.contains("20.0 GiB is available"), "{err}");
+        check_against(&parts[1..], 20 << 30).unwrap();
+    }
+}

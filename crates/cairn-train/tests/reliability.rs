@@ -1,0 +1,244 @@
+//! What a damaged, edited or half-written run directory does on resume: it resumes where it can, and where it
+//! cannot it is refused with the file and the reason and left as it was. Never a silent restart. The crash at
+//! every write step is `tests/crash.rs`; the faults are listed in `docs/reliability.md`.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use cairn_train::{
+    Algo, EpochMetrics, Observer, Profile, Progress, Quiet, RunConfig, TrainConfig, TrainError, Trainer, Variant,
+    resolve,
+};
+
+fn config(task: &str, algo: Algo, sets: &[&str]) -> TrainConfig {
+    cairn_agents::single_threaded();
+    let run = RunConfig {
+        task: task.into(),
+        algo,
+        variant: Variant::Ad,
+        seed: 11,
+        profile: String::new(),
+        epochs: 0,
+        decomposition: None,
+    };
+    let sets: Vec<String> = sets.iter().map(|s| (*s).to_string()).collect();
+    resolve(run, &Profile::builtin("smoke").unwrap(), None, &sets, None).unwrap()
+}
+
+fn task(config: &TrainConfig) -> cairn_train::Task {
+    cairn_tasks::find(&config.run.task).unwrap()
+}
+
+fn resume(dir: &Path) -> Result<Trainer, TrainError> {
+    Trainer::resume(task(&cairn_train::read_config(dir)?), dir)
+}
+
+/// A finished door-key-15 run of `epochs` epochs under `out`; returns its directory.
+fn trained(out: &Path, epochs: usize) -> PathBuf {
+    let c = config("door-key-15", Algo::Dqn, &[&format!("run.epochs={epochs}")]);
+    let mut trainer = Trainer::create(task(&c), c, out).unwrap();
+    trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    trainer.dir().to_path_buf()
+}
+
+/// Every file under `dir` with its contents, to show that a refusal changed nothing.
+fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut files = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.file_name().is_some_and(|n| n != ".lock") {
+                files.push((path.clone(), std::fs::read(&path).unwrap()));
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+fn committed(dir: &Path) -> PathBuf {
+    let name = std::fs::read_to_string(dir.join("checkpoints/LATEST")).unwrap();
+    dir.join("checkpoints").join(name.trim())
+}
+
+fn refused(dir: &Path, needles: &[&str]) {
+    let before = snapshot(dir);
+    let err = resume(dir).err().expect("refused").to_string();
+    for needle in needles {
+        assert!(err.contains(needle), "`{needle}` not in: {err}");
+    }
+    assert_eq!(snapshot(dir), before, "a refusal changes nothing: {err}");
+}
+
+#[test]
+fn a_run_that_had_a_checkpoint_never_opens_as_a_fresh_run() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = trained(out.path(), 2);
+    // The pointer lost (by hand, or a disk's fault) while summary.json counts the epochs: refused.
+    let pointer = dir.join("checkpoints/LATEST");
+    let text = std::fs::read(&pointer).unwrap();
+    std::fs::remove_file(&pointer).unwrap();
+    refused(&dir, &["summary.json says 2 epochs were done", "LATEST is missing", "nothing was changed"]);
+    // A pointer to a checkpoint that is gone: refused.
+    std::fs::write(&pointer, "ckpt-000099\n").unwrap();
+    refused(&dir, &["ckpt-000099", "does not exist"]);
+    std::fs::write(&pointer, &text).unwrap();
+    // Zeroed weights of the same length load as valid weights, unless a checksum says otherwise.
+    let weights = committed(&dir).join("learner/network.bpk");
+    let original = std::fs::read(&weights).unwrap();
+    let mut zeroed = original.clone();
+    let middle = zeroed.len() / 2;
+    zeroed[middle..middle + 64].fill(0);
+    std::fs::write(&weights, &zeroed).unwrap();
+    refused(&dir, &["network.bpk is damaged", "CRC-32"]);
+    std::fs::write(&weights, &original).unwrap();
+    assert_eq!(resume(&dir).unwrap().progress().epoch, 2);
+}
+
+#[test]
+fn a_checkpoint_of_the_layout_before_resumes_even_from_its_crash_window() {
+    // The layout before numbered checkpoints renamed `latest` to `.old`, then `.partial` to `latest`; a crash
+    // between the two left only `.old`, and the run opened as a fresh one. Built here from a real checkpoint.
+    let out = tempfile::tempdir().unwrap();
+    let dir = trained(out.path(), 2);
+    let checkpoints = dir.join("checkpoints");
+    let ckpt = committed(&dir);
+    std::fs::remove_file(ckpt.join("manifest.json")).unwrap();
+    std::fs::rename(&ckpt, checkpoints.join(".old")).unwrap();
+    std::fs::create_dir_all(checkpoints.join(".partial")).unwrap();
+    std::fs::remove_file(checkpoints.join("LATEST")).unwrap();
+    for entry in std::fs::read_dir(&checkpoints).unwrap() {
+        let path = entry.unwrap().path();
+        if path.file_name().unwrap().to_string_lossy().starts_with("ckpt-") {
+            std::fs::remove_dir_all(path).unwrap();
+        }
+    }
+    let mut resumed = resume(&dir).unwrap();
+    assert_eq!(resumed.progress().epoch, 2, "resumed from `.old`, not from the start");
+    resumed.set_epochs(3).unwrap();
+    resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    // The save after it wrote the new layout and removed the old directories.
+    assert!(checkpoints.join("LATEST").is_file() && !checkpoints.join(".old").exists());
+    assert!(!checkpoints.join(".partial").exists());
+}
+
+#[test]
+fn resume_refuses_metrics_it_cannot_keep_and_an_edited_decomposition() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = trained(out.path(), 2);
+    let metrics = dir.join("metrics.csv");
+    let original = std::fs::read_to_string(&metrics).unwrap();
+    // A header that is not this trainer's (a column added or removed by hand, or by another version).
+    std::fs::write(&metrics, original.replacen("epoch,", "epoch_number,", 1)).unwrap();
+    refused(&dir, &["metrics.csv", "header is not this trainer's"]);
+    // Rows lost: the checkpoint has 2 epochs, the file 1.
+    let one_row: String = original.lines().take(2).map(|l| format!("{l}\n")).collect();
+    std::fs::write(&metrics, one_row).unwrap();
+    refused(&dir, &["metrics.csv", "1 rows", "2 epochs"]);
+    std::fs::remove_file(&metrics).unwrap();
+    refused(&dir, &["metrics.csv", "missing"]);
+    std::fs::write(&metrics, [0xff, 0xfe, 0x00]).unwrap();
+    refused(&dir, &["metrics.csv", "not UTF-8"]);
+    // Half a row after the kept rows (a torn append) is dropped, and the run resumes.
+    std::fs::write(&metrics, format!("{original}3,64,25")).unwrap();
+    drop(resume(&dir).unwrap());
+    assert_eq!(std::fs::read_to_string(&metrics).unwrap(), original);
+
+    // A decomposition file edited after the run started: refused, naming it.
+    let file = out.path().join("door-key.toml");
+    let shipped = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../cairn-grid/decompositions/door-key.toml"),
+    )
+    .unwrap();
+    std::fs::write(&file, &shipped).unwrap();
+    let sets = ["run.epochs=1".to_string(), format!("run.decomposition=\"{}\"", file.display())];
+    let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+    let c = config("door-key-15", Algo::Dqn, &sets);
+    let other = tempfile::tempdir().unwrap();
+    let mut trainer = Trainer::create(task(&c), c, other.path()).unwrap();
+    trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    let own = trainer.dir().to_path_buf();
+    drop(trainer);
+    let without_door =
+        shipped.replace("[[subgoal]]\nname = \"door\"\ngoal = { cell = { observation = \"door\" } }", "");
+    assert_ne!(without_door, shipped);
+    std::fs::write(&file, without_door).unwrap();
+    refused(&own, &["decomposition", "door-key.toml", "differs from the one the run was trained with"]);
+    std::fs::write(&file, &shipped).unwrap();
+    drop(resume(&own).unwrap());
+}
+
+/// Raises the stop flag after `cycles` cycles, as Ctrl-C would.
+struct StopAfter<'a> {
+    cycles: usize,
+    stop: &'a AtomicBool,
+}
+
+impl Observer for StopAfter<'_> {
+    fn cycle(&mut self, progress: &Progress) {
+        if progress.cycle >= self.cycles {
+            self.stop.store(true, Ordering::SeqCst);
+        }
+    }
+    fn epoch(&mut self, _metrics: &EpochMetrics) {}
+}
+
+#[test]
+fn a_stop_raised_before_training_leaves_the_checkpoint_as_it_was() {
+    let out = tempfile::tempdir().unwrap();
+    let c = config("door-key-15", Algo::Dqn, &["run.epochs=2"]);
+    let mut trainer = Trainer::create(task(&c), c, out.path()).unwrap();
+    let dir = trainer.dir().to_path_buf();
+    // Stopped after the first cycle: a checkpoint in the middle of an epoch.
+    let stop = AtomicBool::new(false);
+    let err = trainer.run(&mut StopAfter { cycles: 1, stop: &stop }, &stop).unwrap_err();
+    assert!(matches!(err, TrainError::Interrupted { epoch: 0, cycle: 1, .. }), "{err}");
+    drop(trainer);
+    // A signal while the run loads: the flag is up before the first cycle, and nothing is trained or written.
+    let mut resumed = resume(&dir).unwrap();
+    let before = snapshot(&dir.join("checkpoints"));
+    let err = resumed.run(&mut Quiet, &AtomicBool::new(true)).unwrap_err();
+    assert!(matches!(err, TrainError::Interrupted { epoch: 0, cycle: 1, .. }), "{err}");
+    assert_eq!(snapshot(&dir.join("checkpoints")), before);
+}
+
+#[test]
+fn the_policy_opens_without_the_replay_and_a_damaged_replay_is_refused_for_training() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = trained(out.path(), 1);
+    let replay = committed(&dir).join("replay.bin");
+    let bytes = std::fs::read(&replay).unwrap();
+    std::fs::write(&replay, &bytes[..bytes.len() / 2]).unwrap();
+    // Evaluation reads only the policy: the damaged replay is neither read nor checked.
+    let mut policy = Trainer::open_policy(task(&cairn_train::read_config(&dir).unwrap()), &dir).unwrap();
+    assert_eq!(policy.progress().epoch, 1);
+    let (chained, direct) = policy.evaluate(2).unwrap();
+    assert_eq!((chained.len(), direct.len()), (3, 3));
+    // Training needs the replay, and its checksum catches the damage.
+    refused(&dir, &["replay.bin is damaged"]);
+}
+
+#[test]
+fn sizes_beyond_the_machine_are_refused_naming_the_key_before_anything_is_allocated() {
+    let out = tempfile::tempdir().unwrap();
+    for (set, key) in [
+        ("her.capacity=4000000000", "`her.capacity` = 4000000000"),
+        ("dqn.learner.hidden=[60000, 60000, 60000]", "`dqn.learner.hidden`"),
+        ("schedule.test_episodes=100000000", "`schedule.test_episodes` = 100000000"),
+        ("schedule.final_test_episodes=20000", "`schedule.final_test_episodes` = 20000"),
+        ("dqn.learner.hidden=[100000]", "dqn.learner.hidden"),
+        ("schedule.batch_size=100000000", "`schedule.batch_size`"),
+    ] {
+        // Refused while the configuration is resolved (a range) or, for what fits the ranges but not the machine's
+        // memory, by `create` before it allocates.
+        let base = config("door-key-15", Algo::Dqn, &[]);
+        let err = match base.set(set).and_then(|c| c.validate().map(|()| c)) {
+            Err(e) => e.to_string(),
+            Ok(c) => Trainer::create(task(&c), c, out.path()).err().expect(set).to_string(),
+        };
+        assert!(err.contains(key), "{set}: {err}");
+    }
+}

@@ -1,0 +1,99 @@
+//! Performance profiles (Agarwal et al. 2021): for each task and algorithm, the share of runs whose final score
+//! is above `tau`, against `tau`, one line per variant with its 95 % bootstrap band, as `profiles.png` / `.svg`.
+
+use std::path::Path;
+
+use anyhow::Result;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::evidence::Cell;
+use super::figure::{HEADER, PANEL, font, variant_colour, write_both};
+use super::intervals::{self, REPLICATES, SEED};
+
+/// Thresholds of a profile: 0 to 1 in steps of 0.02.
+fn taus() -> Vec<f64> {
+    (0..=50).map(|i| f64::from(i) / 50.0).collect()
+}
+
+/// The panels: `(task, algo)` in the cells' order.
+fn panels(cells: &[Cell]) -> Vec<(String, String)> {
+    let mut panels: Vec<(String, String)> = cells.iter().map(|c| (c.task.clone(), c.algo.clone())).collect();
+    panels.dedup();
+    panels
+}
+
+/// Writes `profiles.png` and `profiles.svg` under `dir`; returns the size in pixels.
+pub fn write(dir: &Path, cells: &[Cell]) -> Result<(u32, u32)> {
+    let panels = panels(cells);
+    let columns = panels.len().clamp(1, 3) as u32;
+    let rows = (panels.len() as u32).div_ceil(columns).max(1);
+    let size = (PANEL.0 * columns, HEADER + PANEL.1 * rows);
+    let draw_png = |root: DrawingArea<BitMapBackend<'_>, Shift>| draw(&root, cells, &panels, columns as usize);
+    let draw_svg = |root: DrawingArea<SVGBackend<'_>, Shift>| draw(&root, cells, &panels, columns as usize);
+    write_both(dir, "profiles", size, draw_png, draw_svg)?;
+    Ok(size)
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    cells: &[Cell],
+    panels: &[(String, String)],
+    columns: usize,
+) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let (header, body) = root.split_vertically(HEADER);
+    let title = format!(
+        "Performance profiles: share of runs with final score > \u{03c4}, 95 % bootstrap bands ({REPLICATES} replicates)"
+    );
+    header.draw_text(&title, &font(15), (12, 8))?;
+    let variants: Vec<String> = ["vanilla", "ad", "adae"].map(String::from).to_vec();
+    let mut x = 12;
+    for variant in &variants {
+        let colour = variant_colour(&variants, variant);
+        header.draw(&PathElement::new(vec![(x, 42), (x + 28, 42)], colour.stroke_width(3)))?;
+        header.draw_text(variant, &font(15), (x + 34, 35))?;
+        x += 34 + 90;
+    }
+    let rows = panels.len().div_ceil(columns).max(1);
+    let areas = body.split_evenly((rows, columns));
+    for ((task, algo), area) in panels.iter().zip(&areas) {
+        let in_panel: Vec<&Cell> = cells.iter().filter(|c| &c.task == task && &c.algo == algo).collect();
+        let seeds: Vec<String> = in_panel.iter().map(|c| format!("{} {}", c.variant, c.runs.len())).collect();
+        let caption = format!("{} \u{00b7} {task} (seeds: {})", algo.to_uppercase(), seeds.join(", "));
+        let mut chart = ChartBuilder::on(area)
+            .caption(caption, font(13))
+            .margin(8)
+            .margin_right(22)
+            .x_label_area_size(36)
+            .y_label_area_size(44)
+            .build_cartesian_2d(-0.01..1.01, -0.03..1.03)?;
+        chart
+            .configure_mesh()
+            .x_desc("\u{03c4} (final score)")
+            .y_desc("share of runs > \u{03c4}")
+            .label_style(font(12))
+            .axis_desc_style(font(13))
+            .light_line_style(RGBColor(235, 235, 235))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .x_labels(6)
+            .y_labels(6)
+            .draw()?;
+        for cell in in_panel {
+            let colour = variant_colour(&variants, &cell.variant);
+            let scores = [cell.runs.iter().map(|r| r.score).collect::<Vec<f64>>()];
+            let profile = intervals::profile(&scores, &taus(), REPLICATES / 10, SEED);
+            let upper = profile.iter().map(|(t, e)| (*t, e.high));
+            let lower = profile.iter().rev().map(|(t, e)| (*t, e.low));
+            chart.draw_series(std::iter::once(Polygon::new(
+                upper.chain(lower).collect::<Vec<_>>(),
+                colour.mix(0.15).filled(),
+            )))?;
+            let line: Vec<(f64, f64)> = profile.iter().map(|(t, e)| (*t, e.point)).collect();
+            chart.draw_series(LineSeries::new(line, colour.stroke_width(2)))?;
+        }
+    }
+    Ok(())
+}
