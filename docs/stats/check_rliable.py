@@ -1,7 +1,7 @@
 """Checks the interval estimates of `cargo xtask report` against `rliable` (Agarwal et al., NeurIPS 2021) on the
 same final scores.
 
-    python -m venv /tmp/rl && /tmp/rl/bin/pip install rliable
+    python -m venv /tmp/rl && /tmp/rl/bin/pip install rliable "pandas<3"   # arch 7.2, which rliable uses, breaks on pandas 3
     cargo xtask report --runs docs/results/fast          # writes docs/results/fast/scores.json
     /tmp/rl/bin/python docs/stats/check_rliable.py docs/results/fast/scores.json
 
