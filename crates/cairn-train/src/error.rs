@@ -87,6 +87,28 @@ pub enum TrainError {
         /// The module and the value.
         source: cairn_agents::AgentError,
     },
+    /// An env returned a NaN or an infinity (a simulator's blow-up); the run stopped before it reached the learner
+    /// or the replay, and the last checkpoint is untouched.
+    #[error(
+        "env {env} returned a non-finite {what} (entry {index} is {value}) in epoch {epoch}, cycle {cycle} ({phase}); \
+         the last good checkpoint is untouched"
+    )]
+    NonFiniteObservation {
+        /// The epoch, from 1.
+        epoch: usize,
+        /// The cycle of that epoch, from 1 (past the last cycle in the epoch's tests).
+        cycle: usize,
+        /// `training` or `test`.
+        phase: &'static str,
+        /// Which of the lockstep (or test) envs, from 0.
+        env: usize,
+        /// `observation`, `achieved_goal` or `desired_goal`.
+        what: &'static str,
+        /// The entry.
+        index: usize,
+        /// Its value.
+        value: f32,
+    },
     /// An environment refused an action or a goal.
     #[error(transparent)]
     Env(#[from] cairn_env::EnvError),

@@ -5,7 +5,7 @@
 //! checkpoint committed before the crash: never from an older one, never silently from the start.
 //!
 //! `a_crash_at_every_step_...` is the smoke version CI runs (a two-epoch run, every step once). The soak,
-//! `soak_two_crashes_at_every_pair_of_steps` (opt-in: `cargo test -p cairn-train --test crash -- --ignored`),
+//! `soak_two_crashes_at_every_pair_of_steps` (opt-in: `cargo test --workspace -- --ignored soak_two_crashes`),
 //! also crashes the second process at a step of its own before a third finishes the run. `docs/reliability.md`
 //! records the counts.
 
@@ -180,7 +180,7 @@ fn a_crash_at_every_step_resumes_to_the_metrics_of_an_uninterrupted_run() {
 }
 
 #[test]
-#[ignore = "a soak of a few minutes: cargo test -p cairn-train --test crash -- --ignored"]
+#[ignore = "a soak of about a minute: cargo test --workspace -- --ignored soak_two_crashes"]
 fn soak_two_crashes_at_every_pair_of_steps() {
     if std::env::var_os(CHILD_OUT).is_some() {
         return;

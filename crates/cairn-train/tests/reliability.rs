@@ -242,3 +242,86 @@ fn sizes_beyond_the_machine_are_refused_naming_the_key_before_anything_is_alloca
         assert!(err.contains(key), "{set}: {err}");
     }
 }
+
+/// PointReach, whose observation turns NaN at the fourth step of every episode: a simulator's blow-up.
+struct BlowsUp {
+    inner: cairn_env::envs::PointReach,
+    steps: usize,
+}
+
+impl cairn_env::GoalEnv for BlowsUp {
+    fn spec(&self) -> &cairn_env::EnvSpec {
+        self.inner.spec()
+    }
+    fn reset(&mut self, seed: u64) -> cairn_env::GoalObservation {
+        self.steps = 0;
+        self.inner.reset(seed)
+    }
+    fn step(&mut self, action: &[f32]) -> Result<cairn_env::Step, cairn_env::EnvError> {
+        self.steps += 1;
+        let mut step = self.inner.step(action)?;
+        if self.steps == 4 {
+            step.observation.observation[1] = f32::NAN;
+        }
+        Ok(step)
+    }
+    fn set_desired_goal(&mut self, goal: &[f32]) -> Result<(), cairn_env::EnvError> {
+        self.inner.set_desired_goal(goal)
+    }
+    fn observe(&self) -> Result<cairn_env::GoalObservation, cairn_env::EnvError> {
+        self.inner.observe()
+    }
+}
+
+#[test]
+fn a_non_finite_observation_stops_the_run_naming_the_epoch_cycle_and_env() {
+    let out = tempfile::tempdir().unwrap();
+    let mut c = config("point-reach", Algo::Ddpg, &["run.epochs=1"]);
+    c.run.task = "blows-up".into();
+    c.run.variant = Variant::Vanilla;
+    c.demonstrator.eta = 0.0;
+    let task = cairn_train::Task::single_goal("blows-up", || {
+        Box::new(BlowsUp { inner: cairn_env::envs::PointReach::new(), steps: 0 })
+    });
+    let mut trainer = Trainer::create(task, c, out.path()).unwrap();
+    let err = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap_err();
+    assert!(
+        matches!(err, TrainError::NonFiniteObservation { epoch: 1, cycle: 1, phase: "training", env: 0, index: 1, .. }),
+        "{err}"
+    );
+    let message = err.to_string();
+    assert!(
+        message.contains("env 0 returned a non-finite observation") && message.contains("epoch 1, cycle 1"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_fresh_start_clears_a_run_killed_before_its_first_checkpoint_under_the_lock_only() {
+    let out = tempfile::tempdir().unwrap();
+    let c = config("door-key-15", Algo::Dqn, &["run.epochs=1"]);
+    // What a run killed in its first epoch leaves: its config, a header and half a row, no checkpoint.
+    let dir = out.path().join(c.run_name());
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("config.toml"), "[run]\ntask = \"door-key-15\"\n").unwrap();
+    std::fs::write(dir.join("metrics.csv"), "epoch,episodes\n1,3").unwrap();
+    std::fs::write(dir.join("train.log"), "the runner's log\n").unwrap();
+    // While another process trains it, a second start is refused and removes nothing.
+    let lock = std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(dir.join(".lock")).unwrap();
+    lock.try_lock().unwrap();
+    let before = snapshot(&dir);
+    let err = Trainer::create(task(&c), c.clone(), out.path()).err().expect("locked").to_string();
+    assert!(err.contains("another process"), "{err}");
+    assert_eq!(snapshot(&dir), before);
+    drop(lock);
+    // Once the lock is free, the start clears what the killed run left (not the runner's log) and trains.
+    let mut trainer = Trainer::create(task(&c), c, out.path()).unwrap();
+    trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert!(cairn_run_dir::Summary::read(&dir).unwrap().finished);
+    assert_eq!(std::fs::read_to_string(dir.join("train.log")).unwrap(), "the runner's log\n");
+    drop(trainer);
+    // A run with a checkpoint is never cleared.
+    let again = cairn_train::read_config(&dir).unwrap();
+    let err = Trainer::create(task(&again), again, out.path()).err().expect("refused").to_string();
+    assert!(err.contains("already holds a run"), "{err}");
+}

@@ -7,6 +7,21 @@ fn cairn(args: &[&str]) -> std::process::Output {
 }
 
 #[test]
+fn zero_rounds_or_episodes_are_errors_naming_the_option_not_a_panic_or_nan() {
+    for (args, option) in [
+        (&["bench", "replay", "--rounds", "0"][..], "--rounds"),
+        (&["bench", "learner", "--updates", "0"][..], "--updates"),
+        (&["eval", "runs/none", "--episodes", "0"][..], "--episodes"),
+        (&["eval", "runs/none", "--episodes", "20000"][..], "--episodes"),
+    ] {
+        let out = cairn(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.contains(option) && !stderr.contains("panicked") && !stderr.contains("NaN"), "{stderr}");
+    }
+}
+
+#[test]
 fn tasks_lists_every_task_with_its_sizes() {
     let out = cairn(&["tasks"]);
     assert!(out.status.success());

@@ -46,7 +46,7 @@ where
 {
     let (header, body) = root.split_vertically(HEADER);
     let title = format!(
-        "Performance profiles: share of runs with final score > \u{03c4}, 95 % bootstrap bands ({REPLICATES} replicates)"
+        "Performance profiles: share of runs with final score > tau, 95 % bootstrap bands ({REPLICATES} replicates)"
     );
     header.draw_text(&title, &font(15), (12, 8))?;
     let variants: Vec<String> = ["vanilla", "ad", "adae"].map(String::from).to_vec();
@@ -72,8 +72,8 @@ where
             .build_cartesian_2d(-0.01..1.01, -0.03..1.03)?;
         chart
             .configure_mesh()
-            .x_desc("\u{03c4} (final score)")
-            .y_desc("share of runs > \u{03c4}")
+            .x_desc("tau (final score)")
+            .y_desc("share of runs > tau")
             .label_style(font(12))
             .axis_desc_style(font(13))
             .light_line_style(RGBColor(235, 235, 235))

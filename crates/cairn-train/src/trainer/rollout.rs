@@ -4,11 +4,11 @@ use std::time::Instant;
 
 use cairn_agents::ActMode;
 use cairn_demo::{Demonstrator, Plan, Recording, Rollout};
-use cairn_env::{ActionSpace, EnvSpec, GoalEnv, RewardFunction};
+use cairn_env::{ActionSpace, EnvSpec, GoalEnv, GoalObservation, RewardFunction};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::Trainer;
+use super::{Progress, Trainer};
 use crate::TrainError;
 
 /// Why episodes are stepped.
@@ -55,6 +55,30 @@ pub(super) fn to_env_action(space: &ActionSpace, action: &[f32], out: &mut Vec<f
             );
         }
     }
+}
+
+/// Refuses an observation with a NaN or an infinity (a simulator's blow-up), naming where it happened, before it
+/// reaches the learner or the replay.
+fn check_finite(seen: &GoalObservation, progress: &Progress, mode: Mode, env: usize) -> Result<(), TrainError> {
+    let parts = [
+        ("observation", &seen.observation),
+        ("achieved_goal", &seen.achieved_goal),
+        ("desired_goal", &seen.desired_goal),
+    ];
+    for (what, values) in parts {
+        if let Some((index, &value)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(TrainError::NonFiniteObservation {
+                epoch: progress.epoch + 1,
+                cycle: progress.cycle + 1,
+                phase: if mode == Mode::Train { "training" } else { "test" },
+                env,
+                what,
+                index,
+                value,
+            });
+        }
+    }
+    Ok(())
 }
 
 impl Trainer {
@@ -108,6 +132,7 @@ impl Trainer {
             }
             to_env_action(&self.spec.action_space, action, &mut env_action);
             slot.rollout.step_recording(envs[i].as_mut(), &self.demonstrator, &env_action, action)?;
+            check_finite(slot.rollout.observation(), &self.progress, mode, i)?;
             if mode == Mode::Train && !slot.reached_final {
                 let now = &slot.rollout.observation().achieved_goal;
                 slot.reached_final = self.spec.reward.is_success(now, slot.rollout.final_goal());
