@@ -1,6 +1,6 @@
 //! Checkpoints: the learner, the replay and the trainer's state, committed in one step (`crate::checkpoints`);
-//! loading them back; and
-//! changing a resumed run's epoch budget, the one field of its configuration a checkpoint does not fix.
+//! loading them back; and changing a resumed run's epoch budget, the one field of its configuration a checkpoint
+//! does not fix.
 
 use std::time::Instant;
 
