@@ -5,28 +5,14 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use cairn_train::{
-    Algo, EpochMetrics, Observer, Profile, Progress, Quiet, RunConfig, TrainConfig, TrainError, Trainer, Variant,
-    resolve,
-};
+use cairn_train::{Algo, EpochMetrics, Observer, Progress, Quiet, TrainConfig, TrainError, Trainer, Variant};
 
+mod common;
+use common::shipped_task as task;
+
+/// The smoke configuration of an AD run.
 fn config(task: &str, algo: Algo, sets: &[&str]) -> TrainConfig {
-    cairn_agents::single_threaded();
-    let run = RunConfig {
-        task: task.into(),
-        algo,
-        variant: Variant::Ad,
-        seed: 11,
-        profile: String::new(),
-        epochs: 0,
-        decomposition: None,
-    };
-    let sets: Vec<String> = sets.iter().map(|s| (*s).to_string()).collect();
-    resolve(run, &Profile::builtin("smoke").unwrap(), None, &sets, None).unwrap()
-}
-
-fn task(config: &TrainConfig) -> cairn_train::Task {
-    cairn_tasks::find(&config.run.task).unwrap()
+    common::smoke_config(task, algo, Variant::Ad, sets)
 }
 
 fn resume(dir: &Path) -> Result<Trainer, TrainError> {

@@ -5,25 +5,8 @@ use std::sync::atomic::AtomicBool;
 
 use cairn_train::{Algo, Profile, Quiet, RunConfig, TrainConfig, TrainError, Trainer, Variant, resolve};
 
-fn config(task: &str, algo: Algo, variant: Variant, sets: &[&str]) -> TrainConfig {
-    cairn_agents::single_threaded();
-    let run = RunConfig {
-        task: task.into(),
-        algo,
-        variant,
-        seed: 11,
-        profile: String::new(),
-        epochs: 0,
-        decomposition: None,
-    };
-    let sets: Vec<String> = sets.iter().map(|s| (*s).to_string()).collect();
-    resolve(run, &Profile::builtin("smoke").unwrap(), None, &sets, None).unwrap()
-}
-
-/// The shipped task of a configuration (the trainer takes any task; these tests use the catalogue's).
-fn task(config: &TrainConfig) -> cairn_train::Task {
-    cairn_tasks::find(&config.run.task).unwrap()
-}
+mod common;
+use common::{shipped_task as task, smoke_config as config};
 
 fn create(config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
     Trainer::create(task(&config), config, out)
