@@ -38,8 +38,8 @@ pub struct UpdateStats {
 }
 
 /// A goal-conditioned learner: acts on batches of (observation, goal), learns from sampled transitions, and saves
-/// and loads itself.
-pub trait Learner {
+/// and loads itself. A learner is `Send`, so a run can train on another thread than the one that made it.
+pub trait Learner: Send {
     /// The sizes the learner was built for.
     fn shapes(&self) -> AgentShapes;
 

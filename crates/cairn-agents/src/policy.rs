@@ -20,11 +20,11 @@ pub(crate) struct PolicyUpdate {
 
 /// The part of a continuous learner that differs between DDPG and SAC: the actor, its loss, its contribution to
 /// the bootstrapped target, and (SAC) the temperature.
-pub(crate) trait Policy: Sized {
+pub(crate) trait Policy: Sized + Send {
     /// The learner's name in checkpoints.
     const KIND: &'static str;
     /// The learner's configuration.
-    type Config;
+    type Config: Send;
 
     fn new(config: &Self::Config, shapes: &AgentShapes, train: &Device, rng: &mut ChaCha8Rng) -> Self;
 

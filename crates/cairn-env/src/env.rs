@@ -120,7 +120,10 @@ impl EnvSpec {
 /// assert!(matches!(env.step(&[0.0, 0.0]), Err(EnvError::EpisodeOver { .. })));
 /// # }
 /// ```
-pub trait GoalEnv {
+///
+/// A `GoalEnv` is `Send`, so a vector of envs can be stepped on another thread (the Python binding's vector env
+/// steps them with the interpreter's lock released).
+pub trait GoalEnv: Send {
     /// The fixed description of the environment.
     fn spec(&self) -> &EnvSpec;
 
@@ -157,6 +160,28 @@ pub trait GoalEnv {
     fn compute_reward(&self, achieved: &[f32], desired: &[f32]) -> f32 {
         self.spec().reward.reward(achieved, desired)
     }
+
+    /// A picture of the env as it stands, for viewers (`render()` in the Python binding). `None` (the default)
+    /// when the env cannot draw itself, or before the first reset.
+    fn render(&self) -> Option<Frame> {
+        None
+    }
+}
+
+/// What [`GoalEnv::render`] draws.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Frame {
+    /// An RGB picture, rows top to bottom, 3 bytes a pixel (`pixels.len() == width * height * 3`).
+    Rgb {
+        /// Width in pixels.
+        width: u32,
+        /// Height in pixels.
+        height: u32,
+        /// The pixels, row-major, RGB.
+        pixels: Vec<u8>,
+    },
+    /// A text picture (a gridworld's cells), lines separated by `\n`.
+    Text(String),
 }
 
 /// Step counting and end-of-episode bookkeeping shared by environments.

@@ -41,7 +41,7 @@ mod space;
 #[cfg(feature = "test-envs")]
 pub mod envs;
 
-pub use env::{EnvSpec, EpisodeClock, GoalEnv, GoalObservation, Step, make_step};
+pub use env::{EnvSpec, EpisodeClock, Frame, GoalEnv, GoalObservation, Step, make_step};
 pub use episode::Episode;
 pub use error::EnvError;
 pub use layout::{Component, Layout};

@@ -1,7 +1,8 @@
 //! [`DoorKey`]: the [`World`] behind the [`GoalEnv`] contract.
 
 use cairn_env::{
-    ActionSpace, EnvError, EnvSpec, EpisodeClock, GoalEnv, GoalObservation, Layout, SparseReward, Step, make_step,
+    ActionSpace, EnvError, EnvSpec, EpisodeClock, Frame, GoalEnv, GoalObservation, Layout, SparseReward, Step,
+    make_step,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -216,5 +217,10 @@ impl GoalEnv for DoorKey {
 
     fn observe(&self) -> Result<GoalObservation, EnvError> {
         self.world.as_ref().map(|w| self.current(w)).ok_or(EnvError::NotReset { call: "observe" })
+    }
+
+    /// The world as text ([`World`]'s `Display`), after a reset.
+    fn render(&self) -> Option<Frame> {
+        self.world.as_ref().map(|w| Frame::Text(w.to_string()))
     }
 }

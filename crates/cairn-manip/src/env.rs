@@ -1,7 +1,7 @@
 //! [`ManipEnv`]: a task and its scene behind the [`GoalEnv`] contract.
 
 use cairn_env::{
-    EnvError, EnvSpec, EpisodeClock, GoalEnv, GoalObservation, RewardFunction, SparseReward, Step, make_step,
+    EnvError, EnvSpec, EpisodeClock, Frame, GoalEnv, GoalObservation, RewardFunction, SparseReward, Step, make_step,
 };
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -357,4 +357,17 @@ impl GoalEnv for ManipEnv {
     fn observe(&self) -> Result<GoalObservation, EnvError> {
         self.scene.as_ref().map(|s| self.current(s)).ok_or(EnvError::NotReset { call: "observe" })
     }
+
+    /// The scene from the front camera ([`crate::render::Camera::front`]), [`RENDER_WIDTH`] x [`RENDER_HEIGHT`],
+    /// with the desired goal's markers; after a reset.
+    fn render(&self) -> Option<Frame> {
+        let camera = crate::render::Camera::front(RENDER_WIDTH, RENDER_HEIGHT);
+        let image = crate::render::render_env(self, &camera).ok()?;
+        Some(Frame::Rgb { width: image.width(), height: image.height(), pixels: image.into_raw() })
+    }
 }
+
+/// The width of [`GoalEnv::render`]'s picture, in pixels.
+pub const RENDER_WIDTH: u32 = 480;
+/// The height of [`GoalEnv::render`]'s picture, in pixels.
+pub const RENDER_HEIGHT: u32 = 360;

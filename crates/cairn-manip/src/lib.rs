@@ -50,7 +50,9 @@ pub mod scripted;
 mod task;
 
 pub use config::PhysicsConfig;
-pub use env::{EPISODE_STEPS, GRASPED_WIDTH, ManipConfig, ManipEnv, OBSERVATION_CLIP, RELEASED_WIDTH};
+pub use env::{
+    EPISODE_STEPS, GRASPED_WIDTH, ManipConfig, ManipEnv, OBSERVATION_CLIP, RELEASED_WIDTH, RENDER_HEIGHT, RENDER_WIDTH,
+};
 pub use error::ManipError;
 pub use scene::{ChestKind, Scene};
 pub use task::{BLOCK_ROLES, TASK_NAMES, Task};

@@ -184,6 +184,8 @@ pub struct Row {
     pub chained: Vec<Option<f64>>,
     /// `direct_success_k` for every subgoal `k` (`None` where empty).
     pub direct: Vec<Option<f64>>,
+    /// Every field of the row, in the order of [`Metrics::columns`]: NaN where empty or not a number.
+    pub values: Vec<f64>,
 }
 
 /// The parsed `metrics.csv` of one run.
@@ -191,6 +193,8 @@ pub struct Row {
 pub struct Metrics {
     /// Number of subgoals K (from the `chained_success_k` columns).
     pub subgoals: usize,
+    /// The header's column names, in order (what [`Row::values`] follow).
+    pub columns: Vec<String>,
     /// One row per epoch, epochs strictly increasing.
     pub rows: Vec<Row>,
 }
@@ -265,7 +269,8 @@ pub fn parse_metrics(text: &str) -> Result<(Metrics, Vec<String>), RunDirError> 
             Err(error) => notes.push(format!("metrics.csv line {number}: {error}; ignored")),
         }
     }
-    Ok((Metrics { subgoals: chained_at.len(), rows }, notes))
+    let columns = columns.iter().map(|c| (*c).to_string()).collect();
+    Ok((Metrics { subgoals: chained_at.len(), columns, rows }, notes))
 }
 
 /// One row, or what is wrong with it.
@@ -312,6 +317,7 @@ fn parse_row(
         final_success,
         chained: chained_at.iter().map(|&i| success(i)).collect::<Result<_, _>>()?,
         direct: direct_at.iter().map(|i| i.map_or(Ok(None), success)).collect::<Result<_, _>>()?,
+        values: fields.iter().map(|text| text.parse().unwrap_or(f64::NAN)).collect(),
     })
 }
 
@@ -336,6 +342,12 @@ mod tests {
         assert_eq!(metrics.rows[1].direct, vec![Some(0.8), None]);
         assert_eq!(metrics.rows[1].episodes, 1600.0);
         assert!(notes.iter().any(|note| note.contains("line 4 is incomplete")), "{notes:?}");
+        // Every column, by the header's names; empty fields are NaN.
+        assert_eq!(metrics.columns.len(), 21);
+        assert_eq!(metrics.columns[3], "updates");
+        let row = &metrics.rows[1].values;
+        assert_eq!((row.len(), row[3], row[6]), (21, 64000.0, -40.0));
+        assert!(row[8].is_nan() && row[20].is_nan());
     }
 
     #[test]

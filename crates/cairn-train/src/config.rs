@@ -132,6 +132,23 @@ pub struct RunConfig {
     pub decomposition: Option<String>,
 }
 
+impl RunConfig {
+    /// A run of `task` with `algo`, `variant`, `seed` and the schedule of the profile named `profile`; the epochs
+    /// (0: the profile's for the task) and the decomposition (the task's own) are left to [`resolve`](crate::resolve)
+    /// and [`RunConfig::with_decomposition`].
+    #[must_use]
+    pub fn new(task: impl Into<String>, algo: Algo, variant: Variant, seed: u64, profile: impl Into<String>) -> Self {
+        Self { task: task.into(), algo, variant, seed, profile: profile.into(), epochs: 0, decomposition: None }
+    }
+
+    /// The same run with a decomposition file to use instead of the task's own.
+    #[must_use]
+    pub fn with_decomposition(mut self, path: impl Into<String>) -> Self {
+        self.decomposition = Some(path.into());
+        self
+    }
+}
+
 /// The most test episodes of one test (`schedule.test_episodes`, `schedule.final_test_episodes`): each runs in
 /// an env of its own, so the bound keeps a typo from allocating thousands of simulators.
 pub const MAX_TEST_EPISODES: usize = 10_000;

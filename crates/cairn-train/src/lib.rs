@@ -30,8 +30,7 @@
 //!     goal = { position = "final" }
 //! "#).unwrap();
 //! let task = Task::new("my-reach", || Box::new(PointReach::new()), through_the_centre);
-//! let run = RunConfig { task: "my-reach".into(), algo: Algo::Ddpg, variant: Variant::Ad, seed: 11,
-//!     profile: String::new(), epochs: 0, decomposition: None };
+//! let run = RunConfig::new("my-reach", Algo::Ddpg, Variant::Ad, 11, "");
 //! // The paper's schedule, 5 epochs, a smaller network.
 //! let sets = ["ddpg.learner.hidden=[64, 64]".to_string()];
 //! let config = resolve(run, &Profile::builtin("paper").unwrap(), None, &sets, Some(5)).unwrap();

@@ -241,15 +241,11 @@ fn train(args: TrainArgs) -> Result<()> {
         }
         None => {
             let task = cairn_tasks::find(args.task.as_deref().context("--task is required")?)?;
-            let run = RunConfig {
-                task: task.name().to_string(),
-                algo: args.algo.as_deref().context("--algo is required")?.parse::<Algo>()?,
-                variant: args.variant.parse::<Variant>()?,
-                seed: args.seed,
-                profile: args.profile.clone(),
-                epochs: 0,
-                decomposition: args.decomposition.as_ref().map(|p| p.display().to_string()),
-            };
+            let algo = args.algo.as_deref().context("--algo is required")?.parse::<Algo>()?;
+            let mut run = RunConfig::new(task.name(), algo, args.variant.parse::<Variant>()?, args.seed, &args.profile);
+            if let Some(path) = &args.decomposition {
+                run = run.with_decomposition(path.display().to_string());
+            }
             let profile = Profile::load(&args.profile)?;
             let config = resolve(run, &profile, args.config.as_deref(), &args.sets, args.epochs)?;
             // The directory may exist holding only the runner's log; anything more is refused by `create`.

@@ -5,15 +5,7 @@ use cairn_train::{Algo, Profile, RunConfig, TrainConfig, Variant, resolve};
 /// The smoke profile's configuration of a run of `task` with `algo` and `variant`, seed 11, with `sets` applied.
 pub fn smoke_config(task: &str, algo: Algo, variant: Variant, sets: &[&str]) -> TrainConfig {
     cairn_agents::single_threaded();
-    let run = RunConfig {
-        task: task.into(),
-        algo,
-        variant,
-        seed: 11,
-        profile: String::new(),
-        epochs: 0,
-        decomposition: None,
-    };
+    let run = RunConfig::new(task, algo, variant, 11, "");
     let sets: Vec<String> = sets.iter().map(|s| (*s).to_string()).collect();
     resolve(run, &Profile::builtin("smoke").unwrap(), None, &sets, None).unwrap()
 }

@@ -1,0 +1,78 @@
+//! The one error type of the binding's Rust side.
+
+use cairn_demo::DemoError;
+use cairn_env::EnvError;
+use cairn_run_dir::RunDirError;
+use cairn_tasks::TasksError;
+use cairn_train::TrainError;
+
+/// What went wrong in a call of the binding; the Python layer raises it as `ValueError` (bad input) or `OSError`.
+#[derive(Debug, thiserror::Error)]
+pub enum BindingError {
+    /// No shipped task has the name.
+    #[error(transparent)]
+    UnknownTask(#[from] TasksError),
+    /// An env refused a call: a bad action or goal, a step before the first reset or after the episode ended.
+    #[error("{}{source}", index.map_or_else(String::new, |i| format!("env {i}: ")))]
+    Env {
+        /// The env of a vector env that refused, `None` for a single env.
+        index: Option<usize>,
+        /// Why.
+        source: EnvError,
+    },
+    /// A task's decomposition refused a call (a subgoal index out of range, a vector of the wrong length).
+    #[error(transparent)]
+    Decomposition(#[from] DemoError),
+    /// An array did not have the size the env needs.
+    #[error("{what} has {got} entries, expected {expected}")]
+    Size {
+        /// Which argument.
+        what: &'static str,
+        /// Entries expected.
+        expected: usize,
+        /// Entries given.
+        got: usize,
+    },
+    /// A vector env of no envs, or of more than [`MAX_ENVS`](crate::MAX_ENVS).
+    #[error("a vector env needs 1 to {max} envs, not {got}", max = crate::MAX_ENVS)]
+    NumEnvs {
+        /// The number asked for.
+        got: usize,
+    },
+    /// An env index of a vector env out of range.
+    #[error("env index {index} is out of range for a vector env of {count}")]
+    EnvIndex {
+        /// The index given.
+        index: usize,
+        /// The vector env's number of envs.
+        count: usize,
+    },
+    /// A call that needs the episode's final goal, before the first reset.
+    #[error("{call} called before the first reset")]
+    NotReset {
+        /// The call.
+        call: &'static str,
+    },
+    /// Training failed (a configuration error names its key).
+    #[error(transparent)]
+    Train(#[from] TrainError),
+    /// A run directory's file could not be read or parsed.
+    #[error(transparent)]
+    RunDir(#[from] RunDirError),
+    /// A file of a run directory could not be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
+impl BindingError {
+    /// An env error, of the env `index` of a vector env or of a single env (`None`).
+    #[must_use]
+    pub fn env(index: Option<usize>, source: EnvError) -> Self {
+        Self::Env { index, source }
+    }
+}

@@ -1,0 +1,100 @@
+"""Cairn's trainer from Python: the same run directory and metrics as `cairn train`, resume, Ctrl-C."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cairn_rl
+
+# A smoke run of DoorKey-15 with DQN and abstract demonstrations: seconds, every part of the loop.
+RUN = {"task": "door-key-15", "algo": "dqn", "variant": "ad", "seed": 22, "profile": "smoke"}
+NAME = "door-key-15__dqn__ad__22"
+
+
+def without_wall_clock(path: Path) -> list[str]:
+    lines = path.read_text().splitlines()
+    drop = lines[0].split(",").index("wall_seconds")
+    return [",".join(v for i, v in enumerate(line.split(",")) if i != drop) for line in lines]
+
+
+def test_the_trainer_from_python_writes_the_metrics_the_command_line_writes(tmp_path, cairn_binary):
+    env = dict(os.environ, RAYON_NUM_THREADS="1")
+    subprocess.run(
+        [str(cairn_binary), "train", "--task", RUN["task"], "--algo", RUN["algo"], "--variant", RUN["variant"],
+         "--seed", str(RUN["seed"]), "--profile", RUN["profile"], "--out", str(tmp_path / "cli"), "--quiet"],
+        check=True, env=env,
+    )
+    run = cairn_rl.train(**RUN, out=tmp_path / "python")
+    assert run.dir == tmp_path / "python" / NAME
+    assert run.summary["epochs_done"] == 2 and run.summary["name"] == NAME
+    cli = without_wall_clock(tmp_path / "cli" / NAME / "metrics.csv")
+    python = without_wall_clock(run.dir / "metrics.csv")
+    assert len(python) == 3 and python == cli
+    config = (run.dir / "config.toml").read_text().splitlines()[1:]  # the first line is the writer's provenance
+    assert config == (tmp_path / "cli" / NAME / "config.toml").read_text().splitlines()[1:]
+
+    metrics = run.metrics()
+    np.testing.assert_array_equal(metrics["epoch"], [1.0, 2.0])
+    assert metrics["final_success"].dtype == np.float64 and "chained_success_0" in metrics
+    assert metrics["final_success"][-1] == pytest.approx(run.summary["final_success"])
+
+
+def test_a_finished_run_resumes_to_a_larger_budget_and_overrides_are_typed(tmp_path):
+    run = cairn_rl.train(**RUN, out=tmp_path, epochs=1, overrides={"schedule.test_episodes": 3, "dqn.learner.hidden": [32]})
+    assert len(run.metrics()["epoch"]) == 1
+    longer = cairn_rl.resume(run.dir, epochs=2)
+    np.testing.assert_array_equal(longer.metrics()["epoch"], [1.0, 2.0])
+    assert "test_episodes = 3" in (run.dir / "config.toml").read_text()
+
+
+def test_configuration_errors_name_what_was_wrong(tmp_path):
+    with pytest.raises(ValueError, match="schedule.batch_sise"):
+        cairn_rl.train(**RUN, out=tmp_path, overrides=["schedule.batch_sise=3"])
+    with pytest.raises(ValueError, match="ppo"):
+        cairn_rl.train("door-key-15", "ppo", out=tmp_path)
+    with pytest.raises(ValueError, match="unknown task `nope`"):
+        cairn_rl.train("nope", "dqn", out=tmp_path)
+    with pytest.raises(TypeError, match="override"):
+        cairn_rl.train(**RUN, out=tmp_path, overrides={"schedule.batch_size": object()})
+    with pytest.raises((OSError, ValueError), match="metrics.csv"):
+        cairn_rl.read_metrics(tmp_path / "no-such-run")
+
+
+SCRIPT = textwrap.dedent(
+    """
+    import sys
+    import cairn_rl
+    try:
+        cairn_rl.train("door-key-15", "dqn", "ad", 22, "smoke", sys.argv[1], epochs=10_000, quiet=False)
+    except cairn_rl.Interrupted as stop:
+        print("INTERRUPTED", stop.dir, flush=True)
+        sys.exit(130)
+    """
+)
+
+
+def test_ctrl_c_ends_in_a_checkpoint_and_the_run_resumes(tmp_path):
+    child = subprocess.Popen(
+        [sys.executable, "-c", SCRIPT, str(tmp_path)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ, RAYON_NUM_THREADS="1"),
+    )
+    line = child.stderr.readline()  # the first epoch's line: the run is training
+    assert "epoch" in line, line
+    time.sleep(0.5)
+    child.send_signal(signal.SIGINT)
+    out, err = child.communicate(timeout=120)
+    assert child.returncode == 130, err
+    assert f"INTERRUPTED {tmp_path / NAME}" in out
+    done = len(cairn_rl.read_metrics(tmp_path / NAME)["epoch"])
+    assert (tmp_path / NAME / "checkpoints" / "LATEST").is_file()
+    finished = cairn_rl.resume(tmp_path / NAME, epochs=done + 1)
+    assert finished.summary["epochs_done"] == done + 1
