@@ -14,10 +14,11 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 
 /// The checks of CI, in order. `.ci/run` runs exactly these command lines (a test keeps the two in step).
-pub const CI_STEPS: [&[&str]; 3] = [
+pub const CI_STEPS: [&[&str]; 4] = [
     &["cargo", "fmt", "--all", "--check"],
     &["cargo", "clippy", "--workspace", "--all-targets", "--", "-D", "warnings"],
     &["cargo", "test", "--workspace"],
+    &["bash", "crates/cairn-py/tests/python.sh"],
 ];
 
 #[derive(Debug, Parser)]
@@ -29,7 +30,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Task {
-    /// Run the checks of `.ci/run`: formatting, clippy with warnings as errors, and the whole test suite.
+    /// Run the checks of `.ci/run`: formatting, clippy with warnings as errors, the whole test suite, and the
+    /// Python package's tests.
     Ci,
     /// Run the ablation matrix (algorithms x tasks x variants x seeds) as `cairn train` processes, or write it as a
     /// Slurm job array (`--emit slurm`); finished cells are skipped, interrupted ones resumed.

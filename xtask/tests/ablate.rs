@@ -1,6 +1,6 @@
 //! `cargo xtask ablate` end to end, over the stand-in trainer `tests/fixtures/fake-cairn.sh` (`--cairn`), which
-//! takes `cairn train`'s command line and writes a valid run directory; plus one test, ignored until the trainer
-//! lands, of the real smoke matrix through the real `cairn` binary.
+//! takes `cairn train`'s command line and writes a valid run directory. The real smoke matrix through the real
+//! `cairn` binary, then `report`, is the workspace's end-to-end test `tests/readme_flow.rs`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -351,53 +351,4 @@ fn emitted_sbatch_script_runs_each_cell() {
     let (ok, text) = run(&mut task(1));
     assert!(!ok && text.contains("holds no checkpoint"), "{text}");
     assert_eq!(summary(&out.join(SMOKE_CELLS[1])).epochs_done, 3);
-}
-
-/// The real smoke matrix through the real `cairn` binary (built with the dev profile), then `xtask report` over it.
-#[test]
-fn real_smoke_matrix_through_cairn() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("runs");
-    // The `cairn` binary that `cargo test --workspace` built beside this test's xtask (building `-p cairn` alone
-    // would unify features differently and rebuild burn).
-    let cairn = Path::new(env!("CARGO_BIN_EXE_xtask")).with_file_name("cairn");
-    assert!(cairn.exists(), "{} is missing: run this test with `cargo test --workspace`", cairn.display());
-    let (ok, text) = run(Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["ablate", "--profile", "smoke", "--jobs", "2", "--cairn"])
-        .arg(&cairn)
-        .arg("--out")
-        .arg(&out));
-    assert!(ok, "{text}");
-    for name in SMOKE_CELLS {
-        let run_dir = out.join(name);
-        let s = summary(&run_dir);
-        assert!(s.finished, "{name}");
-        assert_eq!(s.profile, "smoke");
-        let rows = read(&run_dir.join("metrics.csv")).lines().count() - 1;
-        assert_eq!(rows, s.epochs_done, "{name}: a metrics row per epoch");
-        assert!(run_dir.join("config.toml").is_file() && run_dir.join("checkpoints").is_dir());
-    }
-    let (ok, text) = run(Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["ablate", "--profile", "smoke", "--cairn"])
-        .arg(&cairn)
-        .arg("--out")
-        .arg(&out));
-    assert!(ok && text.matches("skipped (finished)").count() == 3, "{text}");
-    let report_dir = dir.path().join("report");
-    let (ok, text) = run(Command::new(env!("CARGO_BIN_EXE_xtask"))
-        .args(["report", "--runs"])
-        .arg(&out)
-        .arg("--out")
-        .arg(&report_dir));
-    assert!(ok, "{text}");
-    let report = read(&report_dir.join("report.md"));
-    for section in ["Final success", "Per-subgoal success", "Which variant wins"] {
-        assert!(report.contains(section), "report.md lacks `{section}`:\n{report}");
-    }
-    for figure in ["fig3.png", "fig3.svg"] {
-        let bytes = std::fs::read(report_dir.join(figure)).unwrap();
-        assert!(bytes.len() > 1000, "{figure} is nearly empty");
-    }
-    let png = std::fs::read(report_dir.join("fig3.png")).unwrap();
-    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }

@@ -63,9 +63,10 @@ def test_sac_with_her_learns_point_reach_through_the_adapter():
     model = SAC(
         "MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
         replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
-        learning_starts=200, batch_size=128, policy_kwargs={"net_arch": [64, 64]}, seed=0, device="cpu",
+        learning_starts=500, batch_size=256, learning_rate=1e-3, gamma=0.95, tau=0.05,
+        policy_kwargs={"net_arch": [64, 64]}, seed=0, device="cpu",
     )
-    model.learn(3000)
+    model.learn(6000)
     test = gym.make("Cairn/PointReach-v0")
     successes = []
     for episode in range(20):

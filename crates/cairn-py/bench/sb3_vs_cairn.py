@@ -1,0 +1,142 @@
+"""The whole training loop, the same task and hyperparameters: Stable-Baselines3 + HER against Cairn's vanilla HER.
+
+    python crates/cairn-py/bench/sb3_vs_cairn.py --side cairn --algo ddpg --seed 11 --epochs 20 --out runs/sb3-vs-cairn
+    python crates/cairn-py/bench/sb3_vs_cairn.py --side sb3   --algo ddpg --seed 11 --epochs 20 --out runs/sb3-vs-cairn
+
+`--side cairn` trains Cairn's vanilla (the `fast` profile) through `cairn_rl.train` and writes its run directory;
+`--side sb3` reads that run's resolved `config.toml` and sets SB3 up from it, so both sides share every number:
+
+| Cairn (`config.toml`) | SB3 |
+|---|---|
+| DDPG, 2 critics, min of the two | TD3 with `policy_delay=1`, `target_policy_noise=0` (no smoothing): DDPG with twin critics |
+| SAC, learned temperature from 1.0 | SAC, `ent_coef="auto_1.0"` |
+| `hidden`, `learning_rate`, `gamma`, `polyak` | `net_arch` (actor and critics), `learning_rate`, `gamma`, `tau` |
+| `schedule.batch_size`, `warmup_transitions` | `batch_size`, `learning_starts` |
+| `schedule.updates_per_episode` (10) | `train_freq=(1, "episode")`, `gradient_steps=10` |
+| `her.capacity` rows, `future`, k = 4 | `buffer_size`, `HerReplayBuffer(n_sampled_goal=4, "future")` |
+| epsilon-Gaussian exploration (epsilon, sigma) | Gaussian action noise `sigma`, and a uniform random action with probability `epsilon` |
+| input normalisers (clip 5) | `VecNormalize` of the three observation keys, `clip_obs=5`, rewards not normalised |
+| a test of `test_episodes` episodes after every epoch | the same: deterministic actions on the final goal, after every `16 x cycles_per_epoch` episodes |
+
+Left as each library has it: Cairn clips its critics' targets to the reachable range and updates SAC's actor every
+second update; SB3 does neither. Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (episodes, success, wall seconds
+at each test; wall time excludes nothing, tests included, as Cairn's `metrics.csv` counts it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+import tomllib
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import cairn_rl
+
+
+def cairn_side(args) -> Path:
+    run = cairn_rl.train(args.task, args.algo, "vanilla", args.seed, "fast", args.out, epochs=args.epochs, quiet=False)
+    return run.dir
+
+
+def sb3_side(args) -> Path:
+    import torch
+    from stable_baselines3 import SAC, TD3, HerReplayBuffer
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.noise import NormalActionNoise
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    torch.set_num_threads(1)
+    name = f"{args.task}__{args.algo}__vanilla__{args.seed}"
+    config = tomllib.loads((Path(args.out) / name / "config.toml").read_text())
+    schedule, her, learner = config["schedule"], config["her"], config[args.algo]["learner"]
+    exploration = config["exploration"]
+    gym_id = next(t["id"] for t in cairn_rl.tasks() if t["name"] == args.task)
+    env = VecNormalize(
+        DummyVecEnv([lambda: gym.make(gym_id)]), norm_obs=True, norm_reward=False, clip_obs=learner["normalizer_clip"],
+        norm_obs_keys=["observation", "achieved_goal", "desired_goal"],
+    )
+    env.seed(args.seed)
+    steps = gym.spec(gym_id).max_episode_steps
+    common = dict(
+        replay_buffer_class=HerReplayBuffer,
+        replay_buffer_kwargs=dict(n_sampled_goal=her["k"], goal_selection_strategy=her["strategy"]),
+        policy_kwargs=dict(net_arch=list(learner["hidden"])),
+        learning_rate=learner["learning_rate"], gamma=learner["gamma"], tau=learner["polyak"],
+        batch_size=schedule["batch_size"], learning_starts=schedule["warmup_transitions"],
+        buffer_size=her["capacity"], train_freq=(1, "episode"), gradient_steps=schedule["updates_per_episode"],
+        seed=args.seed, device="cpu", verbose=0,
+    )
+    actions = env.action_space.shape[0]
+    if args.algo == "ddpg":
+        class EpsilonTD3(TD3):
+            """TD3 whose behaviour action is uniform with probability epsilon (Cairn's epsilon-Gaussian)."""
+
+            def _sample_action(self, learning_starts, action_noise=None, n_envs=1):
+                action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
+                if self.num_timesteps >= learning_starts and np.random.random() < exploration["epsilon"]:
+                    buffer_action = np.random.uniform(-1, 1, size=buffer_action.shape).astype(np.float32)
+                    action = self.policy.unscale_action(buffer_action)
+                return action, buffer_action
+
+        noise = NormalActionNoise(np.zeros(actions), exploration["sigma"] * np.ones(actions))
+        model = EpsilonTD3("MultiInputPolicy", env, action_noise=noise, policy_delay=1, target_policy_noise=0.0,
+                           target_noise_clip=0.0, **common)
+    else:
+        model = SAC("MultiInputPolicy", env, ent_coef=f"auto_{config['sac']['initial_temperature']}", **common)
+
+    epoch_episodes = 16 * schedule["cycles_per_epoch"]
+    rows, start = [], time.perf_counter()
+
+    class Tests(BaseCallback):
+        def _on_step(self):
+            episodes = self.num_timesteps // steps
+            if self.num_timesteps % steps == 0 and episodes % epoch_episodes == 0:
+                rows.append((episodes, test(model, env, gym_id, schedule["test_episodes"], args.seed + episodes),
+                             time.perf_counter() - start))
+                print(f"sb3 {name}: {episodes} episodes, success {rows[-1][1]:.3f}, {rows[-1][2]:.0f} s", flush=True)
+            return True
+
+    model.learn(total_timesteps=args.epochs * epoch_episodes * steps, callback=Tests())
+    out = Path(args.out) / f"sb3__{name}.csv"
+    with out.open("w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(["episodes", "final_success", "wall_seconds"])
+        writer.writerows(rows)
+    return out
+
+
+def test(model, train_env, gym_id: str, episodes: int, seed: int) -> float:
+    """Deterministic success on the final goal, observations normalised by the training env's statistics."""
+    env = gym.make(gym_id)
+    successes = 0
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed * 1000 + i)
+        done, info = False, {}
+        while not done:
+            action, _ = model.predict(train_env.normalize_obs(obs), deterministic=True)
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+        successes += bool(info.get("is_success"))
+    return successes / episodes
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--side", choices=["cairn", "sb3"], required=True)
+    parser.add_argument("--algo", choices=["ddpg", "sac"], required=True)
+    parser.add_argument("--task", default="chest-push")
+    parser.add_argument("--seed", type=int, default=11)
+    parser.add_argument("--epochs", type=int, default=20)
+    parser.add_argument("--out", default="runs/sb3-vs-cairn")
+    args = parser.parse_args()
+    os.environ.setdefault("RAYON_NUM_THREADS", "1")
+    print(cairn_side(args) if args.side == "cairn" else sb3_side(args))
+
+
+if __name__ == "__main__":
+    main()

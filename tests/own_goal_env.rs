@@ -1,0 +1,119 @@
+//! A goal env written in this crate (`button_room.rs`), as a user writes one: it keeps the `GoalEnv` contract,
+//! binds to its own decomposition file, its demonstrated episodes go into a HER replay, and abstract
+//! demonstrations beat vanilla HER on it through `Trainer`. Only the library crates' public APIs.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use cairn_demo::{Decomposition, Demonstrator, DemonstratorConfig, Plan, Task, record_episode};
+use cairn_env::conformance::check_env;
+use cairn_env::{GoalEnv, GoalObservation, RewardFunction};
+use cairn_her::rand::SeedableRng;
+use cairn_her::rand_chacha::ChaCha8Rng;
+use cairn_her::{Batch, HerConfig, ReplayBuffer, Shapes};
+use cairn_run_dir::{METRICS, parse_metrics};
+use cairn_tests::button_room::{ButtonRoom, SIDE};
+use cairn_train::{Algo, Profile, Quiet, RunConfig, Trainer, Variant, resolve};
+
+const DECOMPOSITION: &str = include_str!("button-room.toml");
+
+fn task() -> Task {
+    let decomposition = Decomposition::from_toml_str(DECOMPOSITION).unwrap();
+    Task::new("button-room", || Box::new(ButtonRoom::new()), decomposition)
+        .with_description("a room whose goal counts once a button in a bottom corner is pressed (DQN)")
+}
+
+/// The scripted way through the room: to the button, press, then to the goal cell.
+fn scripted(obs: &GoalObservation) -> Vec<f32> {
+    let cell = |v: f32| (v * (SIDE - 1) as f32).round() as i64;
+    let (x, y, pressed) = (cell(obs.observation[0]), cell(obs.observation[1]), obs.observation[2] > 0.5);
+    let target = if pressed {
+        (cell(obs.desired_goal[0]), cell(obs.desired_goal[1]))
+    } else {
+        (cell(obs.observation[3]), cell(obs.observation[4]))
+    };
+    let action = match (target.0 - x, target.1 - y) {
+        (0, 0) => 4,
+        (_, dy) if dy > 0 => 0,
+        (_, dy) if dy < 0 => 1,
+        (dx, _) if dx < 0 => 2,
+        _ => 3,
+    };
+    vec![action as f32]
+}
+
+#[test]
+fn the_users_env_keeps_the_contract_and_its_decomposition_binds() {
+    check_env(ButtonRoom::new, 0..6, 5).unwrap();
+    let bound = task().bind().unwrap();
+    assert_eq!(bound.labels(), ["press-button", "reach-goal"]);
+    let mut env = ButtonRoom::new();
+    let start = env.reset(3);
+    let button = bound.subgoal(0, &start.achieved_goal, &start.desired_goal, &start.observation).unwrap();
+    assert_eq!(button[..2], start.observation[3..5], "subgoal 0 is the button's cell, read from the observation");
+}
+
+#[test]
+fn a_demonstrated_episode_goes_into_the_her_replay_with_rewards_the_env_agrees_with() {
+    let bound = task().bind().unwrap();
+    let demonstrator = Demonstrator::new(DemonstratorConfig::default(), bound).unwrap();
+    let mut env = ButtonRoom::new();
+    let spec = env.spec().clone();
+    let config = HerConfig { capacity: 5_000, ..HerConfig::default() };
+    let mut replay = ReplayBuffer::new(Shapes::of_spec(&spec), config).unwrap();
+    for seed in 0..8 {
+        let (rollout, episodes) = record_episode(&mut env, &demonstrator, Plan::Demonstrated, seed, scripted).unwrap();
+        assert!(rollout.is_done());
+        // The scripted walk reaches the button then the goal: the prefix up to the button, and the whole episode.
+        assert_eq!(episodes.len(), 2, "seed {seed}");
+        assert!(episodes[1].terminated, "seed {seed}: the goal ends the episode");
+        for episode in &episodes {
+            replay.push(episode).unwrap();
+        }
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut batch = Batch::new();
+    replay.sample_into(512, &mut rng, &spec.reward, &mut batch).unwrap();
+    let mut successes = 0;
+    for i in 0..batch.len() {
+        let reward = env.compute_reward(batch.next_achieved_goal(i), batch.next_goal(i));
+        assert_eq!(batch.rewards()[i], reward);
+        assert_eq!(reward, spec.reward.reward(batch.next_achieved_goal(i), batch.next_goal(i)));
+        successes += usize::from(reward == 0.0);
+    }
+    assert!(successes > 50, "relabelled goals are reached: {successes} of 512");
+}
+
+/// A run's final-goal test success by epoch.
+fn train(variant: Variant, out: &Path) -> Vec<f64> {
+    let sets: Vec<String> = [
+        "schedule.cycles_per_epoch=5",
+        "schedule.updates_per_episode=10",
+        "schedule.test_episodes=16",
+        "schedule.final_test_episodes=0",
+        "dqn.learner.hidden=[64, 64]",
+        "exploration.greedy_decay_steps=20000",
+        "her.capacity=100000",
+    ]
+    .map(String::from)
+    .to_vec();
+    let run = RunConfig::new("button-room", Algo::Dqn, variant, 11, "");
+    let config = resolve(run, &Profile::builtin("paper").unwrap(), None, &sets, Some(EPOCHS)).unwrap();
+    let mut trainer = Trainer::create(task(), config, out).unwrap();
+    let summary = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert!(summary.finished && summary.epochs_done == EPOCHS);
+    let text = std::fs::read_to_string(out.join(&summary.name).join(METRICS)).unwrap();
+    parse_metrics(&text).unwrap().0.rows.iter().map(|row| row.final_success).collect()
+}
+
+const EPOCHS: usize = 8;
+
+#[test]
+fn abstract_demonstrations_beat_vanilla_on_the_users_env() {
+    let out = tempfile::tempdir().unwrap();
+    let ad = train(Variant::Ad, out.path());
+    let vanilla = train(Variant::Vanilla, out.path());
+    let best = |curve: &[f64]| curve.iter().copied().fold(0.0, f64::max);
+    assert!(best(&ad) >= 0.75, "AD learns the room in {EPOCHS} epochs: {ad:?}");
+    assert!(best(&ad) >= best(&vanilla) + 0.4, "and leads vanilla: AD {ad:?}, vanilla {vanilla:?}");
+}
