@@ -1,52 +1,53 @@
-"""Checks that the wheel's build (`cargo rustc -p cairn-py --features python`, what maturin runs) turns on the same
-features of every shared dependency as `cargo test --workspace`, so that the wheel reuses the test build's
-artifacts instead of recompiling burn (crates/cairn-py/Cargo.toml, "Feature alignment"). Prints what differs and
-exits 1 if anything does. Run from the repository root: `python3 crates/cairn-py/tests/check_features.py`.
+"""Builds the extension as maturin does (`cargo rustc -p cairn-py --features python`) and checks that it reused
+the test build's artifacts: after `cargo test --workspace`, it may compile only what the test build does not have
+(PyO3, NumPy's bindings) and the two crates whose features differ on purpose (cairn-train's test-only
+`fault-injection`, cairn-py's `python`). If it compiled anything else (burn, say, 20 minutes on CI's two cores),
+the feature-alignment lists of crates/cairn-py/Cargo.toml have drifted: it names what was rebuilt and exits 1.
+
+Run from the repository root after `cargo test --workspace`: `python3 crates/cairn-py/tests/check_features.py`.
 """
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 
-# The wheel's build lacks this test-only feature on purpose; only cairn-train and cairn-py recompile for it.
-EXPECTED = {("cairn-train", "fault-injection")}
+EXTENSION_BUILD = [
+    "cargo", "rustc", "--features", "python", "--features", "pyo3/extension-module",
+    "--manifest-path", "crates/cairn-py/Cargo.toml", "--lib", "--crate-type", "cdylib",
+]
+REBUILT_ON_PURPOSE = {"cairn-py", "cairn-train"}
 
 
-def features(*args: str) -> dict[str, set[str]]:
-    """Package (name and version) to the features `cargo tree` shows turned on."""
+def workspace_packages() -> set[str]:
+    """Every package of `cargo test --workspace`'s build."""
     out = subprocess.run(
-        ["cargo", "tree", *args, "--prefix", "none", "-f", "{p} {f}"],
+        ["cargo", "tree", "--workspace", "-e", "normal,build,dev", "--prefix", "none", "-f", "{p}"],
         check=True, capture_output=True, text=True,
     ).stdout
-    found: dict[str, set[str]] = {}
-    for line in out.splitlines():
-        parts = line.split()
-        if len(parts) < 2 or not parts[1].startswith("v"):
-            continue
-        listed = parts[2] if len(parts) > 2 and not parts[2].startswith("(") else ""
-        found.setdefault(f"{parts[0]} {parts[1]}", set()).update(f for f in listed.split(",") if f)
-    return found
+    return {line.split()[0] for line in out.splitlines() if line.strip()}
 
 
 def main() -> int:
-    wheel = features("-p", "cairn-py", "--features", "python,pyo3/extension-module", "-e", "normal,build")
-    tests = features("--workspace", "-e", "normal,build,dev")
-    problems = []
-    for package, on in sorted(wheel.items()):
-        if package not in tests or tests[package] == on:
-            continue
-        name = package.split()[0]
-        only_tests = {f for f in tests[package] - on if (name, f) not in EXPECTED}
-        only_wheel = on - tests[package]
-        if only_tests or only_wheel:
-            problems.append(f"{package}: only in the test build {sorted(only_tests)}, only in the wheel {sorted(only_wheel)}")
-    if problems:
-        print("The wheel's build and `cargo test --workspace` turn on different features; the wheel would recompile "
-              "them and what depends on them. Add them to the feature-alignment lists of crates/cairn-py/Cargo.toml:")
-        print("\n".join(f"  {p}" for p in problems))
+    shared = workspace_packages()
+    build = subprocess.run(EXTENSION_BUILD, capture_output=True, text=True)
+    sys.stderr.write(build.stderr)
+    if build.returncode != 0:
+        return build.returncode
+    compiled = set(re.findall(r"^\s*Compiling (\S+) v", build.stderr, flags=re.MULTILINE))
+    drifted = sorted((compiled & shared) - REBUILT_ON_PURPOSE)
+    if drifted:
+        print(
+            "The extension's build recompiled packages the test build already had: "
+            + ", ".join(drifted)
+            + ". Their units differ between `cargo test --workspace` and `cargo rustc -p cairn-py --features "
+            "python` (features, or a package used both by a proc macro and by normal code): extend the "
+            "feature-alignment lists of crates/cairn-py/Cargo.toml (docs/python.md, \"Tests\").",
+            file=sys.stderr,
+        )
         return 1
-    print(f"feature sets agree on the {len(wheel)} packages of the wheel's build")
+    print(f"the extension reused the test build: it compiled only {sorted(compiled) or 'nothing'}")
     return 0
 
 

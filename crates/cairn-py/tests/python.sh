@@ -6,10 +6,12 @@ set -euo pipefail
 cd "$(dirname "$0")/../../.."
 venv="${CAIRN_PY_VENV:-target/python-venv}"
 
-python3 crates/cairn-py/tests/check_features.py
-cargo clippy -p cairn-py --features python --all-targets -- -D warnings
 # The `cairn` binary the trainer's test compares with, built as the test suite builds it (a no-op after it).
 cargo test --workspace --no-run --quiet
+# The extension, built as maturin builds it, reusing the test build's artifacts (it fails, naming them, if it
+# rebuilt any); then clippy on the bindings.
+python3 crates/cairn-py/tests/check_features.py
+cargo clippy -p cairn-py --features python --all-targets -- -D warnings
 
 rm -rf "$venv"
 python3 -m venv "$venv"
