@@ -6,18 +6,20 @@ use cairn_env::{
     make_step,
 };
 
-/// Cells of the room's side; the agent starts in the middle of the bottom row's row above.
-pub const SIDE: usize = 9;
+/// Cells of the room's side.
+pub const SIDE: usize = 11;
 /// Steps of an episode.
-pub const STEPS: usize = 40;
-const START: (usize, usize) = (SIDE / 2, 1);
+pub const STEPS: usize = 50;
+/// The agent starts in the middle of the row below the top one, near the goals and far from the button.
+const START: (usize, usize) = (SIDE / 2, SIDE - 2);
 
 /// A `SIDE` x `SIDE` room. Actions: 0 up, 1 down, 2 left, 3 right, 4 press (works on the button's cell only; the
 /// button stays pressed). Each episode puts the button in one bottom corner and the goal on a cell of the top row.
 ///
 /// Observation `agent: 2, pressed: 1, button: 2`; goal `agent: 2, pressed: 1` (cells divided by `SIDE - 1`, pressed
-/// 0 or 1); the goal's `pressed` is 1, so walking to the goal cell without pressing is no success. A random walk
-/// rarely presses the button and then climbs the room in 40 steps; an agent handed the button as a subgoal learns
+/// 0 or 1); the goal's `pressed` is 1, so walking to the goal cell without pressing is no success. The agent starts
+/// near the top row: a random walk rarely reaches a bottom corner, presses and climbs back in 50 steps, and a
+/// policy that heads for the goal cell never passes the button; an agent handed the button as a subgoal learns
 /// both legs.
 #[derive(Debug, Clone)]
 pub struct ButtonRoom {

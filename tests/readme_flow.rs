@@ -22,7 +22,8 @@ fn ablate(cairn: &Path, out: &Path) -> Command {
 
 /// The rows of the report's "Final success" table: (run name without the seed, final success as printed).
 fn final_success_rows(report: &str) -> Vec<(String, String)> {
-    let table = report.split("## Final success").nth(1).expect("a Final success section");
+    let section = report.split("## Final success").nth(1).expect("a Final success section");
+    let table = section.split("\n## ").next().unwrap_or_default();
     table
         .lines()
         .filter(|line| line.starts_with("| door-key-15 "))

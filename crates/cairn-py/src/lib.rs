@@ -33,7 +33,7 @@
 //!
 //! let mut vector = VecEnv::new(&task, 4).unwrap();
 //! vector.reset(&[0, 1, 2, 3], &[1, 2, 3, 4]).unwrap();
-//! let step = vector.step(&[0.0; 16]).unwrap();
+//! let step = vector.step(&[0.0; 12]).unwrap(); // 4 envs, ChestPush takes 3 action entries
 //! assert_eq!(step.reward.len(), 4);
 //! ```
 

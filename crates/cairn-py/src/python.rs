@@ -2,8 +2,8 @@
 //! crate and turns its errors into Python exceptions; the Gymnasium classes are Python (`python/cairn_rl/`).
 
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex, MutexGuard};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use cairn_env::{Frame, GoalObservation};
 use cairn_train::{EpochMetrics, Observer, Progress, TrainError, Trainer};
@@ -381,7 +381,12 @@ fn train(
 /// A run resumed from its last checkpoint, as `cairn train --resume` (see `cairn_rl.resume`).
 #[pyfunction]
 #[pyo3(signature = (dir, epochs, quiet))]
-fn resume(py: Python<'_>, dir: PathBuf, epochs: Option<usize>, quiet: bool) -> PyResult<(String, Option<String>, bool)> {
+fn resume(
+    py: Python<'_>,
+    dir: PathBuf,
+    epochs: Option<usize>,
+    quiet: bool,
+) -> PyResult<(String, Option<String>, bool)> {
     let trainer = py.detach(|| training::resume(&dir, epochs)).map_err(to_py)?;
     drive(py, trainer, quiet)
 }

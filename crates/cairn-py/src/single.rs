@@ -130,7 +130,11 @@ pub(crate) fn compute_rewards(env: &dyn GoalEnv, achieved: &[f32], desired: &[f3
         let expected = achieved.len().div_ceil(goal_dim.max(1)) * goal_dim;
         return Err(BindingError::Size { what: "achieved_goal", expected, got: achieved.len() });
     }
-    Ok(achieved.chunks_exact(goal_dim).zip(desired.chunks_exact(goal_dim)).map(|(a, d)| env.compute_reward(a, d)).collect())
+    Ok(achieved
+        .chunks_exact(goal_dim)
+        .zip(desired.chunks_exact(goal_dim))
+        .map(|(a, d)| env.compute_reward(a, d))
+        .collect())
 }
 
 #[cfg(test)]
@@ -192,7 +196,8 @@ mod tests {
         let mut grid = handle("door-key-15");
         grid.reset(1);
         let Some(Frame::Text(text)) = grid.render() else { panic!("a text frame") };
-        assert_eq!(text.lines().count(), 15);
+        // 15 rows of 15 cells, then the agent's status line.
+        assert!(text.lines().take(15).all(|row| row.chars().count() == 15), "{text}");
         assert!(text.contains('K') && text.contains('G'));
     }
 }

@@ -245,9 +245,11 @@ mod tests {
         for t in 0..10 {
             let actions: Vec<f32> = (0..6).map(|i| ((t * 6 + i) as f32 * 0.37).sin()).collect();
             let step = vector.step(&actions).unwrap();
+            let width = vector.spec().observation_dim();
             for (i, single) in singles.iter_mut().enumerate() {
                 let one = single.step(&actions[i * 2..i * 2 + 2]).unwrap();
-                assert_eq!(&step.observations.observation[i * 4..i * 4 + 4], one.observation.observation.as_slice());
+                let row = &step.observations.observation[i * width..(i + 1) * width];
+                assert_eq!(row, one.observation.observation.as_slice());
                 assert_eq!(step.reward[i], one.reward);
                 assert_eq!(step.truncated[i], one.truncated);
             }
@@ -261,8 +263,9 @@ mod tests {
         let start = vector.reset(&[0, 1], &[1, 2]).unwrap();
         // env 1's action is not looked at: not even a NaN is refused.
         let step = vector.step_some(&[0.5, 0.5, f32::NAN, 0.0], &[true, false]).unwrap();
-        assert_eq!(step.observations.observation[4..], start.observation[4..]);
-        assert_ne!(step.observations.observation[..4], start.observation[..4]);
+        let width = vector.spec().observation_dim();
+        assert_eq!(step.observations.observation[width..], start.observation[width..]);
+        assert_ne!(step.observations.observation[..width], start.observation[..width]);
         assert_eq!((step.reward[1], step.terminated[1], step.truncated[1]), (0.0, false, false));
         assert!(vector.step_some(&[0.0; 4], &[true]).is_err());
     }
