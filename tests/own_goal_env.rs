@@ -112,7 +112,8 @@ const EPOCHS: usize = 16;
 /// 0.38, 0.25, 0.44, 0.56, 0.69, 0.13, 0, 0.25, 0.69, 0.25 (mean 0.25, best 0.69); vanilla 0 but one 0.06 (mean
 /// 0.004). Vanilla stays at 0 because its exploration has decayed (after 5,000 steps) before a random walk finds
 /// the button, while AD's demonstrations stand it on the button until it presses. With the reference's slower
-/// decay vanilla learns the room too, at about AD's pace: the room is small.
+/// decay vanilla learns the room too, at about AD's pace, and with 24 epochs vanilla reaches 0.63 by epoch 22: the
+/// room is small, and AD's lead is in its first 16 epochs.
 #[test]
 fn abstract_demonstrations_beat_vanilla_on_the_users_env() {
     let out = tempfile::tempdir().unwrap();
