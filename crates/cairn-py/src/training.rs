@@ -7,7 +7,7 @@ use cairn_train::{Algo, Profile, RunConfig, Trainer, Variant, read_config, resol
 
 use crate::BindingError;
 
-/// The options of a new run: those of `cairn train`, with its defaults.
+/// The options of a new run: those of `cairn train` (its defaults are the Python `cairn_rl.train`'s).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrainOptions {
     /// Task name (`cairn tasks`).
@@ -30,25 +30,6 @@ pub struct TrainOptions {
     pub out: PathBuf,
     /// A decomposition file to use instead of the task's own.
     pub decomposition: Option<PathBuf>,
-}
-
-impl TrainOptions {
-    /// `cairn train --task TASK --algo ALGO` with every other option at its default.
-    #[must_use]
-    pub fn new(task: impl Into<String>, algo: impl Into<String>) -> Self {
-        Self {
-            task: task.into(),
-            algo: algo.into(),
-            variant: "adae".into(),
-            seed: 11,
-            profile: "paper".into(),
-            config: None,
-            sets: Vec::new(),
-            epochs: None,
-            out: PathBuf::from("runs"),
-            decomposition: None,
-        }
-    }
 }
 
 /// A new run of a shipped task, its directory made and locked, as `cairn train` makes it.
