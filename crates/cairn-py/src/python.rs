@@ -17,6 +17,12 @@ use pyo3::prelude::*;
 use crate::training::{self, TrainOptions};
 use crate::{BindingError, EnvHandle, Observations, VecEnv};
 
+/// mimalloc, as in the `cairn` binary: a learner update allocates and frees a few hundred tensors, and with glibc's
+/// malloc ChestPush DDPG trained through Python was 25 % slower an epoch than the command (docs/python.md). Only
+/// the Rust inside the extension uses it; numpy's arrays made from Rust vectors are freed by the same allocator.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// A Rust error as the Python exception a caller can catch: `OSError` for files, `ValueError` for everything a
 /// caller passed wrong.
 fn to_py(error: BindingError) -> PyErr {
