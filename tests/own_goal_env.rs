@@ -97,7 +97,7 @@ fn train(variant: Variant, out: &Path) -> Vec<f64> {
     ]
     .map(String::from)
     .to_vec();
-    let run = RunConfig::new("button-room", Algo::Dqn, variant, 11, "");
+    let run = RunConfig::new("button-room", Algo::DQN, variant, 11, "");
     let config = resolve(run, &Profile::builtin("paper").unwrap(), None, &sets, Some(EPOCHS)).unwrap();
     let mut trainer = Trainer::create(task(), config, out).unwrap();
     let summary = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();

@@ -4,58 +4,71 @@
 //! defaults, the profile's `[train]` table, a `--config` file, `--set key=value` pairs, and `--epochs`. Unknown keys
 //! are errors naming the key; ranges are checked before any work starts.
 
-use cairn_agents::{DdpgConfig, DqnConfig, SacConfig};
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::fmt;
+
 use cairn_demo::DemonstratorConfig;
-use cairn_explore::{ExplorationConfig, Strategy};
+use cairn_explore::ExplorationConfig;
 use cairn_her::HerConfig;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
+use crate::agent::{self, Actions, Agent};
 
-/// The learning algorithm.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Algo {
-    /// Double DQN (discrete actions: DoorKey).
-    Dqn,
-    /// DDPG with a critic ensemble (continuous actions).
-    Ddpg,
-    /// Soft actor-critic (continuous actions).
-    Sac,
-}
+/// The name of a learning algorithm, as `run.algo` and run names spell it: lowercase letters, digits and single
+/// dashes (`ddpg`, `my-learner`). The [`Agent`](crate::Agent) of that name is what trains; the shipped ones are
+/// [`Algo::DQN`], [`Algo::DDPG`] and [`Algo::SAC`] ([`agent::shipped`](crate::agent::shipped)).
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct Algo(Cow<'static, str>);
 
 impl Algo {
-    /// Every algorithm.
-    pub const ALL: [Self; 3] = [Self::Dqn, Self::Ddpg, Self::Sac];
+    /// Double DQN (discrete actions: DoorKey).
+    pub const DQN: Self = Self(Cow::Borrowed("dqn"));
+    /// DDPG with a critic ensemble (continuous actions).
+    pub const DDPG: Self = Self(Cow::Borrowed("ddpg"));
+    /// Soft actor-critic (continuous actions).
+    pub const SAC: Self = Self(Cow::Borrowed("sac"));
 
     /// The name used on the command line and in run names.
     #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Dqn => "dqn",
-            Self::Ddpg => "ddpg",
-            Self::Sac => "sac",
-        }
+    pub fn name(&self) -> &str {
+        &self.0
     }
+}
 
-    /// The exploration strategy of the paper for this algorithm.
-    #[must_use]
-    pub fn exploration(self) -> Strategy {
-        match self {
-            Self::Dqn => Strategy::EpsilonGreedy,
-            Self::Ddpg => Strategy::EpsilonGaussian,
-            Self::Sac => Strategy::PolicyStd,
-        }
+impl fmt::Display for Algo {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
     }
 }
 
 impl std::str::FromStr for Algo {
     type Err = TrainError;
     fn from_str(s: &str) -> Result<Self, TrainError> {
-        Self::ALL
-            .into_iter()
-            .find(|a| a.name() == s)
-            .ok_or_else(|| TrainError::Config(format!("`run.algo` = `{s}` is not one of dqn, ddpg, sac")))
+        let word = |w: &str| !w.is_empty() && w.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit());
+        if s.len() <= 64 && s.split('-').all(word) {
+            Ok(Self(Cow::Owned(s.to_string())))
+        } else {
+            Err(TrainError::Config(format!(
+                "`run.algo` = `{s}` is not an algorithm's name: lowercase letters and digits, words joined by single \
+                 dashes, at most 64 characters (shipped: dqn, ddpg, sac)"
+            )))
+        }
+    }
+}
+
+impl TryFrom<String> for Algo {
+    type Error = TrainError;
+    fn try_from(s: String) -> Result<Self, TrainError> {
+        s.parse()
+    }
+}
+
+impl From<Algo> for String {
+    fn from(algo: Algo) -> Self {
+        algo.0.into_owned()
     }
 }
 
@@ -219,9 +232,11 @@ impl Default for LearnerSection {
     }
 }
 
+/// The sections of a configuration that are not an agent's table.
+pub(crate) const SECTIONS: [&str; 6] = ["run", "schedule", "her", "demonstrator", "exploration", "learner"];
+
 /// Everything a run needs, fully resolved; written to the run directory as `config.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct TrainConfig {
     /// What is run.
     pub run: RunConfig,
@@ -237,43 +252,61 @@ pub struct TrainConfig {
     /// Exploration (the strategy follows the algorithm; adaptive follows the variant).
     #[serde(default)]
     pub exploration: ExplorationConfig,
-    /// DDPG's settings (used when `run.algo = "ddpg"`).
-    #[serde(default)]
-    pub ddpg: DdpgConfig,
-    /// SAC's settings (used when `run.algo = "sac"`).
-    #[serde(default)]
-    pub sac: SacConfig,
-    /// DQN's settings (used when `run.algo = "dqn"`).
-    #[serde(default)]
-    pub dqn: DqnConfig,
     /// The learner's backend.
     #[serde(default)]
     pub learner: LearnerSection,
+    /// The agents' own tables by name (`[ddpg]`, `[sac]`, `[dqn]`, a user's `[my-learner]`): the run's
+    /// algorithm reads its own, with every key at its agent's default unless set. Configurations written before
+    /// agents were values hold the three shipped tables; the ones that are not the run's are kept and unused.
+    #[serde(flatten)]
+    pub agents: BTreeMap<String, toml::Value>,
 }
 
 impl TrainConfig {
-    /// The paper's configuration of a run, before any profile or override.
+    /// The paper's configuration of a run of a shipped algorithm, before any profile or override: as
+    /// [`TrainConfig::defaults_for`] with the shipped agent of `run.algo`. A run of another algorithm gets no
+    /// agent table and the default continuous exploration here; use [`TrainConfig::defaults_for`] with its agent.
     #[must_use]
     pub fn defaults(run: RunConfig) -> Self {
+        match agent::find(&run.algo) {
+            Ok(agent) => Self::defaults_for(run, &agent),
+            Err(_) => Self::bare(run, ExplorationConfig::default().strategy),
+        }
+    }
+
+    /// The paper's configuration of a run of `agent`, before any profile or override: its exploration strategy,
+    /// its table's defaults, the demonstrator and adaptive exploration as the variant says.
+    #[must_use]
+    pub fn defaults_for(run: RunConfig, agent: &Agent) -> Self {
+        let mut config = Self::bare(run, agent.exploration());
+        config.agents.insert(agent.algo().to_string(), toml::Value::Table(agent.defaults().clone()));
+        config
+    }
+
+    fn bare(run: RunConfig, strategy: cairn_explore::Strategy) -> Self {
         let demonstrator = DemonstratorConfig {
             eta: if run.variant.demonstrates() { DemonstratorConfig::default().eta } else { 0.0 },
             ..DemonstratorConfig::default()
         };
-        let exploration = ExplorationConfig {
-            strategy: run.algo.exploration(),
-            adaptive: run.variant.adapts(),
-            ..ExplorationConfig::default()
-        };
+        let exploration =
+            ExplorationConfig { strategy, adaptive: run.variant.adapts(), ..ExplorationConfig::default() };
         Self {
             run,
             schedule: ScheduleConfig::default(),
             her: HerConfig::default(),
             demonstrator,
             exploration,
-            ddpg: DdpgConfig::default(),
-            sac: SacConfig::default(),
-            dqn: DqnConfig::default(),
             learner: LearnerSection::default(),
+            agents: BTreeMap::new(),
+        }
+    }
+
+    /// The run's agent's table (empty when the configuration has none: every key at its default).
+    #[must_use]
+    pub fn agent_table(&self) -> toml::Table {
+        match self.agents.get(self.run.algo.name()) {
+            Some(toml::Value::Table(table)) => table.clone(),
+            _ => toml::Table::new(),
         }
     }
 
@@ -327,11 +360,20 @@ impl TrainConfig {
         self.merge(&table, &format!("--set {key}"))
     }
 
-    /// Checks every range and combination before any work starts.
+    /// Checks every range and combination before any work starts, for the shipped agent of `run.algo`.
+    ///
+    /// # Errors
+    /// [`TrainError::UnknownAlgorithm`] for another algorithm (use [`TrainConfig::validate_for`]), and as
+    /// [`TrainConfig::validate_for`].
+    pub fn validate(&self) -> Result<(), TrainError> {
+        self.validate_for(&agent::find(&self.run.algo)?)
+    }
+
+    /// Checks every range and combination before any work starts, for a run of `agent`.
     ///
     /// # Errors
     /// [`TrainError::Config`] naming the key and the allowed range.
-    pub fn validate(&self) -> Result<(), TrainError> {
+    pub fn validate_for(&self, agent: &Agent) -> Result<(), TrainError> {
         let bad = |key: &str, value: String, allowed: &str| {
             Err(TrainError::Config(format!("`{key}` = {value} is out of range: {allowed}")))
         };
@@ -393,25 +435,44 @@ impl TrainConfig {
                 &format!("{} for variant `{}`", self.run.variant.adapts(), self.run.variant.name()),
             );
         }
-        let discrete_strategy = self.exploration.strategy.is_discrete();
-        if discrete_strategy != (self.run.algo == Algo::Dqn) {
+        if agent.algo() != &self.run.algo {
+            return Err(TrainError::Config(format!(
+                "`run.algo` = `{}`, but the run was handed agent `{}`",
+                self.run.algo,
+                agent.algo()
+            )));
+        }
+        let discrete = agent.actions() == Actions::Discrete;
+        if self.exploration.strategy.is_discrete() != discrete {
             return bad(
                 "exploration.strategy",
                 format!("`{}`", self.exploration.strategy.name()),
-                &format!(
-                    "a {} strategy for `{}`",
-                    if self.run.algo == Algo::Dqn { "discrete" } else { "continuous" },
-                    self.run.algo.name()
-                ),
+                &format!("a {} strategy for `{}`", agent.actions(), self.run.algo),
             );
         }
-        match self.run.algo {
-            Algo::Dqn => self.dqn.validate()?,
-            Algo::Ddpg => self.ddpg.validate()?,
-            Algo::Sac => self.sac.validate()?,
-        }
+        self.check_agent_tables()?;
+        agent.validate(&self.agent_table())?;
         cairn_agents::device(&self.learner.backend)
             .map_err(|e| TrainError::Config(format!("`learner.backend` = \"{}\": {e}", self.learner.backend)))?;
+        Ok(())
+    }
+
+    /// Every agent table is a table, and the run's algorithm's or a shipped one's (which configurations written
+    /// before agents were values hold).
+    fn check_agent_tables(&self) -> Result<(), TrainError> {
+        for (name, value) in &self.agents {
+            let known = name == self.run.algo.name() || agent::shipped().iter().any(|a| a.algo().name() == name);
+            if !known {
+                return Err(TrainError::Config(format!(
+                    "unknown key `{name}` (the sections are {}, and the table of the run's algorithm, `[{}]`)",
+                    SECTIONS.join(", "),
+                    self.run.algo
+                )));
+            }
+            if !value.is_table() {
+                return Err(TrainError::Config(format!("`{name}` must be a table, the settings of agent `{name}`")));
+            }
+        }
         Ok(())
     }
 
@@ -438,8 +499,9 @@ fn merge_tables(base: &mut toml::Table, overrides: &toml::Table, prefix: &str, s
         match (base.get_mut(key), value) {
             (Some(toml::Value::Table(inner)), toml::Value::Table(over)) => merge_tables(inner, over, &path, source)?,
             (Some(slot), _) => *slot = value.clone(),
-            // Optional keys absent from the serialised defaults (e.g. `run.decomposition`, `sac.target_entropy`).
-            (None, _) if is_optional_key(&path) => {
+            // Optional keys absent from the serialised defaults, and an agent's keys, which its own table type
+            // checks once the configuration is validated (`Agent::validate`), naming them.
+            (None, _) if is_optional_key(&path) || is_agent_key(&path) => {
                 base.insert(key.clone(), value.clone());
             }
             (None, _) => return Err(TrainError::Config(format!("{source}: unknown key `{path}`"))),
@@ -449,7 +511,12 @@ fn merge_tables(base: &mut toml::Table, overrides: &toml::Table, prefix: &str, s
 }
 
 fn is_optional_key(path: &str) -> bool {
-    matches!(path, "run.decomposition" | "sac.target_entropy")
+    path == "run.decomposition"
+}
+
+/// A key inside an agent's table (the first part of the path is no fixed section).
+fn is_agent_key(path: &str) -> bool {
+    path.split_once('.').is_some_and(|(section, _)| !SECTIONS.contains(&section))
 }
 
 #[cfg(test)]
@@ -459,7 +526,7 @@ mod tests {
     fn run() -> RunConfig {
         RunConfig {
             task: "door-key-15".into(),
-            algo: Algo::Dqn,
+            algo: Algo::DQN,
             variant: Variant::Ad,
             seed: 11,
             profile: "paper".into(),
@@ -474,7 +541,7 @@ mod tests {
         c.validate().unwrap();
         assert_eq!(c.schedule.cycles_per_epoch, 50);
         assert_eq!(c.demonstrator.eta, 0.75);
-        assert_eq!(c.exploration.strategy, Strategy::EpsilonGreedy);
+        assert_eq!(c.exploration.strategy, cairn_explore::Strategy::EpsilonGreedy);
         assert_eq!(c.run_name(), "door-key-15__dqn__ad__11");
         let vanilla = TrainConfig::defaults(RunConfig { variant: Variant::Vanilla, ..run() });
         assert_eq!(vanilla.demonstrator.eta, 0.0);
@@ -485,7 +552,10 @@ mod tests {
         let c = TrainConfig::defaults(run()).set("schedule.batch_size=256").unwrap();
         assert_eq!(c.schedule.batch_size, 256);
         let c = c.set("dqn.learner.hidden = [32, 32]").unwrap();
-        assert_eq!(c.dqn.learner.hidden, vec![32, 32]);
+        assert_eq!(c.agent_table()["learner"]["hidden"], toml::Value::try_from(vec![32, 32]).unwrap());
+        let err =
+            TrainConfig::defaults(run()).set("dqn.learner.hiden = [32]").unwrap().validate().unwrap_err().to_string();
+        assert!(err.contains("[dqn]") && err.contains("hiden"), "{err}");
         let err = TrainConfig::defaults(run()).set("schedule.batchsize=3").unwrap_err().to_string();
         assert!(err.contains("schedule.batchsize"), "{err}");
         assert!(TrainConfig::defaults(run()).set("no equals sign").is_err());

@@ -8,6 +8,18 @@ pub enum TrainError {
     /// A configuration key is unknown, malformed or out of range.
     #[error("configuration: {0}")]
     Config(String),
+    /// `run.algo` names no agent the trainer was given (the shipped ones, or a user's through
+    /// [`Trainer::setup`](crate::Trainer::setup)).
+    #[error(
+        "`run.algo` = `{name}` is not an algorithm Cairn ships ({known}); a user's own trains through \
+             Trainer::setup with its Agent"
+    )]
+    UnknownAlgorithm {
+        /// The name asked for.
+        name: String,
+        /// The shipped ones, comma separated.
+        known: String,
+    },
     /// The task handed to the trainer is not the run's: another name, or an env whose spec differs from the one
     /// the run's checkpoint was written with.
     #[error("{path} is a run of task `{expected}`, but it was handed {got}")]

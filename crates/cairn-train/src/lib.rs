@@ -30,7 +30,7 @@
 //!     goal = { position = "final" }
 //! "#).unwrap();
 //! let task = Task::new("my-reach", || Box::new(PointReach::new()), through_the_centre);
-//! let run = RunConfig::new("my-reach", Algo::Ddpg, Variant::Ad, 11, "");
+//! let run = RunConfig::new("my-reach", Algo::DDPG, Variant::Ad, 11, "");
 //! // The paper's schedule, 5 epochs, a smaller network.
 //! let sets = ["ddpg.learner.hidden=[64, 64]".to_string()];
 //! let config = resolve(run, &Profile::builtin("paper").unwrap(), None, &sets, Some(5)).unwrap();
@@ -48,6 +48,7 @@
 
 #![warn(missing_docs)]
 
+pub mod agent;
 mod checkpoints;
 mod config;
 mod disk;
@@ -57,10 +58,11 @@ mod profile;
 pub mod run_dir;
 mod trainer;
 
+pub use agent::{Actions, Agent, AgentConfig, LearnerInputs, Networks};
 pub use cairn_demo::Task;
 pub use cairn_run_dir::{EpochMetrics, Summary};
 pub use config::{Algo, LearnerSection, MAX_TEST_EPISODES, RunConfig, ScheduleConfig, TrainConfig, Variant};
 pub use error::TrainError;
-pub use profile::{Profile, resolve};
+pub use profile::{Profile, resolve, resolve_for};
 pub use run_dir::read_config;
-pub use trainer::{Observer, Progress, Quiet, Trainer, run_dir};
+pub use trainer::{Observer, Progress, Quiet, Setup, Trainer, run_dir};

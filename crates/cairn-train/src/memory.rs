@@ -2,11 +2,10 @@
 //! allocated, and checked against what the machine has available: a configuration that cannot fit is an error
 //! naming the key that takes the most, not an out-of-memory kill minutes later.
 
-use cairn_agents::LearnerConfig;
-use cairn_env::{ActionSpace, EnvSpec};
+use cairn_env::EnvSpec;
 use cairn_her::{ReplayBuffer, Shapes};
 
-use crate::{Algo, TrainConfig, TrainError};
+use crate::{Agent, TrainConfig, TrainError};
 
 /// One part of a run's memory: the configuration key that sizes it, its value, and its bytes.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,46 +21,38 @@ const FLOAT: u64 = 4;
 const COPIES: u64 = 4;
 
 /// The parts of the memory a run of `config` on an env of `spec` allocates: the replay (when `with_replay`) and
-/// the learner's networks with their targets, optimiser state and one batch's activations.
-pub(crate) fn estimate(config: &TrainConfig, spec: &EnvSpec, with_replay: bool) -> Vec<Part> {
+/// the learner's networks (as `agent` sizes them) with their targets, optimiser state and one batch's activations.
+pub(crate) fn estimate(
+    config: &TrainConfig,
+    agent: &Agent,
+    spec: &EnvSpec,
+    with_replay: bool,
+) -> Result<Vec<Part>, TrainError> {
     let mut parts = Vec::new();
     if with_replay {
         let bytes = ReplayBuffer::memory_bytes_for(Shapes::of_spec(spec), config.her.capacity);
         parts.push(Part { key: "her.capacity".into(), value: config.her.capacity.to_string(), bytes: bytes as u64 });
     }
-    let (obs, goal) = (spec.observation_dim() as u64, spec.goal_dim() as u64);
-    let actions = match spec.action_space {
-        ActionSpace::Discrete { n } => n as u64,
-        ActionSpace::Box { .. } => spec.action_dim() as u64,
+    let Some(networks) = agent.networks(&config.agent_table(), crate::agent::shapes_of(spec))? else {
+        return Ok(parts);
     };
-    // (section, its learner settings, networks as (inputs, outputs, count)).
-    let (section, learner, networks): (&str, &LearnerConfig, Vec<(u64, u64, u64)>) = match config.run.algo {
-        Algo::Dqn => ("dqn", &config.dqn.learner, vec![(obs + goal, actions, 1)]),
-        Algo::Ddpg => (
-            "ddpg",
-            &config.ddpg.learner,
-            vec![(obs + goal, actions, 1), (obs + goal + actions, 1, config.ddpg.critics as u64)],
-        ),
-        Algo::Sac => (
-            "sac",
-            &config.sac.learner,
-            vec![(obs + goal, 2 * actions, 1), (obs + goal + actions, 1, config.sac.critics as u64)],
-        ),
-    };
-    let hidden: Vec<u64> = learner.hidden.iter().map(|&w| w as u64).collect();
+    let hidden: Vec<u64> = networks.hidden.iter().map(|&w| w as u64).collect();
     let batch = config.schedule.batch_size as u64;
     let mut bytes = 0u64;
-    for (inputs, outputs, count) in networks {
-        let widths: Vec<u64> = std::iter::once(inputs).chain(hidden.iter().copied()).chain([outputs]).collect();
+    for (inputs, outputs, count) in networks.networks {
+        let ends = |w: usize| w as u64;
+        let widths: Vec<u64> =
+            std::iter::once(ends(inputs)).chain(hidden.iter().copied()).chain([ends(outputs)]).collect();
         let weights: u64 = widths.windows(2).map(|w| (w[0] + 1).saturating_mul(w[1])).sum();
         // Forward activations and their gradients for one batch, twice over (the target's forward pass).
         let activations = batch.saturating_mul(widths.iter().sum::<u64>()).saturating_mul(4);
         bytes = bytes.saturating_add(
-            count.saturating_mul(weights.saturating_mul(COPIES).saturating_add(activations).saturating_mul(FLOAT)),
+            ends(count)
+                .saturating_mul(weights.saturating_mul(COPIES).saturating_add(activations).saturating_mul(FLOAT)),
         );
     }
-    parts.push(Part { key: format!("{section}.learner.hidden"), value: format!("{:?}", learner.hidden), bytes });
-    parts
+    parts.push(Part { key: networks.key, value: format!("{:?}", networks.hidden), bytes });
+    Ok(parts)
 }
 
 /// The memory this machine has available for a new run (Linux: `MemAvailable` in `/proc/meminfo`), or `None`
@@ -77,9 +68,9 @@ fn available_bytes() -> Option<u64> {
 ///
 /// # Errors
 /// [`TrainError::Config`] naming the key, its value, its bytes and the run's total against what is available.
-pub(crate) fn check(config: &TrainConfig, spec: &EnvSpec, with_replay: bool) -> Result<(), TrainError> {
+pub(crate) fn check(config: &TrainConfig, agent: &Agent, spec: &EnvSpec, with_replay: bool) -> Result<(), TrainError> {
     let Some(available) = available_bytes() else { return Ok(()) };
-    check_against(&estimate(config, spec, with_replay), available)
+    check_against(&estimate(config, agent, spec, with_replay)?, available)
 }
 
 fn check_against(parts: &[Part], available: u64) -> Result<(), TrainError> {
@@ -87,7 +78,7 @@ fn check_against(parts: &[Part], available: u64) -> Result<(), TrainError> {
     if total <= available {
         return Ok(());
     }
-    let largest = parts.iter().max_by_key(|p| p.bytes).expect("a run has a learner");
+    let Some(largest) = parts.iter().max_by_key(|p| p.bytes) else { return Ok(()) };
     Err(TrainError::Config(format!(
         "`{}` = {} is out of range for this machine: it takes {} of the run's estimated {}, and {} is available",
         largest.key,

@@ -10,7 +10,7 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use crate::{RunConfig, TrainConfig, TrainError};
+use crate::{Agent, RunConfig, TrainConfig, TrainError};
 
 /// The profiles shipped in `profiles/`, by name.
 pub const BUILTIN: &[(&str, &str)] = &[
@@ -93,12 +93,31 @@ impl Profile {
     }
 }
 
-/// Resolves a run's configuration: the paper's defaults for its algorithm and variant, then the profile, then a
-/// configuration file, then `--set` assignments, then `epochs`; and validates it.
+/// Resolves a run's configuration: the paper's defaults for its algorithm (a shipped one) and variant, then the
+/// profile, then a configuration file, then `--set` assignments, then `epochs`; and validates it.
 ///
 /// # Errors
-/// Unknown keys, values out of range, an unreadable configuration file.
+/// An algorithm Cairn does not ship (use [`resolve_for`] with its agent), unknown keys, values out of range, an
+/// unreadable configuration file.
 pub fn resolve(
+    run: RunConfig,
+    profile: &Profile,
+    config_file: Option<&Path>,
+    sets: &[String],
+    epochs: Option<usize>,
+) -> Result<TrainConfig, TrainError> {
+    let agent = crate::agent::find(&run.algo)?;
+    resolve_for(&agent, run, profile, config_file, sets, epochs)
+}
+
+/// Resolves the configuration of a run of `agent`, as [`resolve`] does for a shipped one: its defaults (its
+/// exploration strategy and its table, `[name]`), then the profile, a configuration file, `--set` assignments and
+/// `epochs`; and validates it.
+///
+/// # Errors
+/// Unknown keys, values out of range (the agent's table's included), an unreadable configuration file.
+pub fn resolve_for(
+    agent: &Agent,
     mut run: RunConfig,
     profile: &Profile,
     config_file: Option<&Path>,
@@ -110,8 +129,12 @@ pub fn resolve(
         Some(e) => e,
         None => profile.epochs(&run.task)?,
     };
+    // A profile may set every shipped algorithm's table; the run takes its own (a misspelt key stays, an error).
+    let mut train = profile.train.clone();
+    let others: Vec<_> = crate::agent::shipped().into_iter().filter(|a| a.algo() != agent.algo()).collect();
+    train.retain(|key, _| !others.iter().any(|a| a.algo().name() == key));
     let mut config =
-        TrainConfig::defaults(run).merge(&profile.train, &format!("profile `{}` [train]", profile.name()))?;
+        TrainConfig::defaults_for(run, agent).merge(&train, &format!("profile `{}` [train]", profile.name()))?;
     if let Some(path) = config_file {
         let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
         let table: toml::Table =
@@ -124,7 +147,7 @@ pub fn resolve(
     if let Some(e) = epochs {
         config.run.epochs = e;
     }
-    config.validate()?;
+    config.validate_for(agent)?;
     Ok(config)
 }
 

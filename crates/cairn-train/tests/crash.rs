@@ -26,7 +26,7 @@ fn config(epochs: usize) -> TrainConfig {
     cairn_agents::single_threaded();
     let run = RunConfig {
         task: "door-key-15".into(),
-        algo: Algo::Dqn,
+        algo: Algo::DQN,
         variant: Variant::Adae,
         seed: 11,
         profile: String::new(),

@@ -14,7 +14,7 @@ fn chained_final_success(variant: Variant) -> (f32, Vec<f32>) {
     cairn_agents::single_threaded();
     let run = RunConfig {
         task: "door-key-15".into(),
-        algo: Algo::Dqn,
+        algo: Algo::DQN,
         variant,
         seed: 11,
         profile: String::new(),

@@ -21,7 +21,7 @@ fn resume(dir: &Path) -> Result<Trainer, TrainError> {
 
 /// A finished door-key-15 run of `epochs` epochs under `out`; returns its directory.
 fn trained(out: &Path, epochs: usize) -> PathBuf {
-    let c = config("door-key-15", Algo::Dqn, &[&format!("run.epochs={epochs}")]);
+    let c = config("door-key-15", Algo::DQN, &[&format!("run.epochs={epochs}")]);
     let mut trainer = Trainer::create(task(&c), c, out).unwrap();
     trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
     trainer.dir().to_path_buf()
@@ -142,7 +142,7 @@ fn resume_refuses_metrics_it_cannot_keep_and_an_edited_decomposition() {
     std::fs::write(&file, &shipped).unwrap();
     let sets = ["run.epochs=1".to_string(), format!("run.decomposition=\"{}\"", file.display())];
     let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
-    let c = config("door-key-15", Algo::Dqn, &sets);
+    let c = config("door-key-15", Algo::DQN, &sets);
     let other = tempfile::tempdir().unwrap();
     let mut trainer = Trainer::create(task(&c), c, other.path()).unwrap();
     trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
@@ -175,7 +175,7 @@ impl Observer for StopAfter<'_> {
 #[test]
 fn a_stop_raised_before_training_leaves_the_checkpoint_as_it_was() {
     let out = tempfile::tempdir().unwrap();
-    let c = config("door-key-15", Algo::Dqn, &["run.epochs=2"]);
+    let c = config("door-key-15", Algo::DQN, &["run.epochs=2"]);
     let mut trainer = Trainer::create(task(&c), c, out.path()).unwrap();
     let dir = trainer.dir().to_path_buf();
     // Stopped after the first cycle: a checkpoint in the middle of an epoch.
@@ -220,7 +220,7 @@ fn sizes_beyond_the_machine_are_refused_naming_the_key_before_anything_is_alloca
     ] {
         // Refused while the configuration is resolved (a range) or, for what fits the ranges but not the machine's
         // memory, by `create` before it allocates.
-        let base = config("door-key-15", Algo::Dqn, &[]);
+        let base = config("door-key-15", Algo::DQN, &[]);
         let err = match base.set(set).and_then(|c| c.validate().map(|()| c)) {
             Err(e) => e.to_string(),
             Ok(c) => Trainer::create(task(&c), c, out.path()).err().expect(set).to_string(),
@@ -262,7 +262,7 @@ impl cairn_env::GoalEnv for BlowsUp {
 #[test]
 fn a_non_finite_observation_stops_the_run_naming_the_epoch_cycle_and_env() {
     let out = tempfile::tempdir().unwrap();
-    let mut c = config("point-reach", Algo::Ddpg, &["run.epochs=1"]);
+    let mut c = config("point-reach", Algo::DDPG, &["run.epochs=1"]);
     c.run.task = "blows-up".into();
     c.run.variant = Variant::Vanilla;
     c.demonstrator.eta = 0.0;
@@ -285,7 +285,7 @@ fn a_non_finite_observation_stops_the_run_naming_the_epoch_cycle_and_env() {
 #[test]
 fn a_fresh_start_clears_a_run_killed_before_its_first_checkpoint_under_the_lock_only() {
     let out = tempfile::tempdir().unwrap();
-    let c = config("door-key-15", Algo::Dqn, &["run.epochs=1"]);
+    let c = config("door-key-15", Algo::DQN, &["run.epochs=1"]);
     // What a run killed in its first epoch leaves: its config, a header and half a row, no checkpoint.
     let dir = out.path().join(c.run_name());
     std::fs::create_dir_all(&dir).unwrap();

@@ -43,20 +43,20 @@ fn metrics_without_wall_time(dir: &Path) -> Vec<String> {
 fn every_algo_and_variant_runs_end_to_end() {
     let out = tempfile::tempdir().unwrap();
     let cells = [
-        ("door-key-15", Algo::Dqn, Variant::Vanilla),
-        ("door-key-15", Algo::Dqn, Variant::Ad),
-        ("door-key-15", Algo::Dqn, Variant::Adae),
-        ("door-key-15", Algo::Dqn, Variant::Ae),
-        ("point-reach", Algo::Ddpg, Variant::Vanilla),
-        ("point-reach", Algo::Ddpg, Variant::Adae),
-        ("point-reach", Algo::Sac, Variant::Ad),
-        ("point-reach", Algo::Sac, Variant::Ae),
-        ("chest-push", Algo::Ddpg, Variant::Adae),
-        ("chest-pick", Algo::Sac, Variant::Ad),
-        ("block-stack", Algo::Ddpg, Variant::Vanilla),
+        ("door-key-15", Algo::DQN, Variant::Vanilla),
+        ("door-key-15", Algo::DQN, Variant::Ad),
+        ("door-key-15", Algo::DQN, Variant::Adae),
+        ("door-key-15", Algo::DQN, Variant::Ae),
+        ("point-reach", Algo::DDPG, Variant::Vanilla),
+        ("point-reach", Algo::DDPG, Variant::Adae),
+        ("point-reach", Algo::SAC, Variant::Ad),
+        ("point-reach", Algo::SAC, Variant::Ae),
+        ("chest-push", Algo::DDPG, Variant::Adae),
+        ("chest-pick", Algo::SAC, Variant::Ad),
+        ("block-stack", Algo::DDPG, Variant::Vanilla),
     ];
     for (task, algo, variant) in cells {
-        let trainer = train(config(task, algo, variant, &[]), out.path());
+        let trainer = train(config(task, algo.clone(), variant, &[]), out.path());
         let dir = trainer.dir();
         for file in ["config.toml", "metrics.csv", "events.jsonl", "summary.json", "checkpoints/LATEST"] {
             assert!(dir.join(file).exists(), "{}: {file} missing", dir.display());
@@ -75,11 +75,11 @@ fn every_algo_and_variant_runs_end_to_end() {
 fn one_seed_gives_identical_metrics() {
     let a = tempfile::tempdir().unwrap();
     let b = tempfile::tempdir().unwrap();
-    let c = config("door-key-15", Algo::Dqn, Variant::Adae, &[]);
+    let c = config("door-key-15", Algo::DQN, Variant::Adae, &[]);
     let ta = train(c.clone(), a.path());
     let tb = train(c, b.path());
     assert_eq!(metrics_without_wall_time(ta.dir()), metrics_without_wall_time(tb.dir()));
-    let c = config("point-reach", Algo::Sac, Variant::Vanilla, &[]);
+    let c = config("point-reach", Algo::SAC, Variant::Vanilla, &[]);
     let ta = train(c.clone(), a.path());
     let tb = train(c, b.path());
     assert_eq!(metrics_without_wall_time(ta.dir()), metrics_without_wall_time(tb.dir()));
@@ -97,7 +97,7 @@ impl cairn_train::Observer for StopAfterFirstCycle<'_> {
 #[test]
 fn an_interrupted_run_resumes_to_the_same_metrics() {
     let straight = tempfile::tempdir().unwrap();
-    let c = config("door-key-15", Algo::Dqn, Variant::Adae, &["run.epochs=3"]);
+    let c = config("door-key-15", Algo::DQN, Variant::Adae, &["run.epochs=3"]);
     let reference = metrics_without_wall_time(train(c.clone(), straight.path()).dir());
     let broken = tempfile::tempdir().unwrap();
     let mut trainer = create(c, broken.path()).unwrap();
@@ -116,11 +116,11 @@ fn an_interrupted_run_resumes_to_the_same_metrics() {
 #[test]
 fn a_finished_run_extended_has_the_metrics_of_one_planned_longer() {
     let straight = tempfile::tempdir().unwrap();
-    let longer = config("door-key-15", Algo::Dqn, Variant::Adae, &["run.epochs=3"]);
+    let longer = config("door-key-15", Algo::DQN, Variant::Adae, &["run.epochs=3"]);
     let straight_dir = train(longer.clone(), straight.path()).dir().to_path_buf();
     let reference = metrics_without_wall_time(&straight_dir);
     let out = tempfile::tempdir().unwrap();
-    let dir = train(config("door-key-15", Algo::Dqn, Variant::Adae, &["run.epochs=1"]), out.path()).dir().to_path_buf();
+    let dir = train(config("door-key-15", Algo::DQN, Variant::Adae, &["run.epochs=1"]), out.path()).dir().to_path_buf();
     let mut resumed = resume(&dir).unwrap();
     // No epochs at all is refused naming the key.
     let err = resumed.set_epochs(0).unwrap_err().to_string();
@@ -165,7 +165,7 @@ fn a_finished_run_extended_has_the_metrics_of_one_planned_longer() {
 #[test]
 fn resume_refuses_a_changed_config_and_a_corrupt_checkpoint() {
     let out = tempfile::tempdir().unwrap();
-    let trainer = train(config("door-key-15", Algo::Dqn, Variant::Ad, &[]), out.path());
+    let trainer = train(config("door-key-15", Algo::DQN, Variant::Ad, &[]), out.path());
     let dir = trainer.dir().to_path_buf();
     drop(trainer);
     let config_path = dir.join("config.toml");
@@ -194,23 +194,23 @@ fn bad_input_is_refused_before_any_work() {
         decomposition: None,
     };
     let smoke = Profile::builtin("smoke").unwrap();
-    let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["demonstrator.eta=1.5".into()], None).unwrap_err();
+    let err = resolve(run("door-key-15", Algo::DQN), &smoke, None, &["demonstrator.eta=1.5".into()], None).unwrap_err();
     assert!(err.to_string().contains("eta"), "{err}");
     let err =
-        resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["schedule.batch_size=0".into()], None).unwrap_err();
+        resolve(run("door-key-15", Algo::DQN), &smoke, None, &["schedule.batch_size=0".into()], None).unwrap_err();
     assert!(err.to_string().contains("schedule.batch_size"), "{err}");
-    let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["dqn.learner.learning_rate=-1".into()], None)
+    let err = resolve(run("door-key-15", Algo::DQN), &smoke, None, &["dqn.learner.learning_rate=-1".into()], None)
         .unwrap_err();
     assert!(err.to_string().contains("learning_rate"), "{err}");
-    let err = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &["schedule.bogus=1".into()], None).unwrap_err();
+    let err = resolve(run("door-key-15", Algo::DQN), &smoke, None, &["schedule.bogus=1".into()], None).unwrap_err();
     assert!(err.to_string().contains("schedule.bogus"), "{err}");
     let out = tempfile::tempdir().unwrap();
     // A task of another name than the configuration's.
-    let c = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &[], None).unwrap();
+    let c = resolve(run("door-key-15", Algo::DQN), &smoke, None, &[], None).unwrap();
     let err = Trainer::create(cairn_tasks::find("door-key-25").unwrap(), c, out.path()).err().unwrap().to_string();
     assert!(err.contains("is a run of task `door-key-15`, but it was handed task `door-key-25`"), "{err}");
     let err = create(
-        resolve(run("door-key-15", Algo::Ddpg), &smoke, None, &[], None).unwrap_or_else(|e| panic!("{e}")),
+        resolve(run("door-key-15", Algo::DDPG), &smoke, None, &[], None).unwrap_or_else(|e| panic!("{e}")),
         out.path(),
     )
     .err();
@@ -218,14 +218,14 @@ fn bad_input_is_refused_before_any_work() {
     // A decomposition that does not fit the task's goal layout.
     let file = out.path().join("bad.toml");
     std::fs::write(&file, "[[subgoal]]\ngoal = { door = \"final\" }\n").unwrap();
-    let mut c = resolve(run("door-key-15", Algo::Dqn), &smoke, None, &[], None).unwrap();
+    let mut c = resolve(run("door-key-15", Algo::DQN), &smoke, None, &[], None).unwrap();
     c.run.decomposition = Some(file.display().to_string());
     let err = create(c, out.path()).err().unwrap().to_string();
     assert!(err.contains("door"), "{err}");
     // An unwritable output directory.
     let blocker = out.path().join("file");
     std::fs::write(&blocker, "").unwrap();
-    let err = create(resolve(run("door-key-15", Algo::Dqn), &smoke, None, &[], None).unwrap(), &blocker).err().unwrap();
+    let err = create(resolve(run("door-key-15", Algo::DQN), &smoke, None, &[], None).unwrap(), &blocker).err().unwrap();
     assert!(matches!(err, TrainError::Io { .. }), "{err}");
 }
 
@@ -234,7 +234,7 @@ fn the_goal_normaliser_spreads_on_a_task_whose_final_goal_is_a_constant() {
     // ChestPush's final goal never changes, so in a vanilla run every desired goal is the same vector. The goal
     // normaliser must learn from achieved goals, or every hindsight goal would be clipped at the network input.
     let out = tempfile::tempdir().unwrap();
-    let mut config = config("chest-push", Algo::Ddpg, Variant::Vanilla, &[]);
+    let mut config = config("chest-push", Algo::DDPG, Variant::Vanilla, &[]);
     config.run.epochs = 1;
     let trainer = train(config, out.path());
     let (_, goal) = trainer.learner().normalizers();
@@ -251,7 +251,7 @@ fn the_goal_normaliser_spreads_on_a_task_whose_final_goal_is_a_constant() {
 #[test]
 fn a_run_directory_has_one_writer_and_any_number_of_readers() {
     let out = tempfile::tempdir().unwrap();
-    let c = config("point-reach", Algo::Ddpg, Variant::Ad, &["run.epochs=1"]);
+    let c = config("point-reach", Algo::DDPG, Variant::Ad, &["run.epochs=1"]);
     let first = train(c.clone(), out.path());
     let dir = first.dir().to_path_buf();
     let refusal = resume(&dir).err().expect("a second writer is refused").to_string();
@@ -272,7 +272,7 @@ fn a_run_directory_has_one_writer_and_any_number_of_readers() {
 #[test]
 fn a_non_finite_learning_rate_stops_the_run_naming_where_and_what() {
     let out = tempfile::tempdir().unwrap();
-    let c = config("point-reach", Algo::Ddpg, Variant::Vanilla, &["run.epochs=2", "ddpg.learner.learning_rate=1e38"]);
+    let c = config("point-reach", Algo::DDPG, Variant::Vanilla, &["run.epochs=2", "ddpg.learner.learning_rate=1e38"]);
     let mut trainer = create(c, out.path()).unwrap();
     let err = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap_err();
     let message = err.to_string();
@@ -283,7 +283,7 @@ fn a_non_finite_learning_rate_stops_the_run_naming_where_and_what() {
 #[test]
 fn a_run_resumes_only_with_its_own_task() {
     let out = tempfile::tempdir().unwrap();
-    let c = config("bit-flip-10", Algo::Dqn, Variant::Vanilla, &["run.epochs=1"]);
+    let c = config("bit-flip-10", Algo::DQN, Variant::Vanilla, &["run.epochs=1"]);
     let dir = train(c, out.path()).dir().to_path_buf();
     // Another name.
     let err = Trainer::resume(cairn_tasks::find("point-reach").unwrap(), &dir).err().unwrap();
@@ -356,12 +356,12 @@ fn tree_size(dir: &Path) -> u64 {
 
 #[test]
 fn a_full_disk_stops_the_run_keeps_its_checkpoint_and_resumes_to_the_same_metrics() {
-    let c = config("point-reach", Algo::Ddpg, Variant::Ad, &["run.epochs=4"]);
+    let c = config("point-reach", Algo::DDPG, Variant::Ad, &["run.epochs=4"]);
     let straight = tempfile::tempdir().unwrap();
     let reference = metrics_without_wall_time(train(c.clone(), straight.path()).dir());
     // The size of a run directory after its first epoch: room for it, not for the next checkpoint beside it.
     let one = tempfile::tempdir().unwrap();
-    let first = train(config("point-reach", Algo::Ddpg, Variant::Ad, &["run.epochs=1"]), one.path());
+    let first = train(config("point-reach", Algo::DDPG, Variant::Ad, &["run.epochs=1"]), one.path());
     let room = tree_size(first.dir()) * 3 / 2;
     let disk = match Tmpfs::mount(room) {
         Ok(disk) => disk,

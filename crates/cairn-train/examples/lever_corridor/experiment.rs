@@ -38,7 +38,7 @@ pub fn task() -> Result<Task, TrainError> {
 /// # Errors
 /// Any training failure, or a run directory that already holds a run.
 pub fn train(variant: Variant, seed: u64, epochs: usize, extra: &[String], out: &Path) -> Result<Summary, TrainError> {
-    let run = RunConfig::new("lever-corridor", Algo::Dqn, variant, seed, "");
+    let run = RunConfig::new("lever-corridor", Algo::DQN, variant, seed, "");
     let sets: Vec<String> = SETTINGS.iter().map(|s| (*s).to_string()).chain(extra.iter().cloned()).collect();
     let config = resolve(run, &Profile::builtin("paper")?, None, &sets, Some(epochs))?;
     let mut trainer = Trainer::create(task()?, config, out)?;

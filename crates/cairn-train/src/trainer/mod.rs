@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use cairn_agents::{AgentShapes, Ddpg, Dqn, Learner, Sac};
+use cairn_agents::Learner;
 use cairn_demo::{Decomposition, Demonstrator, Task};
-use cairn_env::{ActionSpace, EnvSpec, GoalEnv};
+use cairn_env::{EnvSpec, GoalEnv};
 use cairn_explore::Explorer;
 use cairn_her::{Batch, ReplayBuffer, Shapes};
 use rand::SeedableRng;
@@ -18,10 +18,11 @@ use serde::{Deserialize, Serialize};
 
 use cairn_run_dir::{EpochMetrics, FinalEvaluation, Provenance, Summary, TrainingEpisodes, metrics_header};
 
+use crate::agent::{Actions, Agent, LearnerInputs};
 use crate::checkpoints;
 use crate::disk::Disk;
 use crate::run_dir::{RunLock, RunPaths};
-use crate::{Algo, TrainConfig, TrainError};
+use crate::{TrainConfig, TrainError};
 
 mod checkpoint;
 mod evaluation;
@@ -135,32 +136,76 @@ impl UpdateClock {
     }
 }
 
-fn make_learner(config: &TrainConfig, spec: &EnvSpec) -> Result<Box<dyn Learner>, TrainError> {
+/// The learner of a run of `agent`, seeded from the run's seed, checked against the env's actions.
+fn make_learner(config: &TrainConfig, agent: &Agent, spec: &EnvSpec) -> Result<Box<dyn Learner>, TrainError> {
     let device = cairn_agents::device(&config.learner.backend)?;
     let seed = config.run.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED;
-    let action_dim = match spec.action_space {
-        ActionSpace::Discrete { n } => n,
-        ActionSpace::Box { .. } => spec.action_dim(),
-    };
-    let shapes = AgentShapes { observation_dim: spec.observation_dim(), goal_dim: spec.goal_dim(), action_dim };
-    let discrete = spec.action_space.is_discrete();
-    if discrete != (config.run.algo == Algo::Dqn) {
+    let actions = Actions::of(&spec.action_space);
+    if actions != agent.actions() {
         return Err(TrainError::Config(format!(
-            "`run.algo` = `{}` does not fit task `{}`, whose actions are {} (use {})",
-            config.run.algo.name(),
+            "`run.algo` = `{}` learns {} actions and does not fit task `{}`, whose actions are {}",
+            agent.algo(),
+            agent.actions(),
             config.run.task,
             spec.action_space,
-            if discrete { "dqn" } else { "ddpg or sac" }
         )));
     }
-    Ok(match config.run.algo {
-        Algo::Dqn => Box::new(Dqn::new(shapes, config.dqn.clone(), seed, &device)?),
-        Algo::Ddpg => Box::new(Ddpg::new(shapes, config.ddpg.clone(), seed, &device)?),
-        Algo::Sac => Box::new(Sac::new(shapes, config.sac.clone(), seed, &device)?),
-    })
+    let inputs = LearnerInputs { spec, shapes: crate::agent::shapes_of(spec), seed, device: &device };
+    agent.learner(&config.agent_table(), &inputs)
+}
+
+/// A task and the agent that learns it, before a run is made or opened: [`Trainer::setup`]. The shorthands
+/// [`Trainer::create`], [`Trainer::resume`], [`Trainer::open`] and [`Trainer::open_policy`] take the shipped
+/// agent that the run's `run.algo` names.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    task: Task,
+    agent: Agent,
+}
+
+impl Setup {
+    /// Sets up a new run in `out/<run name>/`, as [`Trainer::create`], with this setup's agent (the
+    /// configuration's `run.algo` must name it: [`resolve_for`](crate::resolve_for) makes such a configuration).
+    ///
+    /// # Errors
+    /// As [`Trainer::create`].
+    pub fn create(self, config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
+        Trainer::create_with(self.task, self.agent, config, out)
+    }
+
+    /// Continues the run in `dir`, as [`Trainer::resume`], with this setup's agent.
+    ///
+    /// # Errors
+    /// As [`Trainer::resume`].
+    pub fn resume(self, dir: &Path) -> Result<Trainer, TrainError> {
+        Trainer::resume_with(self.task, Some(self.agent), dir)
+    }
+
+    /// Loads the run in `dir` without writing anything, as [`Trainer::open`], with this setup's agent.
+    ///
+    /// # Errors
+    /// As [`Trainer::open`].
+    pub fn open(self, dir: &Path) -> Result<Trainer, TrainError> {
+        Trainer::load(self.task, Some(self.agent), dir, true)
+    }
+
+    /// Loads the policy of the run in `dir`, as [`Trainer::open_policy`], with this setup's agent.
+    ///
+    /// # Errors
+    /// As [`Trainer::open_policy`].
+    pub fn open_policy(self, dir: &Path) -> Result<Trainer, TrainError> {
+        Trainer::open_policy_with(self.task, Some(self.agent), dir)
+    }
 }
 
 impl Trainer {
+    /// A run of `task` learnt by `agent` (a shipped one from [`agent::shipped`](crate::agent::shipped), or a
+    /// user's own [`Agent`]): `Trainer::setup(task, agent).create(config, out)`, `.resume(dir)`, `.open(dir)`.
+    #[must_use]
+    pub fn setup(task: Task, agent: Agent) -> Setup {
+        Setup { task, agent }
+    }
+
     /// Sets up a new run of `task` in `out/<run name>/`, writing `config.toml` (the directory may exist holding
     /// only logs). `config.run.task` must be the task's name.
     ///
@@ -168,7 +213,12 @@ impl Trainer {
     /// An invalid configuration, a task of another name, a decomposition that does not fit the task's env, or a
     /// run directory that already holds a run.
     pub fn create(task: Task, config: TrainConfig, out: &Path) -> Result<Self, TrainError> {
-        config.validate()?;
+        let agent = crate::agent::find(&config.run.algo)?;
+        Self::create_with(task, agent, config, out)
+    }
+
+    fn create_with(task: Task, agent: Agent, config: TrainConfig, out: &Path) -> Result<Self, TrainError> {
+        config.validate_for(&agent)?;
         let dir = out.join(config.run_name());
         check_task(&task, &config, &dir)?;
         let disk = Disk::new();
@@ -178,7 +228,7 @@ impl Trainer {
         let lock = RunLock::acquire(&dir)?;
         let paths = RunPaths { dir };
         clear_unstarted(&disk, &paths)?;
-        let mut trainer = Self::build(task, config, paths, true)?;
+        let mut trainer = Self::build(task, agent, config, paths, true)?;
         trainer.disk = disk;
         trainer.lock = Some(lock);
         trainer.provenance.push(this_process("created", 0));
@@ -198,6 +248,10 @@ impl Trainer {
     /// A missing or malformed `config.toml`, a corrupt checkpoint, a checkpoint of another configuration, or
     /// another task; the run directory is left as it was.
     pub fn resume(task: Task, dir: &Path) -> Result<Self, TrainError> {
+        Self::resume_with(task, None, dir)
+    }
+
+    fn resume_with(task: Task, agent: Option<Agent>, dir: &Path) -> Result<Self, TrainError> {
         if !dir.join("config.toml").is_file() {
             return Err(TrainError::Resume {
                 path: dir.to_path_buf(),
@@ -205,7 +259,7 @@ impl Trainer {
             });
         }
         let lock = RunLock::acquire(dir)?;
-        let mut trainer = Self::load(task, dir, true)?;
+        let mut trainer = Self::load(task, agent, dir, true)?;
         trainer.lock = Some(lock);
         trainer.provenance.push(this_process("resumed", trainer.progress.epoch));
         let header = metrics_header(trainer.subgoal_names.len());
@@ -224,7 +278,7 @@ impl Trainer {
     /// # Errors
     /// As [`Trainer::resume`], except that a run being trained elsewhere is no error.
     pub fn open(task: Task, dir: &Path) -> Result<Self, TrainError> {
-        Self::load(task, dir, true)
+        Self::load(task, None, dir, true)
     }
 
     /// Loads the policy of the run of `task` in `dir` at its last checkpoint, for evaluation and rendering: as
@@ -235,13 +289,17 @@ impl Trainer {
     /// # Errors
     /// As [`Trainer::open`].
     pub fn open_policy(task: Task, dir: &Path) -> Result<Self, TrainError> {
+        Self::open_policy_with(task, None, dir)
+    }
+
+    fn open_policy_with(task: Task, agent: Option<Agent>, dir: &Path) -> Result<Self, TrainError> {
         const ATTEMPTS: usize = 3;
         let checkpoints = RunPaths { dir: dir.to_path_buf() }.checkpoints();
         let committed_dir = || checkpoints::committed(&checkpoints).ok().flatten().map(|c| c.dir);
         let mut attempt = 1;
         loop {
             let before = committed_dir();
-            match Self::load(task.clone(), dir, false) {
+            match Self::load(task.clone(), agent.clone(), dir, false) {
                 Err(_) if attempt < ATTEMPTS && committed_dir() != before => attempt += 1,
                 result => return result,
             }
@@ -249,19 +307,23 @@ impl Trainer {
     }
 
     /// Opens the run in `dir` at its committed checkpoint (with or without its replay), or at its start when it
-    /// has none, refusing a run whose files say it had one.
-    fn load(task: Task, dir: &Path, with_replay: bool) -> Result<Self, TrainError> {
+    /// has none, refusing a run whose files say it had one. Without an `agent`, the shipped one of `run.algo`.
+    fn load(task: Task, agent: Option<Agent>, dir: &Path, with_replay: bool) -> Result<Self, TrainError> {
         let paths = RunPaths { dir: dir.to_path_buf() };
         let refuse = |reason: String| TrainError::Resume { path: dir.to_path_buf(), reason };
         let text = std::fs::read_to_string(paths.config()).map_err(|e| refuse(format!("config.toml: {e}")))?;
         let config = TrainConfig::from_toml(&text).map_err(|e| refuse(e.to_string()))?;
-        config.validate().map_err(|e| refuse(e.to_string()))?;
+        let agent = match agent {
+            Some(agent) => agent,
+            None => crate::agent::find(&config.run.algo).map_err(|e| refuse(e.to_string()))?,
+        };
+        config.validate_for(&agent).map_err(|e| refuse(e.to_string()))?;
         check_task(&task, &config, dir)?;
         let checkpoint = checkpoints::committed(&paths.checkpoints())?;
         if checkpoint.is_none() {
             refuse_lost_checkpoint(&paths)?;
         }
-        let mut trainer = Self::build(task, config, paths, with_replay)?;
+        let mut trainer = Self::build(task, agent, config, paths, with_replay)?;
         if let Some(checkpoint) = checkpoint {
             trainer.load_checkpoint(&checkpoint, &text, with_replay).map_err(|e| match e {
                 TrainError::Resume { .. } | TrainError::TaskMismatch { .. } => e,
@@ -281,7 +343,13 @@ impl Trainer {
 
     /// The parts of a run at its start. Without `with_replay` the replay is the smallest that holds one episode
     /// (the run is read-only then, for its policy).
-    fn build(task: Task, config: TrainConfig, paths: RunPaths, with_replay: bool) -> Result<Self, TrainError> {
+    fn build(
+        task: Task,
+        agent: Agent,
+        config: TrainConfig,
+        paths: RunPaths,
+        with_replay: bool,
+    ) -> Result<Self, TrainError> {
         let task = match &config.run.decomposition {
             Some(file) => task.with_decomposition(Decomposition::from_file(file)?),
             None => task,
@@ -291,11 +359,11 @@ impl Trainer {
         let demonstrator = Demonstrator::new(config.demonstrator, bound)?;
         let first = task.make_env();
         let spec = first.spec().clone();
-        crate::memory::check(&config, &spec, with_replay)?;
+        crate::memory::check(&config, &agent, &spec, with_replay)?;
         let train_envs: Vec<_> =
             std::iter::once(first).chain((1..config.schedule.lockstep).map(|_| task.make_env())).collect();
         let test_envs: Vec<_> = (0..config.schedule.test_episodes).map(|_| task.make_env()).collect();
-        let learner = make_learner(&config, &spec)?;
+        let learner = make_learner(&config, &agent, &spec)?;
         let her = if with_replay {
             config.her
         } else {
