@@ -1,0 +1,199 @@
+//! A learner Cairn does not ship (the `own_learner` example's tabular Q-learner, with its own `[tabular-q]`
+//! table) trains through the public `Trainer::setup`: the trainer acts with it, hands it episodes, updates it,
+//! checkpoints it every epoch and resumes it to the numbers of an uninterrupted run.
+//!
+//! Budget: the lever corridor, 10 epochs of 80 episodes, 40 updates an episode, seed 11 (about 3 s). Measured
+//! (final-goal success by epoch, 16 test episodes): vanilla 0, 0, 0, 0, 0, 0, 0.19, 0.25, 0.31, 0.88. The table's
+//! arithmetic has no processor-dependent kernels, so the numbers are the same on every machine.
+
+#[path = "../examples/lever_corridor/env.rs"]
+mod env;
+#[allow(dead_code)] // the lever corridor's own DQN runs are not used here
+#[path = "../examples/lever_corridor/experiment.rs"]
+mod experiment;
+#[path = "../examples/own_learner/run.rs"]
+mod run;
+#[path = "../examples/own_learner/tabular.rs"]
+mod tabular;
+
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use cairn_agents::{ActMode, AgentError, AgentShapes, Learner, Normalizer, TransitionBatch, UpdateStats};
+use cairn_explore::Strategy;
+use cairn_train::{
+    Actions, Agent, EpochMetrics, Observer, Quiet, TrainConfig, TrainError, Trainer, Variant, read_config,
+};
+
+use tabular::{TabularConfig, TabularQ};
+
+/// How often the trainer called each of the learner's methods.
+#[derive(Debug, Default)]
+struct Calls {
+    act: AtomicUsize,
+    observe: AtomicUsize,
+    update: AtomicUsize,
+    save: AtomicUsize,
+    load: AtomicUsize,
+}
+
+impl Calls {
+    fn get(counter: &AtomicUsize) -> usize {
+        counter.load(Ordering::SeqCst)
+    }
+}
+
+/// The tabular learner, counting the calls made to it.
+struct Counted {
+    inner: TabularQ,
+    calls: Arc<Calls>,
+}
+
+impl Learner for Counted {
+    fn shapes(&self) -> AgentShapes {
+        self.inner.shapes()
+    }
+    fn act(&mut self, observations: &[f32], goals: &[f32], mode: ActMode<'_>) -> Result<Vec<f32>, AgentError> {
+        self.calls.act.fetch_add(1, Ordering::SeqCst);
+        self.inner.act(observations, goals, mode)
+    }
+    fn observe(&mut self, observations: &[f32], goals: &[f32]) -> Result<(), AgentError> {
+        self.calls.observe.fetch_add(1, Ordering::SeqCst);
+        self.inner.observe(observations, goals)
+    }
+    fn normalizers(&self) -> (&Normalizer, &Normalizer) {
+        self.inner.normalizers()
+    }
+    fn update(&mut self, batch: &TransitionBatch<'_>) -> Result<UpdateStats, AgentError> {
+        self.calls.update.fetch_add(1, Ordering::SeqCst);
+        self.inner.update(batch)
+    }
+    fn updates(&self) -> u64 {
+        self.inner.updates()
+    }
+    fn save(&self, dir: &Path) -> Result<(), AgentError> {
+        self.calls.save.fetch_add(1, Ordering::SeqCst);
+        self.inner.save(dir)
+    }
+    fn load(&mut self, dir: &Path) -> Result<(), AgentError> {
+        self.calls.load.fetch_add(1, Ordering::SeqCst);
+        self.inner.load(dir)
+    }
+}
+
+/// The example's agent, its learners counted in `calls`.
+fn counted(calls: &Arc<Calls>) -> Agent {
+    let calls = Arc::clone(calls);
+    let name = tabular::agent().algo().clone();
+    Agent::new(name, Actions::Discrete, Strategy::EpsilonGreedy, move |config: TabularConfig, inputs| {
+        Ok(Box::new(Counted { inner: TabularQ::new(config, inputs.shapes)?, calls: Arc::clone(&calls) }))
+    })
+}
+
+fn config(epochs: usize) -> TrainConfig {
+    run::config(Variant::Vanilla, 11, epochs, &[]).unwrap()
+}
+
+/// Every metrics row without its wall time.
+fn metrics(dir: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(dir.join(cairn_run_dir::METRICS)).unwrap();
+    let mut lines = text.lines();
+    let wall = lines.next().unwrap().split(',').position(|column| column == "wall_seconds").unwrap();
+    lines.map(|line| line.split(',').enumerate().filter(|(i, _)| *i != wall).map(|(_, v)| v.into()).collect()).collect()
+}
+
+#[test]
+fn the_trainer_drives_a_users_own_learner_and_it_learns() {
+    let out = tempfile::tempdir().unwrap();
+    let calls = Arc::new(Calls::default());
+    let config = config(10);
+    let mut trainer = Trainer::setup(experiment::task().unwrap(), counted(&calls)).create(config, out.path()).unwrap();
+    let summary = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert!(summary.finished);
+    assert_eq!(summary.algo, "tabular-q");
+    // Acted on every lockstep step of training and of the tests, fed every training episode, updated 40 times an
+    // episode, checkpointed after every epoch; never loaded (a fresh run).
+    assert!(Calls::get(&calls.act) as u64 >= summary.env_steps / 16, "{calls:?}");
+    assert!(Calls::get(&calls.observe) as u64 >= summary.episodes, "{calls:?}");
+    assert_eq!(Calls::get(&calls.update) as u64, summary.updates);
+    assert_eq!(trainer.learner().updates(), summary.updates);
+    assert_eq!(summary.updates, 40 * summary.episodes);
+    assert!(Calls::get(&calls.save) >= 10, "{calls:?}");
+    assert_eq!(Calls::get(&calls.load), 0);
+    // The checkpoint holds the learner's own file; config.toml its own table, with every default.
+    let latest = std::fs::read_to_string(trainer.dir().join("checkpoints/LATEST")).unwrap();
+    let checkpoint = trainer.dir().join("checkpoints").join(latest.trim());
+    assert!(walk(&checkpoint).iter().any(|f| f.ends_with("tabular-q.json")), "{:?}", walk(&checkpoint));
+    let written = read_config(trainer.dir()).unwrap();
+    assert_eq!(written.agent_table()["learning_rate"].as_float(), Some(0.5));
+    assert_eq!(written.agent_table()["cells"].as_integer(), Some(31));
+    // It learns: the corridor solved by the last epochs (measured 0.88 at epoch 10).
+    let best = cairn_run_dir::Summary::read(trainer.dir()).unwrap().best_success;
+    assert!(best >= 0.5, "best final-goal success {best}");
+}
+
+fn walk(dir: &Path) -> Vec<String> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap().flatten() {
+        if entry.path().is_dir() {
+            files.extend(walk(&entry.path()));
+        } else {
+            files.push(entry.path().display().to_string());
+        }
+    }
+    files
+}
+
+/// Raises `stop` once the first epoch is done.
+struct StopAfterFirstEpoch<'a>(&'a AtomicBool);
+impl Observer for StopAfterFirstEpoch<'_> {
+    fn epoch(&mut self, _: &EpochMetrics) {
+        self.0.store(true, Ordering::SeqCst);
+    }
+}
+
+#[test]
+fn an_interrupted_run_of_a_users_learner_resumes_with_it_to_the_same_metrics() {
+    let task = || experiment::task().unwrap();
+    let straight = tempfile::tempdir().unwrap();
+    let mut trainer = Trainer::setup(task(), tabular::agent()).create(config(3), straight.path()).unwrap();
+    trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    let reference = metrics(trainer.dir());
+    drop(trainer);
+
+    let broken = tempfile::tempdir().unwrap();
+    let calls = Arc::new(Calls::default());
+    let mut trainer = Trainer::setup(task(), counted(&calls)).create(config(3), broken.path()).unwrap();
+    let stop = AtomicBool::new(false);
+    let err = trainer.run(&mut StopAfterFirstEpoch(&stop), &stop).unwrap_err();
+    assert!(matches!(err, TrainError::Interrupted { epoch: 1, cycle: 1, .. }), "{err}");
+    let dir = trainer.dir().to_path_buf();
+    drop(trainer);
+
+    // Without its agent, the run names the algorithm it needs and what ships.
+    let err = Trainer::resume(task(), &dir).err().expect("tabular-q is not shipped").to_string();
+    assert!(err.contains("tabular-q") && err.contains("dqn, ddpg, sac"), "{err}");
+    let mut resumed = Trainer::setup(task(), counted(&calls)).resume(&dir).unwrap();
+    assert_eq!(Calls::get(&calls.load), 1);
+    assert_eq!((resumed.progress().epoch, resumed.progress().cycle), (1, 1));
+    resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert_eq!(metrics(&dir), reference);
+}
+
+#[test]
+fn the_learners_own_table_is_checked_naming_the_key() {
+    let err = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| (*s).to_string()).collect();
+        run::config(Variant::Ad, 11, 1, &sets).unwrap_err().to_string()
+    };
+    let out_of_range = err(&["tabular-q.learning_rate=2"]);
+    assert!(out_of_range.contains("`tabular-q.learning_rate` = 2"), "{out_of_range}");
+    let unknown = err(&["tabular-q.alpha=0.1"]);
+    assert!(unknown.contains("[tabular-q]") && unknown.contains("alpha"), "{unknown}");
+    let section = err(&["tabular.learning_rate=0.1"]);
+    assert!(section.contains("unknown key `tabular`"), "{section}");
+    // A set value lands in the learner's configuration.
+    let config = run::config(Variant::Ad, 11, 1, &["tabular-q.learning_rate=0.25".into()]).unwrap();
+    assert_eq!(config.agent_table()["learning_rate"].as_float(), Some(0.25));
+}
