@@ -17,6 +17,17 @@
 //! file against the public API only and trains it with and without abstract demonstrations (`cargo run --release
 //! --example lever_corridor`; AD reaches 1.0 by epoch 6, vanilla 0.00 in the same 7 epochs, `tests/own_env.rs`).
 //!
+//! # Training any learner
+//!
+//! The trainer takes its algorithm the same way, as an [`Agent`]: a name (`run.algo`), the actions its
+//! [`Learner`](cairn_agents::Learner) acts in, its exploration strategy, its own configuration table (`[name]` in
+//! `config.toml`, a typed [`AgentConfig`]) and a factory of the learner. DDPG, SAC and DQN are three such values
+//! ([`agent::shipped`]); [`Trainer::create`] takes the one `run.algo` names, `Trainer::setup(task, agent)` any
+//! other. The `own_learner` example (`crates/cairn-train/examples/own_learner/`) writes a tabular Q-learner with a
+//! `[tabular-q]` table against the public API only and trains it on the lever corridor (`cargo run --release
+//! --example own_learner`; `tests/own_learner.rs` checks that the trainer acts with it, updates it, checkpoints
+//! and resumes it).
+//!
 //! ```no_run
 //! use std::sync::atomic::AtomicBool;
 //! use cairn_demo::Decomposition;
