@@ -125,9 +125,7 @@ impl fmt::Debug for Agent {
 
 /// The agent's table parsed into its typed configuration, an error naming the table otherwise.
 fn parse<C: AgentConfig>(algo: &Algo, table: &toml::Table) -> Result<C, TrainError> {
-    toml::Value::Table(table.clone())
-        .try_into()
-        .map_err(|e| TrainError::Config(format!("[{algo}]: {}", e.to_string().trim_end())))
+    toml::Value::Table(table.clone()).try_into().map_err(|e| TrainError::malformed(format!("[{algo}]"), e))
 }
 
 impl Agent {
@@ -180,7 +178,7 @@ impl Agent {
     /// Checks a configuration table of this agent: unknown keys and values out of range, named.
     ///
     /// # Errors
-    /// [`TrainError::Config`] naming the key.
+    /// [`TrainError::OutOfRange`] or [`TrainError::Malformed`] naming the key.
     pub fn validate(&self, table: &toml::Table) -> Result<(), TrainError> {
         (self.check)(table)
     }

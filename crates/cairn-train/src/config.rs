@@ -51,10 +51,7 @@ impl std::str::FromStr for Algo {
         if s.len() <= 64 && s.split('-').all(word) {
             Ok(Self(Cow::Owned(s.to_string())))
         } else {
-            Err(TrainError::Config(format!(
-                "`run.algo` = `{s}` is not an algorithm's name: lowercase letters and digits, words joined by single \
-                 dashes, at most 64 characters (shipped: dqn, ddpg, sac)"
-            )))
+            Err(TrainError::InvalidAlgorithmName { name: s.to_string() })
         }
     }
 }
@@ -117,10 +114,7 @@ impl Variant {
 impl std::str::FromStr for Variant {
     type Err = TrainError;
     fn from_str(s: &str) -> Result<Self, TrainError> {
-        Self::ALL
-            .into_iter()
-            .find(|v| v.name() == s)
-            .ok_or_else(|| TrainError::Config(format!("`run.variant` = `{s}` is not one of vanilla, ad, adae, ae")))
+        Self::ALL.into_iter().find(|v| v.name() == s).ok_or_else(|| TrainError::UnknownVariant { name: s.to_string() })
     }
 }
 
@@ -321,22 +315,22 @@ impl TrainConfig {
     /// values, tables merge.
     ///
     /// # Errors
-    /// [`TrainError::Config`] for unknown keys or values of the wrong type, naming them.
+    /// [`TrainError::UnknownKey`] or [`TrainError::Malformed`] (a value of the wrong type), naming the key.
     pub fn merge(self, overrides: &toml::Table, source: &str) -> Result<Self, TrainError> {
-        let mut base = toml::Table::try_from(&self).map_err(|e| TrainError::Config(format!("{source}: {e}")))?;
+        let mut base = toml::Table::try_from(&self).map_err(|e| TrainError::malformed(source, e))?;
         merge_tables(&mut base, overrides, "", source)?;
-        toml::Value::Table(base).try_into().map_err(|e| TrainError::Config(format!("{source}: {e}")))
+        toml::Value::Table(base).try_into().map_err(|e| TrainError::malformed(source, e))
     }
 
     /// Applies one `key=value` override; `key` is dotted (`schedule.batch_size`), `value` is TOML (`256`, `true`,
     /// `"text"`, `[64, 64]`) or a bare string.
     ///
     /// # Errors
-    /// [`TrainError::Config`] for a malformed pair or an unknown key.
+    /// [`TrainError::Malformed`] for a malformed pair, [`TrainError::UnknownKey`] for an unknown key.
     pub fn set(self, assignment: &str) -> Result<Self, TrainError> {
         let (key, value) = assignment
             .split_once('=')
-            .ok_or_else(|| TrainError::Config(format!("`--set {assignment}` is not of the form key=value")))?;
+            .ok_or_else(|| TrainError::malformed(format!("--set {assignment}"), "not of the form key=value"))?;
         let key = key.trim();
         let value = value.trim();
         let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
@@ -348,7 +342,7 @@ impl TrainConfig {
         let last = parts
             .pop()
             .filter(|k| !k.is_empty())
-            .ok_or_else(|| TrainError::Config(format!("`--set`: empty key in `{assignment}`")))?;
+            .ok_or_else(|| TrainError::malformed(format!("--set {assignment}"), "an empty key"))?;
         let mut leaf = toml::Table::new();
         leaf.insert(last.to_string(), parsed);
         let nested = parts.into_iter().rev().fold(leaf, |inner, part| {
@@ -372,11 +366,9 @@ impl TrainConfig {
     /// Checks every range and combination before any work starts, for a run of `agent`.
     ///
     /// # Errors
-    /// [`TrainError::Config`] naming the key and the allowed range.
+    /// [`TrainError::OutOfRange`] (and the other configuration variants) naming the key and the allowed range.
     pub fn validate_for(&self, agent: &Agent) -> Result<(), TrainError> {
-        let bad = |key: &str, value: String, allowed: &str| {
-            Err(TrainError::Config(format!("`{key}` = {value} is out of range: {allowed}")))
-        };
+        let bad = |key: &str, value: String, allowed: &str| Err(TrainError::out_of_range(key, value, allowed));
         let s = &self.schedule;
         let counts = [
             ("run.epochs", self.run.epochs, 1, MAX_COUNT),
@@ -419,7 +411,7 @@ impl TrainConfig {
             );
         }
         self.her.validate()?;
-        self.demonstrator.validate().map_err(|e| TrainError::Config(format!("demonstrator: {e}")))?;
+        self.demonstrator.validate()?;
         self.exploration.validate()?;
         if !self.run.variant.demonstrates() && self.demonstrator.eta != 0.0 {
             return bad(
@@ -436,11 +428,10 @@ impl TrainConfig {
             );
         }
         if agent.algo() != &self.run.algo {
-            return Err(TrainError::Config(format!(
-                "`run.algo` = `{}`, but the run was handed agent `{}`",
-                self.run.algo,
-                agent.algo()
-            )));
+            return Err(TrainError::AgentMismatch {
+                configured: self.run.algo.to_string(),
+                agent: agent.algo().to_string(),
+            });
         }
         let discrete = agent.actions() == Actions::Discrete;
         if self.exploration.strategy.is_discrete() != discrete {
@@ -452,8 +443,9 @@ impl TrainConfig {
         }
         self.check_agent_tables()?;
         agent.validate(&self.agent_table())?;
-        cairn_agents::device(&self.learner.backend)
-            .map_err(|e| TrainError::Config(format!("`learner.backend` = \"{}\": {e}", self.learner.backend)))?;
+        if let Err(cairn_agents::AgentError::Config { allowed, .. }) = cairn_agents::device(&self.learner.backend) {
+            return bad("learner.backend", format!("\"{}\"", self.learner.backend), &allowed);
+        }
         Ok(())
     }
 
@@ -463,14 +455,18 @@ impl TrainConfig {
         for (name, value) in &self.agents {
             let known = name == self.run.algo.name() || agent::shipped().iter().any(|a| a.algo().name() == name);
             if !known {
-                return Err(TrainError::Config(format!(
-                    "unknown key `{name}` (the sections are {}, and the table of the run's algorithm, `[{}]`)",
-                    SECTIONS.join(", "),
-                    self.run.algo
-                )));
+                return Err(TrainError::UnknownKey {
+                    origin: "configuration".into(),
+                    key: name.clone(),
+                    hint: format!(
+                        " (the sections are {}, and the table of the run's algorithm, `[{}]`)",
+                        SECTIONS.join(", "),
+                        self.run.algo
+                    ),
+                });
             }
             if !value.is_table() {
-                return Err(TrainError::Config(format!("`{name}` must be a table, the settings of agent `{name}`")));
+                return Err(TrainError::out_of_range(name, value, format!("a table, the settings of agent `{name}`")));
             }
         }
         Ok(())
@@ -481,15 +477,15 @@ impl TrainConfig {
     /// # Errors
     /// Never for a valid configuration; serialisation errors otherwise.
     pub fn to_toml(&self) -> Result<String, TrainError> {
-        toml::to_string(self).map_err(|e| TrainError::Config(e.to_string()))
+        toml::to_string(self).map_err(|e| TrainError::malformed("configuration", e))
     }
 
     /// Parses a resolved configuration (a run directory's `config.toml`).
     ///
     /// # Errors
-    /// [`TrainError::Config`] for malformed text or unknown keys.
+    /// [`TrainError::Malformed`] for malformed text or unknown keys.
     pub fn from_toml(text: &str) -> Result<Self, TrainError> {
-        toml::from_str(text).map_err(|e| TrainError::Config(e.to_string()))
+        toml::from_str(text).map_err(|e| TrainError::malformed("config.toml", e))
     }
 }
 
@@ -504,7 +500,9 @@ fn merge_tables(base: &mut toml::Table, overrides: &toml::Table, prefix: &str, s
             (None, _) if is_optional_key(&path) || is_agent_key(&path) => {
                 base.insert(key.clone(), value.clone());
             }
-            (None, _) => return Err(TrainError::Config(format!("{source}: unknown key `{path}`"))),
+            (None, _) => {
+                return Err(TrainError::UnknownKey { origin: source.to_string(), key: path, hint: String::new() });
+            }
         }
     }
     Ok(())
@@ -584,6 +582,23 @@ mod tests {
         assert_eq!(TrainConfig::defaults(run()).learner.backend, "flex");
         let err = TrainConfig::defaults(run()).set("learner.backend=cuda").unwrap().validate().unwrap_err().to_string();
         assert!(err.contains("learner.backend") && err.contains("cuda"), "{err}");
+    }
+
+    #[test]
+    fn errors_are_typed_and_an_io_error_keeps_its_source() {
+        let err = TrainConfig::defaults(run()).set("schedule.bogus=1").unwrap_err();
+        assert!(matches!(&err, TrainError::UnknownKey { key, .. } if key == "schedule.bogus"), "{err}");
+        let err = TrainConfig::defaults(run()).set("schedule.batch_size=0").unwrap().validate().unwrap_err();
+        assert!(matches!(&err, TrainError::OutOfRange { key, .. } if key == "schedule.batch_size"), "{err}");
+        let err = TrainConfig::defaults(run()).set("no pair").unwrap_err();
+        assert!(matches!(err, TrainError::Malformed { .. }), "{err}");
+        assert!(matches!("Vanilla".parse::<Variant>(), Err(TrainError::UnknownVariant { .. })));
+        assert!(matches!("DDPG".parse::<Algo>(), Err(TrainError::InvalidAlgorithmName { .. })));
+        let missing = std::path::Path::new("/nonexistent/profile.toml");
+        let err = crate::Profile::load(missing.to_str().unwrap()).unwrap_err();
+        let TrainError::Io { path, source } = &err else { panic!("{err}") };
+        assert_eq!((path.as_path(), source.kind()), (missing, std::io::ErrorKind::NotFound));
+        assert!(std::error::Error::source(&err).is_some());
     }
 
     #[test]

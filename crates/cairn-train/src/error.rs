@@ -5,9 +5,121 @@ use std::path::PathBuf;
 /// What can stop a run before or during training.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
-    /// A configuration key is unknown, malformed or out of range.
-    #[error("configuration: {0}")]
-    Config(String),
+    /// A configuration value is out of range, or does not fit the rest of the run.
+    #[error("`{key}` = {value} is out of range: {allowed}")]
+    OutOfRange {
+        /// The dotted key (`schedule.batch_size`).
+        key: String,
+        /// The value given, in words.
+        value: String,
+        /// What is allowed, in words.
+        allowed: String,
+    },
+    /// A configuration key that no section or agent table has.
+    #[error("{origin}: unknown key `{key}`{hint}")]
+    UnknownKey {
+        /// Where the key came from (`--set schedule.bogus`, a file's path, a profile's `[train]`).
+        origin: String,
+        /// The dotted key.
+        key: String,
+        /// What is known instead, in words (may be empty).
+        hint: String,
+    },
+    /// Configuration text that does not parse (TOML syntax, a value of the wrong type, a `--set` pair that is not
+    /// `key=value`).
+    #[error("{origin}: {message}")]
+    Malformed {
+        /// Where the text came from.
+        origin: String,
+        /// What the parser said.
+        message: String,
+    },
+    /// No built-in profile has this name.
+    #[error("unknown profile `{name}` (built in: {known}; or give a path to a .toml file)")]
+    UnknownProfile {
+        /// The name asked for.
+        name: String,
+        /// The built-in names, comma separated.
+        known: String,
+    },
+    /// The profile gives no epochs for the task.
+    #[error("profile `{profile}` gives no epochs for task `{task}` (add it to its [epochs] table or pass --epochs)")]
+    NoEpochs {
+        /// The profile's name or path.
+        profile: String,
+        /// The task.
+        task: String,
+    },
+    /// `run.variant` names no variant.
+    #[error("`run.variant` = `{name}` is not one of vanilla, ad, adae, ae")]
+    UnknownVariant {
+        /// The name given.
+        name: String,
+    },
+    /// `run.algo` is not an algorithm's name.
+    #[error(
+        "`run.algo` = `{name}` is not an algorithm's name: lowercase letters and digits, words joined by single \
+         dashes, at most 64 characters (shipped: dqn, ddpg, sac)"
+    )]
+    InvalidAlgorithmName {
+        /// The name given.
+        name: String,
+    },
+    /// The agent handed to the trainer is not the one the configuration's `run.algo` names.
+    #[error("`run.algo` = `{configured}`, but the run was handed agent `{agent}`")]
+    AgentMismatch {
+        /// `run.algo`.
+        configured: String,
+        /// The agent's name.
+        agent: String,
+    },
+    /// The agent's learner acts in another kind of actions than the task's env.
+    #[error(
+        "`run.algo` = `{algo}` learns {learns} actions and does not fit task `{task}`, whose actions are {actions}"
+    )]
+    ActionsMismatch {
+        /// The algorithm.
+        algo: String,
+        /// The actions it learns.
+        learns: crate::Actions,
+        /// The task.
+        task: String,
+        /// The env's action space, in words.
+        actions: String,
+    },
+    /// The run would not fit in this machine's memory; nothing was allocated.
+    #[error(
+        "`{key}` = {value} is out of range for this machine: it takes {} of the run's estimated {}, and {} is \
+         available", gib(*bytes), gib(*total), gib(*available)
+    )]
+    OutOfMemory {
+        /// The key of the largest part.
+        key: String,
+        /// Its value.
+        value: String,
+        /// Bytes of the largest part.
+        bytes: u64,
+        /// Bytes of the whole run.
+        total: u64,
+        /// Bytes available.
+        available: u64,
+    },
+    /// A run opened read-only ([`Trainer::open`](crate::Trainer::open)) was asked to change.
+    #[error("{path} was opened read-only (Trainer::open); {action} through Trainer::resume")]
+    ReadOnly {
+        /// The run directory.
+        path: PathBuf,
+        /// What was asked, in words (`train it`).
+        action: &'static str,
+    },
+    /// A new run was asked for in a directory that already holds one.
+    #[error("{path} already holds a run ({reason}); continue it with `cairn train --resume {path}` or remove it")]
+    HoldsRun {
+        /// The run directory.
+        path: PathBuf,
+        /// How it shows.
+        reason: &'static str,
+    },
     /// `run.algo` names no agent the trainer was given (the shipped ones, or a user's through
     /// [`Trainer::setup`](crate::Trainer::setup)).
     #[error(
@@ -31,13 +143,13 @@ pub enum TrainError {
         /// What was handed over instead, in words.
         got: String,
     },
-    /// Reading or writing the run directory failed.
-    #[error("{path}: {message}")]
+    /// Reading or writing a file failed (the run directory, a profile, a configuration file).
+    #[error("{path}: {source}")]
     Io {
         /// The file or directory.
         path: PathBuf,
-        /// What went wrong.
-        message: String,
+        /// What the operating system said.
+        source: std::io::Error,
     },
     /// A checkpoint or run directory cannot be used (corrupt, truncated, another configuration).
     #[error("cannot resume {path}: {reason}")]
@@ -139,7 +251,21 @@ pub enum TrainError {
 }
 
 impl TrainError {
-    pub(crate) fn io(path: impl Into<PathBuf>, error: impl std::fmt::Display) -> Self {
-        Self::Io { path: path.into(), message: error.to_string() }
+    pub(crate) fn io(path: impl Into<PathBuf>, error: impl Into<std::io::Error>) -> Self {
+        Self::Io { path: path.into(), source: error.into() }
     }
+
+    /// A value out of range.
+    pub(crate) fn out_of_range(key: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
+        Self::OutOfRange { key: key.into(), value: value.to_string(), allowed: allowed.into() }
+    }
+
+    /// Text that does not parse.
+    pub(crate) fn malformed(origin: impl Into<String>, message: impl ToString) -> Self {
+        Self::Malformed { origin: origin.into(), message: message.to_string().trim_end().to_string() }
+    }
+}
+
+fn gib(bytes: u64) -> String {
+    format!("{:.1} GiB", bytes as f64 / f64::from(1u32 << 30))
 }

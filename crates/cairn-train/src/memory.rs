@@ -67,7 +67,7 @@ fn available_bytes() -> Option<u64> {
 /// Refuses a run whose estimated memory exceeds what the machine has available, naming the largest part's key.
 ///
 /// # Errors
-/// [`TrainError::Config`] naming the key, its value, its bytes and the run's total against what is available.
+/// [`TrainError::OutOfMemory`] naming the key, its value, its bytes and the run's total against what is available.
 pub(crate) fn check(config: &TrainConfig, agent: &Agent, spec: &EnvSpec, with_replay: bool) -> Result<(), TrainError> {
     let Some(available) = available_bytes() else { return Ok(()) };
     check_against(&estimate(config, agent, spec, with_replay)?, available)
@@ -79,18 +79,13 @@ fn check_against(parts: &[Part], available: u64) -> Result<(), TrainError> {
         return Ok(());
     }
     let Some(largest) = parts.iter().max_by_key(|p| p.bytes) else { return Ok(()) };
-    Err(TrainError::Config(format!(
-        "`{}` = {} is out of range for this machine: it takes {} of the run's estimated {}, and {} is available",
-        largest.key,
-        largest.value,
-        gib(largest.bytes),
-        gib(total),
-        gib(available)
-    )))
-}
-
-fn gib(bytes: u64) -> String {
-    format!("{:.1} GiB", bytes as f64 / f64::from(1u32 << 30))
+    Err(TrainError::OutOfMemory {
+        key: largest.key.clone(),
+        value: largest.value.clone(),
+        bytes: largest.bytes,
+        total,
+        available,
+    })
 }
 
 #[cfg(test)]

@@ -42,13 +42,11 @@ impl Profile {
     /// A profile shipped with Cairn (`smoke`, `quick`, `paper`).
     ///
     /// # Errors
-    /// [`TrainError::Config`] for an unknown name.
+    /// [`TrainError::UnknownProfile`] for an unknown name.
     pub fn builtin(name: &str) -> Result<Self, TrainError> {
-        let (_, text) = BUILTIN.iter().find(|(n, _)| *n == name).ok_or_else(|| {
-            TrainError::Config(format!(
-                "unknown profile `{name}` (built in: {}; or give a path to a .toml file)",
-                BUILTIN.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
-            ))
+        let (_, text) = BUILTIN.iter().find(|(n, _)| *n == name).ok_or_else(|| TrainError::UnknownProfile {
+            name: name.to_string(),
+            known: BUILTIN.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
         })?;
         Self::parse(text, name)
     }
@@ -68,7 +66,7 @@ impl Profile {
 
     fn parse(text: &str, name: &str) -> Result<Self, TrainError> {
         let mut profile: Self =
-            toml::from_str(text).map_err(|e| TrainError::Config(format!("profile `{name}`: {e}")))?;
+            toml::from_str(text).map_err(|e| TrainError::malformed(format!("profile `{name}`"), e))?;
         profile.name = name.to_string();
         Ok(profile)
     }
@@ -82,14 +80,12 @@ impl Profile {
     /// Epochs of `task` in this profile.
     ///
     /// # Errors
-    /// [`TrainError::Config`] when the profile does not list the task.
+    /// [`TrainError::NoEpochs`] when the profile does not list the task.
     pub fn epochs(&self, task: &str) -> Result<usize, TrainError> {
-        self.epochs.get(task).copied().ok_or_else(|| {
-            TrainError::Config(format!(
-                "profile `{}` gives no epochs for task `{task}` (add it to its [epochs] table or pass --epochs)",
-                self.name
-            ))
-        })
+        self.epochs
+            .get(task)
+            .copied()
+            .ok_or_else(|| TrainError::NoEpochs { profile: self.name.clone(), task: task.to_string() })
     }
 }
 
@@ -138,7 +134,7 @@ pub fn resolve_for(
     if let Some(path) = config_file {
         let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
         let table: toml::Table =
-            toml::from_str(&text).map_err(|e| TrainError::Config(format!("{}: {e}", path.display())))?;
+            toml::from_str(&text).map_err(|e| TrainError::malformed(path.display().to_string(), e))?;
         config = config.merge(&table, &path.display().to_string())?;
     }
     for assignment in sets {

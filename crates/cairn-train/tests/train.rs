@@ -124,7 +124,7 @@ fn a_finished_run_extended_has_the_metrics_of_one_planned_longer() {
     let mut resumed = resume(&dir).unwrap();
     // No epochs at all is refused naming the key.
     let err = resumed.set_epochs(0).unwrap_err().to_string();
-    assert!(err.contains("run.epochs = 0"), "{err}");
+    assert!(err.contains("`run.epochs` = 0"), "{err}");
     // Extended to 2, then killed (dropped) before training: config.toml and summary.json already say 2.
     resumed.set_epochs(2).unwrap();
     drop(resumed);

@@ -33,7 +33,7 @@ impl Default for TabularConfig {
 impl AgentConfig for TabularConfig {
     fn validate(&self) -> Result<(), TrainError> {
         let bad = |key: &str, value: String, allowed: &str| {
-            Err(TrainError::Config(format!("`tabular-q.{key}` = {value} is out of range: {allowed}")))
+            Err(TrainError::OutOfRange { key: format!("tabular-q.{key}"), value, allowed: allowed.into() })
         };
         if !(self.learning_rate > 0.0 && self.learning_rate <= 1.0) {
             return bad("learning_rate", self.learning_rate.to_string(), "0 < learning_rate <= 1");

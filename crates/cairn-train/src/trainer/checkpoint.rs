@@ -167,17 +167,15 @@ impl Trainer {
     /// (`run.epochs` is named); I/O errors writing `config.toml`. Nothing is changed then.
     pub fn set_epochs(&mut self, epochs: usize) -> Result<(), TrainError> {
         if self.lock.is_none() {
-            return Err(TrainError::Config(format!(
-                "{} was opened read-only (Trainer::open); change its epochs through Trainer::resume",
-                self.paths.dir.display()
-            )));
+            return Err(TrainError::ReadOnly { path: self.paths.dir.clone(), action: "change its epochs" });
         }
         let begun = self.progress.epoch + usize::from(self.progress.cycle > 0);
         if epochs == 0 || epochs < begun {
-            return Err(TrainError::Config(format!(
-                "run.epochs = {epochs} is out of range: the run has {begun} epoch(s) trained or begun, so at least {}",
-                begun.max(1)
-            )));
+            return Err(TrainError::out_of_range(
+                "run.epochs",
+                epochs,
+                format!("the run has {begun} epoch(s) trained or begun, so at least {}", begun.max(1)),
+            ));
         }
         let from = self.config.run.epochs;
         if epochs == from {

@@ -142,13 +142,12 @@ fn make_learner(config: &TrainConfig, agent: &Agent, spec: &EnvSpec) -> Result<B
     let seed = config.run.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED;
     let actions = Actions::of(&spec.action_space);
     if actions != agent.actions() {
-        return Err(TrainError::Config(format!(
-            "`run.algo` = `{}` learns {} actions and does not fit task `{}`, whose actions are {}",
-            agent.algo(),
-            agent.actions(),
-            config.run.task,
-            spec.action_space,
-        )));
+        return Err(TrainError::ActionsMismatch {
+            algo: agent.algo().to_string(),
+            learns: agent.actions(),
+            task: config.run.task.clone(),
+            actions: spec.action_space.to_string(),
+        });
     }
     let inputs = LearnerInputs { spec, shapes: crate::agent::shapes_of(spec), seed, device: &device };
     agent.learner(&config.agent_table(), &inputs)
@@ -469,10 +468,7 @@ impl Trainer {
     /// Any failure of the parts; I/O errors writing the run directory.
     pub fn run(&mut self, observer: &mut dyn Observer, stop: &AtomicBool) -> Result<Summary, TrainError> {
         if self.lock.is_none() {
-            return Err(TrainError::Config(format!(
-                "{} was opened read-only (Trainer::open); train it through Trainer::resume",
-                self.paths.dir.display()
-            )));
+            return Err(TrainError::ReadOnly { path: self.paths.dir.clone(), action: "train it" });
         }
         // Subnormal floats in Adam's moments slow updates 1.5x; see `cairn_agents::flush_denormals`.
         cairn_agents::flush_denormals();
@@ -620,13 +616,7 @@ impl Trainer {
 /// there can be resumed, and a fresh start trains the same epochs again. Refuses a directory that holds a run with
 /// a checkpoint, or one whose files say it had one.
 fn clear_unstarted(disk: &Disk, paths: &RunPaths) -> Result<(), TrainError> {
-    let holds_run = |reason: &str| {
-        TrainError::Config(format!(
-            "{} already holds a run ({reason}); continue it with `cairn train --resume {}` or remove it",
-            paths.dir.display(),
-            paths.dir.display()
-        ))
-    };
+    let holds_run = |reason: &'static str| TrainError::HoldsRun { path: paths.dir.clone(), reason };
     if checkpoints::committed(&paths.checkpoints())?.is_some() {
         return Err(holds_run("it has a checkpoint"));
     }
