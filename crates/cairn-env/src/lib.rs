@@ -26,7 +26,8 @@
 //! assert!(env.step(&[f32::NAN, 0.0]).is_err()); // bad input is an error, never a panic
 //! ```
 //!
-//! The doc example needs the `test-envs` feature, which the crate's own tests turn on.
+//! Two small tasks ship here ([`envs`]): bit flipping, the classic HER test, and a 2-D point reach; they are the
+//! catalogue's sanity tasks (`bit-flip-10`, `point-reach`) and the envs every learner and buffer is tested on.
 
 #![warn(missing_docs)]
 
@@ -38,7 +39,6 @@ mod layout;
 mod reward;
 mod space;
 
-#[cfg(feature = "test-envs")]
 pub mod envs;
 
 pub use env::{EnvSpec, EpisodeClock, Frame, GoalEnv, GoalObservation, Step, make_step};

@@ -20,8 +20,26 @@ use crate::{ManipEnv, ManipError, RELEASED_WIDTH, Task};
 
 /// Height at which the gripper travels with or without a block (a carried block clears a two-block stack).
 const SAFE_Z: f32 = 0.26;
-/// Horizontal alignment needed before descending onto a block or target.
+/// Horizontal alignment needed before descending onto a block or target, or before pushing a handle.
 const ALIGN: f32 = 0.004;
+/// ChestPush's door: the height at which the tip pushes the handle.
+const DOOR_PUSH_Z: f32 = 0.175;
+/// ChestPush's door: the gap kept between the finger and the handle's -y side while lining up.
+const DOOR_CLEARANCE: f32 = 0.008;
+/// ChestPush's door: an x clear of every block, where the tip goes first on its way to the handle's side.
+const CLEAR_X: f32 = -0.575;
+/// ChestPush's door: a tip at x below this is already at [`CLEAR_X`] (5 mm of slack).
+const CLEAR_X_REACHED: f32 = -0.57;
+/// ChestPush's door: beyond this in y from the handle's side, the tip is not yet on its way to it.
+const SIDE_APPROACH: f32 = 0.02;
+/// ChestPush's door: how far past the handle's centre (in +y) the push aims, so the door slides to its latch.
+const DOOR_PUSH: f32 = 0.04;
+/// ChestPick's lid: the tip may be this far below the handle's height and still push it.
+const LID_HEIGHT_SLACK: f32 = 0.006;
+/// ChestPick's lid: where the tip waits in front of the handle before pushing it back.
+const LID_STANDOFF: f32 = 0.012;
+/// ChestPick's lid: the step back (-x) of every push.
+const LID_PUSH: f32 = 0.05;
 
 /// A scripted controller for one env's task.
 #[derive(Debug, Clone)]
@@ -201,20 +219,20 @@ impl ScriptedSolver {
 /// Steers the tip to the door handle's -y side, then pushes it towards +y until it latches.
 fn open_door(tip: [f32; 3], scene: &crate::Scene) -> [f32; 3] {
     let Some(h) = scene.door_handle() else { return tip };
-    let z = 0.175;
-    let side_y = h.centre[1] - h.half[1] - FINGER_HALF[0] - 0.008;
+    let z = DOOR_PUSH_Z;
+    let side_y = h.centre[1] - h.half[1] - FINGER_HALF[0] - DOOR_CLEARANCE;
     let hx = h.centre[0];
-    if tip[1] > side_y + 0.004 && tip[0] > hx + 0.004 {
-        // Not yet beside the handle: first to x = -0.575 (clear of every block), then over to its side.
-        if tip[0] > -0.57 && tip[1] > side_y + 0.02 {
-            return [-0.575, tip[1], z];
+    if tip[1] > side_y + ALIGN && tip[0] > hx + ALIGN {
+        // Not yet beside the handle: first to x = CLEAR_X (clear of every block), then over to its side.
+        if tip[0] > CLEAR_X_REACHED && tip[1] > side_y + SIDE_APPROACH {
+            return [CLEAR_X, tip[1], z];
         }
-        return [tip[0].min(-0.575), side_y, z];
+        return [tip[0].min(CLEAR_X), side_y, z];
     }
-    if (tip[0] - hx).abs() > 0.004 {
+    if (tip[0] - hx).abs() > ALIGN {
         return [hx, side_y, z];
     }
-    [hx, h.centre[1] + 0.04, z]
+    [hx, h.centre[1] + DOOR_PUSH, z]
 }
 
 /// Steers the tip in front of the lid handle (closed fingers, at handle height), then pushes it back.
@@ -222,10 +240,10 @@ fn open_lid(tip: [f32; 3], scene: &crate::Scene) -> [f32; 3] {
     let Some(h) = scene.door_handle() else { return tip };
     let z = h.centre[2];
     let front = h.centre[0] + h.half[0] + FINGER_HALF[0];
-    if tip[2] < z - 0.006 || (tip[0] > front + 0.004 && (tip[1].abs() > 0.004)) {
-        return [front + 0.012, 0.0, z];
+    if tip[2] < z - LID_HEIGHT_SLACK || (tip[0] > front + ALIGN && (tip[1].abs() > ALIGN)) {
+        return [front + LID_STANDOFF, 0.0, z];
     }
-    [tip[0] - 0.05, 0.0, z]
+    [tip[0] - LID_PUSH, 0.0, z]
 }
 
 /// The direction ChestPush pushes its block: at the opening first, then into the chest.

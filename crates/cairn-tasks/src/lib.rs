@@ -12,7 +12,7 @@
 //! | `chest-pick` | rapier3d, lid and block | open-lid, grasp, carry, release |
 //! | `block-stack`, `block-stack-3` | rapier3d, 2 or 3 blocks | grasp and place each block |
 //! | `reach`, `push` | rapier3d sanity tasks | the final goal |
-//! | `point-reach`, `bit-flip-10` | `cairn-env`'s test envs | the final goal |
+//! | `point-reach`, `bit-flip-10` | `cairn-env`'s small envs (sanity tasks) | the final goal |
 //!
 //! Adding a task takes its env, its decomposition file, and one entry in [`catalogue`].
 //!
