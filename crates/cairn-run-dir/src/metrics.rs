@@ -147,6 +147,18 @@ impl EpochMetrics {
         }
         fields.join(",")
     }
+
+    /// The CSV row (no newline) under another header: each of `columns` gets this row's value of the column of that
+    /// name, empty where this row has none (a column another version of Cairn wrote); this row's columns that
+    /// `columns` lacks are left out. A run keeps its own header on resume, so no run loses its metrics because the
+    /// code gained or dropped a column.
+    #[must_use]
+    pub fn to_csv_with(&self, columns: &[String]) -> String {
+        let own = metrics_header(self.chained.len());
+        let row = self.to_csv();
+        let values: std::collections::HashMap<&str, &str> = own.split(',').zip(row.split(',')).collect();
+        columns.iter().map(|column| values.get(column.as_str()).copied().unwrap_or("")).collect::<Vec<_>>().join(",")
+    }
 }
 
 /// The columns of `metrics.csv` that measure wall-clock time, and so differ between reruns of one configuration
@@ -398,6 +410,11 @@ mod tests {
         assert_eq!(header.split(',').count(), m.to_csv().split(',').count());
         assert!(header.starts_with("epoch,episodes,env_steps,updates,wall_seconds,final_success,mean_return"));
         assert!(header.contains("chained_success_2,direct_success_0") && header.ends_with("std_scale_2"));
+        // Under another header: by name, empty where the row has no such column.
+        let other: Vec<String> = ["epoch", "kl", "final_success", "chained_success_1"].map(String::from).into();
+        assert_eq!(m.to_csv_with(&other), "1,,0.5,0.5");
+        let own: Vec<String> = header.split(',').map(String::from).collect();
+        assert_eq!(m.to_csv_with(&own), m.to_csv());
     }
 
     #[test]

@@ -137,9 +137,13 @@ impl RunPaths {
     /// after `epochs` epochs keeps (rows written after it, and half a row a crash left, are written again).
     ///
     /// # Errors
-    /// [`TrainError::Resume`] naming the file, which is left as it is: it cannot be read, its header is not
-    /// `header`, or it has fewer than `epochs` rows (or is missing while `epochs` > 0): rows were lost.
-    pub(crate) fn settle_metrics(&self, disk: &Disk, epochs: usize, header: &str) -> Result<(), TrainError> {
+    /// [`TrainError::Resume`] naming the file, which is left as it is: it cannot be read, its header lacks a
+    /// column every reader needs, or it has fewer than `epochs` rows (or is missing while `epochs` > 0): rows were
+    /// lost.
+    ///
+    /// Returns the file's header, which the run keeps: `header` (this trainer's) for a new file, else the one on
+    /// disk, even where it differs from `header` (written by another version of Cairn).
+    pub(crate) fn settle_metrics(&self, disk: &Disk, epochs: usize, header: &str) -> Result<Vec<String>, TrainError> {
         let path = self.metrics();
         let refuse = |reason: String| TrainError::Resume {
             path: self.dir.clone(),
@@ -162,13 +166,13 @@ impl RunPaths {
         match lines.first() {
             None if epochs == 0 => lines.push(header),
             None => return Err(refuse(format!("empty, but the checkpoint has {epochs} epochs of rows"))),
-            Some(found) if *found != header => {
-                return Err(refuse(format!(
-                    "its header is not this trainer's:\n  found:    {found}\n  expected: {header}"
-                )));
+            Some(found) => {
+                if let Err(e) = cairn_run_dir::parse_metrics(found) {
+                    return Err(refuse(format!("its header cannot be read back ({e}):\n  found: {found}")));
+                }
             }
-            Some(_) => {}
         }
+        let columns = lines[0].split(',').map(str::to_string).collect();
         let rows = lines.len() - 1;
         if rows < epochs {
             return Err(refuse(format!("it has {rows} rows, but the checkpoint has {epochs} epochs: rows were lost")));
@@ -179,7 +183,7 @@ impl RunPaths {
         if out != text {
             disk.write_atomic(&path, out.as_bytes())?;
         }
-        Ok(())
+        Ok(columns)
     }
 
     /// Drops the half line a crash may have left at the end of `events.jsonl`, so that every line is one event.

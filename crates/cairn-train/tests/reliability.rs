@@ -111,15 +111,52 @@ fn a_checkpoint_of_the_layout_before_resumes_even_from_its_crash_window() {
     assert!(!checkpoints.join(".partial").exists());
 }
 
+/// `text`'s lines with the column `drop` removed and a column `extra` appended (`value` in every row).
+fn another_versions_metrics(text: &str, drop: &str, extra: &str, value: &str) -> String {
+    let at = text.lines().next().unwrap().split(',').position(|c| c == drop).unwrap();
+    let mut out = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let mut fields: Vec<&str> = line.split(',').collect();
+        fields.remove(at);
+        fields.push(if i == 0 { extra } else { value });
+        out.push_str(&fields.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn a_run_keeps_its_own_metrics_header_on_resume_and_loses_no_rows() {
+    let straight = tempfile::tempdir().unwrap();
+    let reference = std::fs::read_to_string(trained(straight.path(), 3).join("metrics.csv")).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    let dir = trained(out.path(), 2);
+    let metrics = dir.join("metrics.csv");
+    // As another version of Cairn would have written it: without `temperature`, with a column this one lacks.
+    let older = another_versions_metrics(&std::fs::read_to_string(&metrics).unwrap(), "temperature", "kl", "0.5");
+    std::fs::write(&metrics, &older).unwrap();
+    let mut resumed = resume(&dir).unwrap();
+    resumed.set_epochs(3).unwrap();
+    resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    let text = std::fs::read_to_string(&metrics).unwrap();
+    // The rows on disk are kept as they were, and the new one follows the run's own header: the column this
+    // version does not know is empty, the one the run never had is left out.
+    assert!(text.starts_with(&older), "{text}");
+    let expected = another_versions_metrics(&reference, "temperature", "kl", "");
+    let strip = |t: &str| cairn_run_dir::without_wall_clock(t).last().cloned().unwrap();
+    assert_eq!(strip(&text), strip(&expected));
+    assert_eq!(cairn_run_dir::parse_metrics(&text).unwrap().0.rows.len(), 3);
+}
+
 #[test]
 fn resume_refuses_metrics_it_cannot_keep_and_an_edited_decomposition() {
     let out = tempfile::tempdir().unwrap();
     let dir = trained(out.path(), 2);
     let metrics = dir.join("metrics.csv");
     let original = std::fs::read_to_string(&metrics).unwrap();
-    // A header that is not this trainer's (a column added or removed by hand, or by another version).
+    // A header without a column every reader needs (`epoch`).
     std::fs::write(&metrics, original.replacen("epoch,", "epoch_number,", 1)).unwrap();
-    refused(&dir, &["metrics.csv", "header is not this trainer's"]);
+    refused(&dir, &["metrics.csv", "header cannot be read back", "epoch"]);
     // Rows lost: the checkpoint has 2 epochs, the file 1.
     let one_row: String = original.lines().take(2).map(|l| format!("{l}\n")).collect();
     std::fs::write(&metrics, one_row).unwrap();

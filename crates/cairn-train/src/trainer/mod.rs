@@ -107,6 +107,8 @@ pub struct Trainer {
     final_evaluation: Option<FinalEvaluation>,
     /// Every write to the run directory goes through it: durable steps in order, counted.
     disk: Disk,
+    /// The columns of the run's `metrics.csv`, which it keeps (another version's header included).
+    metrics_columns: Vec<String>,
 }
 
 /// The provenance of this process taking a run over in `role` after `epoch` epochs: this crate's version and the
@@ -232,7 +234,8 @@ impl Trainer {
         trainer.lock = Some(lock);
         trainer.provenance.push(this_process("created", 0));
         trainer.disk.write_atomic(&trainer.paths.config(), trainer.config_text()?.as_bytes())?;
-        trainer.paths.settle_metrics(&trainer.disk, 0, &metrics_header(trainer.subgoal_names.len()))?;
+        trainer.metrics_columns =
+            trainer.paths.settle_metrics(&trainer.disk, 0, &metrics_header(trainer.subgoal_names.len()))?;
         trainer.paths.settle_events(&trainer.disk)?;
         let name = trainer.config.run_name();
         trainer.paths.event(&trainer.disk, 0.0, "start", serde_json::json!({ "name": name }))?;
@@ -262,7 +265,7 @@ impl Trainer {
         trainer.lock = Some(lock);
         trainer.provenance.push(this_process("resumed", trainer.progress.epoch));
         let header = metrics_header(trainer.subgoal_names.len());
-        trainer.paths.settle_metrics(&trainer.disk, trainer.progress.epoch, &header)?;
+        trainer.metrics_columns = trainer.paths.settle_metrics(&trainer.disk, trainer.progress.epoch, &header)?;
         trainer.paths.settle_events(&trainer.disk)?;
         let p = &trainer.progress;
         let fields = serde_json::json!({ "epoch": p.epoch, "cycle": p.cycle });
@@ -355,6 +358,7 @@ impl Trainer {
         };
         let bound = task.bind()?;
         let subgoal_names = bound.labels();
+        let subgoal_count = subgoal_names.len();
         let demonstrator = Demonstrator::new(config.demonstrator, bound)?;
         let first = task.make_env();
         let spec = first.spec().clone();
@@ -405,6 +409,7 @@ impl Trainer {
             provenance: Vec::new(),
             final_evaluation: None,
             disk: Disk::new(),
+            metrics_columns: metrics_header(subgoal_count).split(',').map(str::to_string).collect(),
         })
     }
 
@@ -580,7 +585,7 @@ impl Trainer {
             update_ms: self.update_clock.take_mean_ms(),
             training: acc.training,
         };
-        self.disk.append_line(&self.paths.metrics(), &metrics.to_csv())?;
+        self.disk.append_line(&self.paths.metrics(), &metrics.to_csv_with(&self.metrics_columns))?;
         self.save_checkpoint()?;
         self.write_summary()?;
         self.paths.event(
