@@ -15,8 +15,13 @@
 | `schedule.updates_per_episode` (10) | `train_freq=(1, "episode")`, `gradient_steps=10` |
 | `her.capacity` rows, `future`, k = 4 | `buffer_size`, `HerReplayBuffer(n_sampled_goal=4, "future")` |
 | epsilon-Gaussian exploration (epsilon, sigma) | Gaussian action noise `sigma`, and a uniform random action with probability `epsilon` |
-| input normalisers (clip 5) | `VecNormalize` of the three observation keys, `clip_obs=5`, rewards not normalised |
+| input normalisers (clip 5, std at least 0.01): the observation's, and one for goals fed achieved goals only | `VecNormalize` of `observation` and `achieved_goal`, `clip_obs=5`, `epsilon=0.01**2`, rewards not normalised; desired goals go through the achieved goals' statistics (`GoalVecNormalize`) |
 | a test of `test_episodes` episodes after every epoch | the same: deterministic actions on the final goal, after every `16 x cycles_per_epoch` episodes |
+
+Why `GoalVecNormalize`: ChestPush's desired goal is the same in every episode (the block in the chest), so a plain
+`VecNormalize` of `desired_goal` has zero variance, and every hindsight goal (an achieved goal) is normalised to
+thousands and clipped to +-5: SB3 then never learns (measured: 0.00 on all 20 epochs of seed 11). Cairn's learners
+normalise goals with the achieved goals' statistics for that reason (`cairn_agents::Learner::observe_episode`).
 
 Left as each library has it: Cairn clips its critics' targets to the reachable range and updates SAC's actor every
 second update; SB3 does neither. Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (episodes, success, wall seconds
@@ -39,6 +44,9 @@ import cairn_rl
 
 
 def cairn_side(args) -> Path:
+    existing = Path(args.out) / f"{args.task}__{args.algo}__vanilla__{args.seed}"
+    if (existing / "config.toml").is_file():  # killed or stopped before: continue it (same metrics as uninterrupted)
+        return cairn_rl.resume(existing, args.epochs, quiet=False).dir
     run = cairn_rl.train(args.task, args.algo, "vanilla", args.seed, "fast", args.out, epochs=args.epochs, quiet=False)
     return run.dir
 
@@ -56,9 +64,19 @@ def sb3_side(args) -> Path:
     schedule, her, learner = config["schedule"], config["her"], config[args.algo]["learner"]
     exploration = config["exploration"]
     gym_id = next(t["id"] for t in cairn_rl.tasks() if t["name"] == args.task)
-    env = VecNormalize(
+    class GoalVecNormalize(VecNormalize):
+        """VecNormalize whose desired goals go through the achieved goals' statistics, as Cairn's goal normaliser."""
+
+        def normalize_obs(self, obs):
+            normalized = super().normalize_obs(obs)
+            if isinstance(obs, dict) and self.norm_obs:
+                goals = self._normalize_obs(obs["desired_goal"], self.obs_rms["achieved_goal"])
+                normalized["desired_goal"] = goals.astype(np.float32)
+            return normalized
+
+    env = GoalVecNormalize(
         DummyVecEnv([lambda: gym.make(gym_id)]), norm_obs=True, norm_reward=False, clip_obs=learner["normalizer_clip"],
-        norm_obs_keys=["observation", "achieved_goal", "desired_goal"],
+        norm_obs_keys=["observation", "achieved_goal"], epsilon=learner["normalizer_epsilon"] ** 2,
     )
     env.seed(args.seed)
     steps = gym.spec(gym_id).max_episode_steps
