@@ -70,6 +70,25 @@ impl Task {
         }
     }
 
+    /// What the task is, in one line (what `cairn tasks` prints).
+    #[must_use]
+    pub fn description(&self) -> String {
+        match self {
+            Task::ChestPush => {
+                "ChestPush (rapier3d): open the sliding door, push the block into the chest (DDPG, SAC)".into()
+            }
+            Task::ChestPick => {
+                "ChestPick (rapier3d): slide the lid open, pick the block, drop it in the chest (DDPG, SAC)".into()
+            }
+            Task::BlockStack { blocks: 2 } => {
+                "BlockStack (rapier3d): stack 2 blocks on a target, random order (DDPG, SAC)".into()
+            }
+            Task::BlockStack { blocks } => format!("BlockStack with {blocks} blocks (rapier3d)"),
+            Task::Reach => "Reach (rapier3d): move the gripper to a point, a sanity task".into(),
+            Task::Push => "Push (rapier3d): push a block to a point, a sanity task".into(),
+        }
+    }
+
     /// The task of a name (see [`TASK_NAMES`]; `block-stack-2` is `block-stack`).
     ///
     /// # Errors

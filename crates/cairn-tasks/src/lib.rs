@@ -54,14 +54,7 @@ fn door_key(size: usize) -> Task {
 
 fn manipulation(name: &str) -> Task {
     let task = cairn_manip::Task::from_name(name).expect("a listed task");
-    let description = match name {
-        "chest-push" => "ChestPush (rapier3d): open the sliding door, push the block into the chest (DDPG, SAC)",
-        "chest-pick" => "ChestPick (rapier3d): slide the lid open, pick the block, drop it in the chest (DDPG, SAC)",
-        "block-stack" => "BlockStack (rapier3d): stack 2 blocks on a target, random order (DDPG, SAC)",
-        "block-stack-3" => "BlockStack with 3 blocks (rapier3d)",
-        "reach" => "Reach (rapier3d): move the gripper to a point, a sanity task",
-        _ => "Push (rapier3d): push a block to a point, a sanity task",
-    };
+    let description = task.description();
     let make = move || -> Box<dyn GoalEnv> { Box::new(cairn_manip::ManipEnv::new(task).expect("a built-in task")) };
     Task::new(name, make, task.decomposition().expect("the shipped file parses (tested)")).with_description(description)
 }

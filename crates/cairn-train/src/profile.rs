@@ -51,6 +51,12 @@ impl Profile {
         Self::parse(text, name)
     }
 
+    /// The names of the built-in profiles, in the order of `profiles/`'s documentation.
+    #[must_use]
+    pub fn builtin_names() -> Vec<&'static str> {
+        BUILTIN.iter().map(|(name, _)| *name).collect()
+    }
+
     /// A profile by name or, if `spec` ends in `.toml`, from that file.
     ///
     /// # Errors

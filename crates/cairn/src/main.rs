@@ -420,6 +420,10 @@ struct TaskInfo {
     max_episode_steps: usize,
     threshold: f32,
     subgoals: Vec<String>,
+    /// The shipped algorithms whose learner acts in the task's actions.
+    algorithms: Vec<String>,
+    /// The epochs each built-in profile gives the task (absent where it gives none: `--epochs` is needed).
+    epochs: std::collections::BTreeMap<String, usize>,
 }
 
 fn task_infos() -> Result<Vec<TaskInfo>> {
@@ -440,6 +444,18 @@ fn task_infos() -> Result<Vec<TaskInfo>> {
                 max_episode_steps: spec.max_episode_steps,
                 threshold: spec.reward.threshold,
                 subgoals: bound.labels(),
+                algorithms: cairn_train::agent::shipped()
+                    .iter()
+                    .filter(|agent| agent.actions() == cairn_train::Actions::of(&spec.action_space))
+                    .map(|agent| agent.algo().to_string())
+                    .collect(),
+                epochs: Profile::builtin_names()
+                    .into_iter()
+                    .filter_map(|name| {
+                        let epochs = Profile::builtin(name).ok()?.epochs(task.name()).ok()?;
+                        Some((name.to_string(), epochs))
+                    })
+                    .collect(),
             })
         })
         .collect()
@@ -452,12 +468,12 @@ fn list_tasks(json: bool) -> Result<()> {
         return Ok(());
     }
     println!(
-        "{:<14} {:>4} {:>12} {:>5} {:>6} {:>9}  {:<40} subgoals",
-        "task", "obs", "action", "goal", "steps", "threshold", "goal layout"
+        "{:<14} {:>4} {:>12} {:>5} {:>6} {:>9}  {:<40} {:<9} subgoals",
+        "task", "obs", "action", "goal", "steps", "threshold", "goal layout", "algos"
     );
     for t in &infos {
         println!(
-            "{:<14} {:>4} {:>12} {:>5} {:>6} {:>9.4}  {:<40} {}",
+            "{:<14} {:>4} {:>12} {:>5} {:>6} {:>9.4}  {:<40} {:<9} {}",
             t.name,
             t.observation,
             t.action,
@@ -465,6 +481,7 @@ fn list_tasks(json: bool) -> Result<()> {
             t.max_episode_steps,
             t.threshold,
             t.goal_layout,
+            t.algorithms.join(","),
             t.subgoals.join(" -> ")
         );
     }

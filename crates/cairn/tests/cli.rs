@@ -40,6 +40,15 @@ fn tasks_json_is_machine_readable() {
     assert_eq!(door["observation"], 9);
     assert_eq!(door["goal"], 2);
     assert_eq!(door["max_episode_steps"], 40);
+    // The algorithms each task pairs with, and the epochs of every built-in profile that gives it some.
+    assert_eq!(door["algorithms"], serde_json::json!(["dqn"]));
+    assert_eq!(door["epochs"]["paper"], 31);
+    let chest = v.as_array().unwrap().iter().find(|t| t["name"] == "chest-push").unwrap();
+    assert_eq!(chest["algorithms"], serde_json::json!(["ddpg", "sac"]));
+    assert_eq!(chest["epochs"]["fast"], 20);
+    assert!(chest["description"].as_str().unwrap().starts_with("ChestPush"));
+    let push = v.as_array().unwrap().iter().find(|t| t["name"] == "push").unwrap();
+    assert!(push["description"].as_str().unwrap().starts_with("Push"));
 }
 
 #[test]
