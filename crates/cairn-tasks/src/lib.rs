@@ -59,6 +59,11 @@ fn manipulation(name: &str) -> Task {
     Task::new(name, make, task.decomposition().expect("the shipped file parses (tested)")).with_description(description)
 }
 
+/// The tasks of the paper's ablation (its Fig. 3): the default matrix of `cargo xtask ablate`, which reads it from
+/// `cairn tasks --json` (`paper: true`).
+pub const PAPER_TASKS: [&str; 6] =
+    ["door-key-15", "door-key-25", "door-key-35", "chest-push", "chest-pick", "block-stack"];
+
 /// Every shipped task, in a stable order: the paper's first, then the sanity tasks.
 #[must_use]
 pub fn catalogue() -> Vec<Task> {

@@ -424,6 +424,8 @@ struct TaskInfo {
     algorithms: Vec<String>,
     /// The epochs each built-in profile gives the task (absent where it gives none: `--epochs` is needed).
     epochs: std::collections::BTreeMap<String, usize>,
+    /// Whether the task is in the paper's ablation (the default matrix of `cargo xtask ablate`).
+    paper: bool,
 }
 
 fn task_infos() -> Result<Vec<TaskInfo>> {
@@ -456,6 +458,7 @@ fn task_infos() -> Result<Vec<TaskInfo>> {
                         Some((name.to_string(), epochs))
                     })
                     .collect(),
+                paper: cairn_tasks::PAPER_TASKS.contains(&task.name()),
             })
         })
         .collect()

@@ -46,6 +46,9 @@ fn tasks_json_is_machine_readable() {
     let chest = v.as_array().unwrap().iter().find(|t| t["name"] == "chest-push").unwrap();
     assert_eq!(chest["algorithms"], serde_json::json!(["ddpg", "sac"]));
     assert_eq!(chest["epochs"]["fast"], 20);
+    assert_eq!((door["paper"].as_bool(), chest["paper"].as_bool()), (Some(true), Some(true)));
+    let papers = v.as_array().unwrap().iter().filter(|t| t["paper"] == true).count();
+    assert_eq!(papers, 6, "the paper's three DoorKey sizes and three manipulation tasks");
     assert!(chest["description"].as_str().unwrap().starts_with("ChestPush"));
     let push = v.as_array().unwrap().iter().find(|t| t["name"] == "push").unwrap();
     assert!(push["description"].as_str().unwrap().starts_with("Push"));

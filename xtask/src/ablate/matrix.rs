@@ -6,36 +6,32 @@ use std::fmt;
 use anyhow::{Result, bail};
 use clap::ValueEnum;
 
-/// A task, spelled as `cairn train --task` knows it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, ValueEnum)]
-pub enum Task {
-    /// DoorKey on a 15 x 15 grid.
-    #[value(name = "door-key-15")]
-    DoorKey15,
-    /// DoorKey on a 25 x 25 grid.
-    #[value(name = "door-key-25")]
-    DoorKey25,
-    /// DoorKey on a 35 x 35 grid.
-    #[value(name = "door-key-35")]
-    DoorKey35,
-    /// Open a chest's lid, push the block in.
-    ChestPush,
-    /// Open a chest's lid, pick the block and place it in.
-    ChestPick,
-    /// Stack two blocks.
-    BlockStack,
-}
+pub use super::registry::Registry;
 
-/// An algorithm, spelled as `cairn train --algo` knows it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, ValueEnum)]
-pub enum Algo {
-    /// DQN, for the discrete DoorKey tasks.
-    Dqn,
-    /// DDPG, for the continuous manipulation tasks.
-    Ddpg,
-    /// SAC, for the continuous manipulation tasks.
-    Sac,
+/// A task, spelled as `cairn train --task` knows it; the catalogue ([`Registry`]) says which exist.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Task(pub String);
+
+/// An algorithm, spelled as `cairn train --algo` knows it; the catalogue says which tasks it runs on.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Algo(pub String);
+
+macro_rules! named {
+    ($($t:ident),*) => {$(
+        impl fmt::Display for $t {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str(&self.0)
+            }
+        }
+        impl std::str::FromStr for $t {
+            type Err = std::convert::Infallible;
+            fn from_str(s: &str) -> Result<Self, Self::Err> {
+                Ok(Self(s.to_string()))
+            }
+        }
+    )*};
 }
+named!(Task, Algo);
 
 /// A variant of the paper's ablation, spelled as `cairn train --variant` knows it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, ValueEnum)]
@@ -50,40 +46,9 @@ pub enum Variant {
     Adae,
 }
 
-macro_rules! display_as_value {
-    ($($t:ty),*) => {$(
-        impl fmt::Display for $t {
-            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-                f.write_str(self.to_possible_value().expect("no skipped values").get_name())
-            }
-        }
-    )*};
-}
-display_as_value!(Task, Algo, Variant);
-
-impl Task {
-    /// Every task, in the matrix's order.
-    pub const ALL: [Task; 6] =
-        [Task::DoorKey15, Task::DoorKey25, Task::DoorKey35, Task::ChestPush, Task::ChestPick, Task::BlockStack];
-
-    /// Whether the task is a DoorKey grid (discrete actions) rather than a manipulation task.
-    #[must_use]
-    pub fn is_door_key(self) -> bool {
-        matches!(self, Task::DoorKey15 | Task::DoorKey25 | Task::DoorKey35)
-    }
-}
-
-impl Algo {
-    /// Every algorithm, in the matrix's order.
-    pub const ALL: [Algo; 3] = [Algo::Dqn, Algo::Ddpg, Algo::Sac];
-
-    /// Whether this algorithm runs on this task: DQN only on DoorKey, DDPG and SAC only on manipulation tasks.
-    #[must_use]
-    pub fn pairs_with(self, task: Task) -> bool {
-        match self {
-            Algo::Dqn => task.is_door_key(),
-            Algo::Ddpg | Algo::Sac => !task.is_door_key(),
-        }
+impl fmt::Display for Variant {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.to_possible_value().expect("no skipped values").get_name())
     }
 }
 
@@ -102,7 +67,7 @@ pub fn seed(i: u32) -> u64 {
 }
 
 /// One cell of the matrix: one `cairn train` run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Cell {
     /// The task.
     pub task: Task,
@@ -150,11 +115,11 @@ impl Selection {
     }
 }
 
-fn dedup<T: PartialEq + Copy>(items: &[T]) -> Vec<T> {
+fn dedup<T: PartialEq + Clone>(items: &[T]) -> Vec<T> {
     let mut out = Vec::new();
-    for &item in items {
-        if !out.contains(&item) {
-            out.push(item);
+    for item in items {
+        if !out.contains(item) {
+            out.push(item.clone());
         }
     }
     out
@@ -171,10 +136,11 @@ fn list<T: fmt::Display>(items: &[T]) -> String {
 ///
 /// # Errors
 ///
-/// When no valid cell remains (e.g. `--algos dqn --tasks chest-push`), or `seeds` is 0 or a list is empty.
-pub fn expand(selection: &Selection) -> Result<(Vec<Cell>, Vec<String>)> {
-    let algos = dedup(selection.algos.as_deref().unwrap_or(&Algo::ALL));
-    let tasks = dedup(selection.tasks.as_deref().unwrap_or(&Task::ALL));
+/// When no valid cell remains (e.g. `--algos dqn --tasks chest-push`), a task or an algorithm the catalogue does
+/// not know, or `seeds` is 0 or a list is empty.
+pub fn expand(selection: &Selection, registry: &Registry) -> Result<(Vec<Cell>, Vec<String>)> {
+    let algos = dedup(&selection.algos.clone().unwrap_or_else(|| registry.algorithms()));
+    let tasks = dedup(&selection.tasks.clone().unwrap_or_else(|| registry.paper_tasks()));
     let variants = dedup(selection.variants.as_deref().unwrap_or(&Variant::DEFAULT));
     let seeds = selection.seeds.unwrap_or(DEFAULT_SEEDS);
     if algos.is_empty() || tasks.is_empty() || variants.is_empty() {
@@ -183,15 +149,14 @@ pub fn expand(selection: &Selection) -> Result<(Vec<Cell>, Vec<String>)> {
     if seeds == 0 {
         bail!("the number of seeds must be at least 1");
     }
-    let pairs: Vec<(Task, Algo)> =
-        tasks.iter().flat_map(|&t| algos.iter().filter(move |a| a.pairs_with(t)).map(move |&a| (t, a))).collect();
+    registry.check(&tasks, &algos)?;
+    let pairs: Vec<(Task, Algo)> = tasks
+        .iter()
+        .flat_map(|t| algos.iter().filter(|a| registry.pairs(t, a)).map(|a| (t.clone(), a.clone())))
+        .collect();
     if pairs.is_empty() {
-        bail!(
-            "no valid cell: algorithms {} with tasks {} (dqn pairs only with door-key-15/25/35, ddpg and sac only \
-             with chest-push, chest-pick and block-stack)",
-            list(&algos),
-            list(&tasks)
-        );
+        let runs: Vec<String> = algos.iter().map(|a| format!("{a} runs on {}", registry.tasks_of(a))).collect();
+        bail!("no valid cell: algorithms {} with tasks {} ({})", list(&algos), list(&tasks), runs.join("; "));
     }
     let mut notes = Vec::new();
     if selection.algos.is_some() {
@@ -206,9 +171,9 @@ pub fn expand(selection: &Selection) -> Result<(Vec<Cell>, Vec<String>)> {
     }
     let mut cells = Vec::new();
     for i in 0..seeds {
-        for &(task, algo) in &pairs {
+        for (task, algo) in &pairs {
             for &variant in &variants {
-                cells.push(Cell { task, algo, variant, seed: seed(i) });
+                cells.push(Cell { task: task.clone(), algo: algo.clone(), variant, seed: seed(i) });
             }
         }
     }
@@ -218,16 +183,25 @@ pub fn expand(selection: &Selection) -> Result<(Vec<Cell>, Vec<String>)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ablate::registry::paper_registry;
+
+    fn task(name: &str) -> Task {
+        Task(name.into())
+    }
+
+    fn algo(name: &str) -> Algo {
+        Algo(name.into())
+    }
 
     #[test]
     fn default_matrix_is_the_papers() {
-        let (cells, notes) = expand(&Selection::default()).unwrap();
+        let (cells, notes) = expand(&Selection::default(), &paper_registry()).unwrap();
         // (3 DoorKey x DQN + 3 manipulation x 2) x 3 variants x 3 seeds.
         assert_eq!(cells.len(), (3 + 6) * 3 * 3);
         assert!(notes.is_empty());
         assert_eq!(cells[0].name(), "door-key-15__dqn__vanilla__11");
         assert_eq!(cells.last().unwrap().name(), "block-stack__sac__adae__33");
-        assert!(cells.iter().all(|c| c.algo.pairs_with(c.task)));
+        assert!(cells.iter().all(|c| paper_registry().pairs(&c.task, &c.algo)));
         assert!(cells.iter().all(|c| c.variant != Variant::Ae));
         let mut names: Vec<_> = cells.iter().map(Cell::name).collect();
         names.sort();
@@ -237,21 +211,22 @@ mod tests {
 
     #[test]
     fn seeds_are_the_references() {
-        let sel = Selection { algos: Some(vec![Algo::Dqn]), tasks: Some(vec![Task::DoorKey15]), ..Default::default() };
+        let sel =
+            Selection { algos: Some(vec![algo("dqn")]), tasks: Some(vec![task("door-key-15")]), ..Default::default() };
         let sel = Selection { variants: Some(vec![Variant::Ad]), seeds: Some(5), ..sel };
-        let (cells, _) = expand(&sel).unwrap();
+        let (cells, _) = expand(&sel, &paper_registry()).unwrap();
         assert_eq!(cells.iter().map(|c| c.seed).collect::<Vec<_>>(), [11, 22, 33, 44, 55]);
     }
 
     #[test]
     fn filters_restrict_and_pair() {
         let sel = Selection {
-            algos: Some(vec![Algo::Sac, Algo::Dqn, Algo::Sac]),
-            tasks: Some(vec![Task::ChestPush, Task::DoorKey25]),
+            algos: Some(vec![algo("sac"), algo("dqn"), algo("sac")]),
+            tasks: Some(vec![task("chest-push"), task("door-key-25")]),
             variants: Some(vec![Variant::Ae]),
             seeds: Some(1),
         };
-        let (cells, notes) = expand(&sel).unwrap();
+        let (cells, notes) = expand(&sel, &paper_registry()).unwrap();
         let names: Vec<_> = cells.iter().map(Cell::name).collect();
         assert_eq!(names, ["chest-push__sac__ae__11", "door-key-25__dqn__ae__11"]);
         assert!(notes.is_empty());
@@ -260,12 +235,12 @@ mod tests {
     #[test]
     fn an_algo_with_no_task_is_noted() {
         let sel = Selection {
-            algos: Some(vec![Algo::Dqn, Algo::Ddpg]),
-            tasks: Some(vec![Task::DoorKey15]),
+            algos: Some(vec![algo("dqn"), algo("ddpg")]),
+            tasks: Some(vec![task("door-key-15")]),
             seeds: Some(1),
             ..Default::default()
         };
-        let (cells, notes) = expand(&sel).unwrap();
+        let (cells, notes) = expand(&sel, &paper_registry()).unwrap();
         assert_eq!(cells.len(), 3);
         assert_eq!(notes.len(), 1);
         assert!(notes[0].starts_with("ddpg pairs with none"), "{notes:?}");
@@ -273,34 +248,41 @@ mod tests {
 
     #[test]
     fn no_valid_cell_is_an_error() {
-        let sel = Selection { algos: Some(vec![Algo::Dqn]), tasks: Some(vec![Task::ChestPush]), ..Default::default() };
-        let err = expand(&sel).unwrap_err().to_string();
+        let sel =
+            Selection { algos: Some(vec![algo("dqn")]), tasks: Some(vec![task("chest-push")]), ..Default::default() };
+        let err = expand(&sel, &paper_registry()).unwrap_err().to_string();
         assert!(err.contains("no valid cell"), "{err}");
         assert!(err.contains("dqn") && err.contains("chest-push"), "{err}");
     }
 
     #[test]
     fn zero_seeds_and_empty_lists_are_errors() {
-        assert!(expand(&Selection { seeds: Some(0), ..Default::default() }).is_err());
-        assert!(expand(&Selection { variants: Some(vec![]), ..Default::default() }).is_err());
+        assert!(expand(&Selection { seeds: Some(0), ..Default::default() }, &paper_registry()).is_err());
+        assert!(expand(&Selection { variants: Some(vec![]), ..Default::default() }, &paper_registry()).is_err());
     }
 
     #[test]
     fn names_match_the_cli_spelling() {
-        assert_eq!(Task::DoorKey35.to_string(), "door-key-35");
-        assert_eq!(Task::BlockStack.to_string(), "block-stack");
-        assert_eq!(Task::from_str("chest-pick", false).unwrap(), Task::ChestPick);
+        assert_eq!(task("door-key-35").to_string(), "door-key-35");
+        assert_eq!("chest-pick".parse::<Task>().unwrap(), task("chest-pick"));
         assert_eq!(Variant::Adae.to_string(), "adae");
-        assert_eq!(Algo::Ddpg.to_string(), "ddpg");
+        assert_eq!(algo("ddpg").to_string(), "ddpg");
+    }
+
+    #[test]
+    fn unknown_names_are_errors_naming_the_catalogues() {
+        let sel = Selection { tasks: Some(vec![task("door-key-45")]), ..Default::default() };
+        let err = expand(&sel, &paper_registry()).unwrap_err().to_string();
+        assert!(err.contains("door-key-45") && err.contains("door-key-35"), "{err}");
     }
 
     #[test]
     fn selection_falls_back_field_by_field() {
         let cli = Selection { seeds: Some(2), ..Default::default() };
-        let profile = Selection { seeds: Some(1), tasks: Some(vec![Task::DoorKey15]), ..Default::default() };
+        let profile = Selection { seeds: Some(1), tasks: Some(vec![task("door-key-15")]), ..Default::default() };
         let merged = cli.or(&profile);
         assert_eq!(merged.seeds, Some(2));
-        assert_eq!(merged.tasks, Some(vec![Task::DoorKey15]));
+        assert_eq!(merged.tasks, Some(vec![task("door-key-15")]));
         assert_eq!(merged.algos, None);
     }
 }

@@ -13,6 +13,7 @@
 pub mod local;
 pub mod matrix;
 pub mod profile;
+pub mod registry;
 pub mod rundir;
 pub mod slurm;
 
@@ -28,12 +29,13 @@ use self::rundir::CellState;
 /// The command line of `cargo xtask ablate`.
 #[derive(Debug, Args)]
 pub struct AblateArgs {
-    /// Algorithms, comma separated (dqn, ddpg, sac). Default: the profile's `[ablate] algos`, else all three.
-    #[arg(long, value_enum, value_delimiter = ',')]
+    /// Algorithms, comma separated (dqn, ddpg, sac: what `cairn tasks` lists). Default: the profile's `[ablate]
+    /// algos`, else every algorithm of the paper's tasks.
+    #[arg(long, value_delimiter = ',')]
     pub algos: Option<Vec<Algo>>,
-    /// Tasks, comma separated (door-key-15, door-key-25, door-key-35, chest-push, chest-pick, block-stack).
-    /// Default: the profile's `[ablate] tasks`, else all six.
-    #[arg(long, value_enum, value_delimiter = ',')]
+    /// Tasks, comma separated (any of `cairn tasks`). Default: the profile's `[ablate] tasks`, else the paper's
+    /// six (door-key-15, door-key-25, door-key-35, chest-push, chest-pick, block-stack).
+    #[arg(long, value_delimiter = ',')]
     pub tasks: Option<Vec<Task>>,
     /// Variants, comma separated (vanilla, ad, ae, adae). Default: the profile's `[ablate] variants`, else vanilla,
     /// ad and adae.
@@ -64,7 +66,8 @@ pub struct AblateArgs {
     /// Where the profile files are. Default: the workspace's `profiles/`.
     #[arg(long, value_name = "DIR")]
     pub profiles_dir: Option<PathBuf>,
-    /// Print the cells, what would be done with each (start, resume, skip) and their commands; run nothing.
+    /// Print the cells, what would be done with each (start, resume, skip) and their commands; run nothing (but
+    /// build `cairn` when `--cairn` is not given: the tasks and algorithms come from its `cairn tasks --json`).
     #[arg(long)]
     pub dry_run: bool,
     /// Instead of running the cells, write them out for a scheduler: `slurm` writes `OUT/slurm/ablate.sbatch` (a
@@ -221,7 +224,19 @@ pub fn run(args: AblateArgs) -> Result<()> {
         variants: args.variants.clone(),
         seeds: args.seeds,
     };
-    let (cells, notes) = matrix::expand(&cli.or(&from_profile))?;
+    // The catalogue of the binary that will train the cells says which tasks and algorithms exist.
+    let cairn = match &args.cairn {
+        Some(path) => {
+            let path = std::path::absolute(path)?;
+            if !path.is_file() {
+                bail!("--cairn {}: no such file", path.display());
+            }
+            path
+        }
+        None => build_cairn(&args.build_profile)?,
+    };
+    let registry = registry::Registry::load(&cairn)?;
+    let (cells, notes) = matrix::expand(&cli.or(&from_profile), &registry)?;
     for note in notes {
         eprintln!("note: {note}");
     }
@@ -235,15 +250,8 @@ pub fn run(args: AblateArgs) -> Result<()> {
         })
         .collect::<Result<_>>()?;
 
-    let cairn_for_listing = args.cairn.clone().unwrap_or_else(|| PathBuf::from("cairn"));
     if args.dry_run {
-        let inv = Invocation {
-            cairn: cairn_for_listing,
-            workdir: root,
-            out,
-            profile: args.profile.clone(),
-            epochs: args.epochs,
-        };
+        let inv = Invocation { cairn, workdir: root, out, profile: args.profile.clone(), epochs: args.epochs };
         for plan in &plans {
             let what = match plan.state {
                 CellState::Finished(_) => {
@@ -259,16 +267,6 @@ pub fn run(args: AblateArgs) -> Result<()> {
         return Ok(());
     }
 
-    let cairn = match &args.cairn {
-        Some(path) => {
-            let path = std::path::absolute(path)?;
-            if !path.is_file() {
-                bail!("--cairn {}: no such file", path.display());
-            }
-            path
-        }
-        None => build_cairn(&args.build_profile)?,
-    };
     std::fs::create_dir_all(&out).with_context(|| format!("could not create {}", out.display()))?;
     let inv = Invocation { cairn, workdir: root, out, profile: args.profile.clone(), epochs: args.epochs };
 
@@ -281,7 +279,7 @@ pub fn run(args: AblateArgs) -> Result<()> {
                 mem: args.mem.clone(),
                 max_requeues: args.max_requeues,
             };
-            let cells: Vec<Cell> = plans.iter().map(|p| p.cell).collect();
+            let cells: Vec<Cell> = plans.iter().map(|p| p.cell.clone()).collect();
             let written = slurm::emit(&cells, &inv, &opts)?;
             let finished = plans.iter().filter(|p| matches!(p.state, CellState::Finished(_))).count();
             println!(

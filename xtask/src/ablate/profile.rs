@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
 
-use super::matrix::Selection;
+use super::matrix::{Algo, Selection, Task};
 
 /// The path of profile `name` under `profiles_dir`.
 #[must_use]
@@ -60,8 +60,8 @@ pub fn parse(text: &str) -> Result<Selection> {
     let mut sel = Selection::default();
     for (key, value) in table {
         match key.as_str() {
-            "tasks" => sel.tasks = Some(names(key, value)?),
-            "algos" => sel.algos = Some(names(key, value)?),
+            "tasks" => sel.tasks = Some(strings(key, value)?.into_iter().map(Task).collect()),
+            "algos" => sel.algos = Some(strings(key, value)?.into_iter().map(Algo).collect()),
             "variants" => sel.variants = Some(names(key, value)?),
             "seeds" => {
                 let n =
@@ -75,6 +75,17 @@ pub fn parse(text: &str) -> Result<Selection> {
         }
     }
     Ok(sel)
+}
+
+/// An array of strings (task and algorithm names: the catalogue checks them when the matrix is expanded).
+fn strings(key: &str, value: &toml::Value) -> Result<Vec<String>> {
+    let items = value.as_array().with_context(|| format!("`ablate.{key}` must be an array of strings"))?;
+    items
+        .iter()
+        .map(|item| {
+            item.as_str().map(str::to_string).with_context(|| format!("`ablate.{key}` must be an array of strings"))
+        })
+        .collect()
 }
 
 fn names<T: ValueEnum>(key: &str, value: &toml::Value) -> Result<Vec<T>> {
@@ -98,7 +109,7 @@ fn names<T: ValueEnum>(key: &str, value: &toml::Value) -> Result<Vec<T>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ablate::matrix::{Algo, Task, Variant};
+    use crate::ablate::matrix::Variant;
 
     #[test]
     fn reads_every_key() {
@@ -114,8 +125,8 @@ mod tests {
             "#,
         )
         .unwrap();
-        assert_eq!(sel.tasks, Some(vec![Task::DoorKey15, Task::ChestPush]));
-        assert_eq!(sel.algos, Some(vec![Algo::Dqn]));
+        assert_eq!(sel.tasks, Some(vec![Task("door-key-15".into()), Task("chest-push".into())]));
+        assert_eq!(sel.algos, Some(vec![Algo("dqn".into())]));
         assert_eq!(sel.variants, Some(vec![Variant::Vanilla, Variant::Ae]));
         assert_eq!(sel.seeds, Some(2));
     }
@@ -130,8 +141,10 @@ mod tests {
     fn errors_name_the_key() {
         let err = format!("{:#}", parse("[ablate]\nseed = 1\n").unwrap_err());
         assert!(err.contains("ablate.seed"), "{err}");
-        let err = format!("{:#}", parse("[ablate]\ntasks = [\"door-key-16\"]\n").unwrap_err());
-        assert!(err.contains("ablate.tasks") && err.contains("door-key-16"), "{err}");
+        let err = format!("{:#}", parse("[ablate]\nvariants = [\"vanila\"]\n").unwrap_err());
+        assert!(err.contains("ablate.variants") && err.contains("vanila"), "{err}");
+        let err = format!("{:#}", parse("[ablate]\ntasks = [1]\n").unwrap_err());
+        assert!(err.contains("ablate.tasks"), "{err}");
         let err = format!("{:#}", parse("[ablate]\nseeds = 0\n").unwrap_err());
         assert!(err.contains("ablate.seeds"), "{err}");
         let err = format!("{:#}", parse("[ablate]\nalgos = \"dqn\"\n").unwrap_err());

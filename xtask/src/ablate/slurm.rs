@@ -275,7 +275,7 @@ mod tests {
     fn cells() -> Vec<Cell> {
         [Variant::Vanilla, Variant::Ad, Variant::Adae]
             .into_iter()
-            .map(|variant| Cell { task: Task::DoorKey15, algo: Algo::Dqn, variant, seed: 11 })
+            .map(|variant| Cell { task: Task("door-key-15".into()), algo: Algo("dqn".into()), variant, seed: 11 })
             .collect()
     }
 
