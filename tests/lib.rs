@@ -6,7 +6,9 @@
 //!   own decomposition file, its episodes in a HER replay, and trained through `Trainer` with and without
 //!   abstract demonstrations;
 //! - `readme_flow.rs`: the README's main job on the smoke profile, `ablate` then `report`;
-//! - `train_kill_resume_eval.rs`: `cairn train` killed, resumed and evaluated.
+//! - `train_kill_resume_eval.rs`: `cairn train` killed, resumed and evaluated;
+//! - `committed_runs.rs`: every run directory under `docs/results/` reads with today's code, and every committed
+//!   `report.md` is what `cargo xtask report` writes from its runs today.
 //!
 //! The Python package's tests are pytest's, in `crates/cairn-py/tests/python/` (run by
 //! `crates/cairn-py/tests/python.sh`, which `.ci/run` calls after `cargo test --workspace`).
