@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use cairn_run_dir::{EpochMetrics, FinalEvaluation, Provenance, Summary, TrainingEpisodes, metrics_header};
 
-use crate::agent::{Actions, Agent, LearnerInputs};
+use crate::agent::Agent;
 use crate::checkpoints;
 use crate::disk::Disk;
 use crate::run_dir::{RunLock, RunPaths};
@@ -27,6 +27,10 @@ use crate::{TrainConfig, TrainError};
 mod checkpoint;
 mod evaluation;
 mod rollout;
+mod setup;
+
+pub use setup::Setup;
+use setup::make_learner;
 
 /// What the trainer tells its caller as it goes (progress bars, logs).
 pub trait Observer {
@@ -138,73 +142,12 @@ impl UpdateClock {
     }
 }
 
-/// The learner of a run of `agent`, seeded from the run's seed, checked against the env's actions.
-fn make_learner(config: &TrainConfig, agent: &Agent, spec: &EnvSpec) -> Result<Box<dyn Learner>, TrainError> {
-    let device = cairn_agents::device(&config.learner.backend)?;
-    let seed = config.run.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED;
-    let actions = Actions::of(&spec.action_space);
-    if actions != agent.actions() {
-        return Err(TrainError::ActionsMismatch {
-            algo: agent.algo().to_string(),
-            learns: agent.actions(),
-            task: config.run.task.clone(),
-            actions: spec.action_space.to_string(),
-        });
-    }
-    let inputs = LearnerInputs { spec, shapes: crate::agent::shapes_of(spec), seed, device: &device };
-    agent.learner(&config.agent_table(), &inputs)
-}
-
-/// A task and the agent that learns it, before a run is made or opened: [`Trainer::setup`]. The shorthands
-/// [`Trainer::create`], [`Trainer::resume`], [`Trainer::open`] and [`Trainer::open_policy`] take the shipped
-/// agent that the run's `run.algo` names.
-#[derive(Debug, Clone)]
-pub struct Setup {
-    task: Task,
-    agent: Agent,
-}
-
-impl Setup {
-    /// Sets up a new run in `out/<run name>/`, as [`Trainer::create`], with this setup's agent (the
-    /// configuration's `run.algo` must name it: [`resolve_for`](crate::resolve_for) makes such a configuration).
-    ///
-    /// # Errors
-    /// As [`Trainer::create`].
-    pub fn create(self, config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
-        Trainer::create_with(self.task, self.agent, config, out)
-    }
-
-    /// Continues the run in `dir`, as [`Trainer::resume`], with this setup's agent.
-    ///
-    /// # Errors
-    /// As [`Trainer::resume`].
-    pub fn resume(self, dir: &Path) -> Result<Trainer, TrainError> {
-        Trainer::resume_with(self.task, Some(self.agent), dir)
-    }
-
-    /// Loads the run in `dir` without writing anything, as [`Trainer::open`], with this setup's agent.
-    ///
-    /// # Errors
-    /// As [`Trainer::open`].
-    pub fn open(self, dir: &Path) -> Result<Trainer, TrainError> {
-        Trainer::load(self.task, Some(self.agent), dir, true)
-    }
-
-    /// Loads the policy of the run in `dir`, as [`Trainer::open_policy`], with this setup's agent.
-    ///
-    /// # Errors
-    /// As [`Trainer::open_policy`].
-    pub fn open_policy(self, dir: &Path) -> Result<Trainer, TrainError> {
-        Trainer::open_policy_with(self.task, Some(self.agent), dir)
-    }
-}
-
 impl Trainer {
     /// A run of `task` learnt by `agent` (a shipped one from [`agent::shipped`](crate::agent::shipped), or a
     /// user's own [`Agent`]): `Trainer::setup(task, agent).create(config, out)`, `.resume(dir)`, `.open(dir)`.
     #[must_use]
     pub fn setup(task: Task, agent: Agent) -> Setup {
-        Setup { task, agent }
+        Setup::new(task, agent)
     }
 
     /// Sets up a new run of `task` in `out/<run name>/`, writing `config.toml` (the directory may exist holding
@@ -218,7 +161,7 @@ impl Trainer {
         Self::create_with(task, agent, config, out)
     }
 
-    fn create_with(task: Task, agent: Agent, config: TrainConfig, out: &Path) -> Result<Self, TrainError> {
+    pub(super) fn create_with(task: Task, agent: Agent, config: TrainConfig, out: &Path) -> Result<Self, TrainError> {
         config.validate_for(&agent)?;
         let dir = out.join(config.run_name());
         check_task(&task, &config, &dir)?;
@@ -253,7 +196,7 @@ impl Trainer {
         Self::resume_with(task, None, dir)
     }
 
-    fn resume_with(task: Task, agent: Option<Agent>, dir: &Path) -> Result<Self, TrainError> {
+    pub(super) fn resume_with(task: Task, agent: Option<Agent>, dir: &Path) -> Result<Self, TrainError> {
         if !dir.join("config.toml").is_file() {
             return Err(TrainError::Resume {
                 path: dir.to_path_buf(),
@@ -294,7 +237,7 @@ impl Trainer {
         Self::open_policy_with(task, None, dir)
     }
 
-    fn open_policy_with(task: Task, agent: Option<Agent>, dir: &Path) -> Result<Self, TrainError> {
+    pub(super) fn open_policy_with(task: Task, agent: Option<Agent>, dir: &Path) -> Result<Self, TrainError> {
         const ATTEMPTS: usize = 3;
         let checkpoints = RunPaths { dir: dir.to_path_buf() }.checkpoints();
         let committed_dir = || checkpoints::committed(&checkpoints).ok().flatten().map(|c| c.dir);
@@ -310,7 +253,7 @@ impl Trainer {
 
     /// Opens the run in `dir` at its committed checkpoint (with or without its replay), or at its start when it
     /// has none, refusing a run whose files say it had one. Without an `agent`, the shipped one of `run.algo`.
-    fn load(task: Task, agent: Option<Agent>, dir: &Path, with_replay: bool) -> Result<Self, TrainError> {
+    pub(super) fn load(task: Task, agent: Option<Agent>, dir: &Path, with_replay: bool) -> Result<Self, TrainError> {
         let paths = RunPaths { dir: dir.to_path_buf() };
         let refuse = |reason: String| TrainError::Resume { path: dir.to_path_buf(), reason };
         let text = std::fs::read_to_string(paths.config()).map_err(|e| refuse(format!("config.toml: {e}")))?;

@@ -1,0 +1,81 @@
+//! What a run is made of before its configuration: a task and the agent that learns it ([`Setup`]), and the
+//! learner that agent makes for the task's env.
+
+use std::path::Path;
+
+use cairn_agents::Learner;
+use cairn_demo::Task;
+use cairn_env::EnvSpec;
+
+use super::Trainer;
+use crate::agent::{Actions, Agent, LearnerInputs};
+use crate::{TrainConfig, TrainError};
+
+/// The learner of a run of `agent`, seeded from the run's seed, checked against the env's actions.
+pub(super) fn make_learner(
+    config: &TrainConfig,
+    agent: &Agent,
+    spec: &EnvSpec,
+) -> Result<Box<dyn Learner>, TrainError> {
+    let device = cairn_agents::device(&config.learner.backend)?;
+    let seed = config.run.seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0x5EED;
+    let actions = Actions::of(&spec.action_space);
+    if actions != agent.actions() {
+        return Err(TrainError::ActionsMismatch {
+            algo: agent.algo().to_string(),
+            learns: agent.actions(),
+            task: config.run.task.clone(),
+            actions: spec.action_space.to_string(),
+        });
+    }
+    let inputs = LearnerInputs { spec, shapes: crate::agent::shapes_of(spec), seed, device: &device };
+    agent.learner(&config.agent_table(), &inputs)
+}
+
+/// A task and the agent that learns it, before a run is made or opened: [`Trainer::setup`]. The shorthands
+/// [`Trainer::create`], [`Trainer::resume`], [`Trainer::open`] and [`Trainer::open_policy`] take the shipped
+/// agent that the run's `run.algo` names.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    task: Task,
+    agent: Agent,
+}
+
+impl Setup {
+    pub(super) fn new(task: Task, agent: Agent) -> Self {
+        Self { task, agent }
+    }
+
+    /// Sets up a new run in `out/<run name>/`, as [`Trainer::create`], with this setup's agent (the
+    /// configuration's `run.algo` must name it: [`resolve_for`](crate::resolve_for) makes such a configuration).
+    ///
+    /// # Errors
+    /// As [`Trainer::create`].
+    pub fn create(self, config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
+        Trainer::create_with(self.task, self.agent, config, out)
+    }
+
+    /// Continues the run in `dir`, as [`Trainer::resume`], with this setup's agent.
+    ///
+    /// # Errors
+    /// As [`Trainer::resume`].
+    pub fn resume(self, dir: &Path) -> Result<Trainer, TrainError> {
+        Trainer::resume_with(self.task, Some(self.agent), dir)
+    }
+
+    /// Loads the run in `dir` without writing anything, as [`Trainer::open`], with this setup's agent.
+    ///
+    /// # Errors
+    /// As [`Trainer::open`].
+    pub fn open(self, dir: &Path) -> Result<Trainer, TrainError> {
+        Trainer::load(self.task, Some(self.agent), dir, true)
+    }
+
+    /// Loads the policy of the run in `dir`, as [`Trainer::open_policy`], with this setup's agent.
+    ///
+    /// # Errors
+    /// As [`Trainer::open_policy`].
+    pub fn open_policy(self, dir: &Path) -> Result<Trainer, TrainError> {
+        Trainer::open_policy_with(self.task, Some(self.agent), dir)
+    }
+}
