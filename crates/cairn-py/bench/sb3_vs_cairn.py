@@ -2,6 +2,8 @@
 
     python crates/cairn-py/bench/sb3_vs_cairn.py --side cairn --algo ddpg --seed 11 --epochs 20 --out runs/sb3-vs-cairn
     python crates/cairn-py/bench/sb3_vs_cairn.py --side sb3   --algo ddpg --seed 11 --epochs 20 --out runs/sb3-vs-cairn
+    python crates/cairn-py/bench/sb3_vs_cairn.py --side cairn --algo ddpg --seed 11 --label sb3-like \
+        --set her.terminal_on_success=false --set ddpg.learner.clip_target=false     # Cairn without its two departures
 
 `--side cairn` trains Cairn's vanilla (the `fast` profile) through `cairn_rl.train` and writes its run directory;
 `--side sb3` reads that run's resolved `config.toml` and sets SB3 up from it, so both sides share every number:
@@ -44,10 +46,14 @@ import cairn_rl
 
 
 def cairn_side(args) -> Path:
-    existing = Path(args.out) / f"{args.task}__{args.algo}__vanilla__{args.seed}"
+    # `--set` runs (Cairn set up closer to SB3, to explain a gap) go to a folder of their own, OUT/LABEL.
+    out = Path(args.out) / args.label if args.set else Path(args.out)
+    existing = out / f"{args.task}__{args.algo}__vanilla__{args.seed}"
     if (existing / "config.toml").is_file():  # killed or stopped before: continue it (same metrics as uninterrupted)
         return cairn_rl.resume(existing, args.epochs, quiet=False).dir
-    run = cairn_rl.train(args.task, args.algo, "vanilla", args.seed, "fast", args.out, epochs=args.epochs, quiet=False)
+    run = cairn_rl.train(
+        args.task, args.algo, "vanilla", args.seed, "fast", out, epochs=args.epochs, overrides=args.set, quiet=False
+    )
     return run.dir
 
 
@@ -151,6 +157,9 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=11)
     parser.add_argument("--epochs", type=int, default=20)
     parser.add_argument("--out", default="runs/sb3-vs-cairn")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="Cairn side only: a `cairn train --set` override (e.g. her.terminal_on_success=false)")
+    parser.add_argument("--label", default="variant", help="the folder under OUT of the `--set` runs")
     args = parser.parse_args()
     os.environ.setdefault("RAYON_NUM_THREADS", "1")
     print(cairn_side(args) if args.side == "cairn" else sb3_side(args))

@@ -1,0 +1,53 @@
+"""The side-by-side table of `sb3_vs_cairn.py`'s runs: per algorithm and seed, both sides' episodes and wall time to
+the first test at >= 0.9, wall time per 1,000 episodes, and the success of every test.
+
+    python crates/cairn-py/bench/sb3_vs_cairn_table.py runs/sb3-vs-cairn
+
+Cairn's side is its run directory's `metrics.csv` (a test of 30 episodes after every epoch of 320), SB3's the CSV
+the script wrote (the same tests at the same episode counts). Only the standard library: it runs anywhere.
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from pathlib import Path
+
+
+def rows(path: Path) -> list[tuple[int, float, float]]:
+    """(episodes, final_success, wall_seconds) of every test."""
+    with path.open() as file:
+        return [(int(r["episodes"]), float(r["final_success"]), float(r["wall_seconds"])) for r in csv.DictReader(file)]
+
+
+def first_at(tests: list[tuple[int, float, float]], level: float = 0.9) -> tuple[str, str]:
+    for episodes, success, wall in tests:
+        if success >= level:
+            return f"{episodes:,}", f"{wall:,.0f} s"
+    return f"> {tests[-1][0]:,}" if tests else "-", "not reached"
+
+
+def per_thousand(tests: list[tuple[int, float, float]]) -> str:
+    episodes, _, wall = tests[-1]
+    return f"{1000 * wall / episodes:,.0f} s"
+
+
+def main() -> None:
+    out = Path(sys.argv[1] if len(sys.argv) > 1 else "runs/sb3-vs-cairn")
+    print("| algo | seed | side | episodes to 0.9 | wall to 0.9 | wall / 1,000 episodes | tests (every 320 episodes) |")
+    print("|---|---|---|---|---|---|---|")
+    for sb3 in sorted(out.glob("sb3__*.csv")):
+        name = sb3.name.removeprefix("sb3__").removesuffix(".csv")
+        task, algo, _, seed = name.split("__")
+        cairn = out / name / "metrics.csv"
+        for side, path in (("Cairn", cairn), ("SB3", sb3)):
+            if not path.is_file():
+                continue
+            tests = rows(path)
+            episodes, wall = first_at(tests)
+            curve = " ".join(f"{s:.2f}" for _, s, _ in tests)
+            print(f"| {algo} | {seed} | {side} | {episodes} | {wall} | {per_thousand(tests)} | {curve} |")
+
+
+if __name__ == "__main__":
+    main()
