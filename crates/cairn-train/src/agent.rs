@@ -200,17 +200,22 @@ impl Agent {
     }
 }
 
+/// An actor of `actor_outputs` outputs and `critics` critics of (state, action), all of widths `hidden`.
+fn actor_critic(section: &str, hidden: &[usize], s: AgentShapes, actor_outputs: usize, critics: usize) -> Networks {
+    let inputs = s.observation_dim + s.goal_dim;
+    Networks {
+        key: format!("{section}.learner.hidden"),
+        hidden: hidden.to_vec(),
+        networks: vec![(inputs, actor_outputs, 1), (inputs + s.action_dim, 1, critics)],
+    }
+}
+
 impl AgentConfig for DdpgConfig {
     fn validate(&self) -> Result<(), TrainError> {
         Ok(DdpgConfig::validate(self)?)
     }
     fn networks(&self, s: AgentShapes) -> Option<Networks> {
-        let inputs = s.observation_dim + s.goal_dim;
-        Some(Networks {
-            key: "ddpg.learner.hidden".into(),
-            hidden: self.learner.hidden.clone(),
-            networks: vec![(inputs, s.action_dim, 1), (inputs + s.action_dim, 1, self.critics)],
-        })
+        Some(actor_critic("ddpg", &self.learner.hidden, s, s.action_dim, self.critics))
     }
 }
 
@@ -219,12 +224,8 @@ impl AgentConfig for SacConfig {
         Ok(SacConfig::validate(self)?)
     }
     fn networks(&self, s: AgentShapes) -> Option<Networks> {
-        let inputs = s.observation_dim + s.goal_dim;
-        Some(Networks {
-            key: "sac.learner.hidden".into(),
-            hidden: self.learner.hidden.clone(),
-            networks: vec![(inputs, 2 * s.action_dim, 1), (inputs + s.action_dim, 1, self.critics)],
-        })
+        // The actor outputs a mean and a log-std per action entry.
+        Some(actor_critic("sac", &self.learner.hidden, s, 2 * s.action_dim, self.critics))
     }
 }
 
