@@ -31,6 +31,11 @@
 //!
 //! Randomness comes only from the generator passed in, so a seeded generator gives the same actions every run.
 //!
+//! # Exploration as a value
+//! The trainer drives any [`Exploration`] (behaviour actions, a std factor, its own logged parameters, an update
+//! per epoch, its checkpointed state); [`Explorer`] is the shipped one, and a user's own trains through
+//! `cairn_train::Trainer::setup(..).with_exploration(..)`.
+//!
 //! ```
 //! use cairn_env::ActionSpace;
 //! use cairn_explore::{ExplorationConfig, Strategy};
@@ -68,10 +73,12 @@
 
 mod config;
 mod error;
+mod exploration;
 mod explorer;
 mod record;
 
 pub use config::{DEFAULT_EPSILON, DEFAULT_SIGMA, DEFAULT_TAU, ExplorationConfig, Strategy};
 pub use error::ExploreError;
+pub use exploration::Exploration;
 pub use explorer::{ExplorationParameters, Explorer};
 pub use record::AdaptiveRecord;

@@ -34,7 +34,8 @@ mod provenance;
 mod summary;
 
 pub use metrics::{
-    EpochMetrics, Metrics, Row, TrainingEpisodes, WALL_CLOCK_COLUMNS, metrics_header, parse_metrics, without_wall_clock,
+    EpochMetrics, ExplorationColumns, Metrics, Row, TrainingEpisodes, WALL_CLOCK_COLUMNS, metrics_header,
+    metrics_header_with, parse_metrics, without_wall_clock,
 };
 pub use name::RunName;
 pub use provenance::{Provenance, kernels, processor};

@@ -33,12 +33,9 @@ pub struct EpochMetrics {
     pub chained: Vec<f32>,
     /// Direct test success per subgoal.
     pub direct: Vec<f32>,
-    /// Epsilon in force per subtask.
-    pub epsilon: Vec<f32>,
-    /// Sigma in force per subtask.
-    pub sigma: Vec<f32>,
-    /// Policy-std scale in force per subtask.
-    pub std_scale: Vec<f32>,
+    /// The exploration parameters in force during the epoch: their names (the strategy's: `epsilon`, `sigma`,
+    /// `std_scale` for the shipped explorer) and, per subtask, one value per name; `metrics.csv` gets `NAME_k`.
+    pub exploration: ExplorationColumns,
     /// Mean wall time of one update in this epoch (batch sampling included), in milliseconds, as training sees it.
     /// Wall-clock, so it differs between reruns: it goes to the `epoch` event of `events.jsonl` and the epoch line,
     /// not to `metrics.csv`.
@@ -46,6 +43,23 @@ pub struct EpochMetrics {
     /// The epoch's training episodes and how many reached the final goal. Like `update_ms` it goes to the `epoch`
     /// event and the epoch line, not to `metrics.csv`, whose columns stay those of runs already on disk.
     pub training: TrainingEpisodes,
+}
+
+/// The exploration parameters of one epoch, as an exploration strategy names them.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ExplorationColumns {
+    /// The parameters' names, in order.
+    pub names: Vec<String>,
+    /// Per subtask, one value per name.
+    pub values: Vec<Vec<f32>>,
+}
+
+impl ExplorationColumns {
+    /// The shipped explorer's names: `epsilon`, `sigma`, `std_scale`.
+    #[must_use]
+    pub fn shipped_names() -> Vec<String> {
+        ["epsilon", "sigma", "std_scale"].map(String::from).into()
+    }
 }
 
 /// One epoch's training episodes by plan, and how many of each reached the final goal at some step: the behaviour
@@ -91,9 +105,16 @@ fn share(hits: u64, of: u64) -> Option<f32> {
     (of > 0).then(|| (hits as f64 / of as f64) as f32)
 }
 
-/// The header of `metrics.csv` for `subgoals` subgoals.
+/// The header of `metrics.csv` for `subgoals` subgoals and the shipped explorer's parameters.
 #[must_use]
 pub fn metrics_header(subgoals: usize) -> String {
+    metrics_header_with(subgoals, &ExplorationColumns::shipped_names())
+}
+
+/// The header of `metrics.csv` for `subgoals` subgoals and an exploration strategy that logs `exploration`
+/// (`NAME_k` for every subtask `k`, subtask by subtask).
+#[must_use]
+pub fn metrics_header_with(subgoals: usize, exploration: &[String]) -> String {
     let mut columns: Vec<String> = [
         "epoch",
         "episodes",
@@ -114,7 +135,7 @@ pub fn metrics_header(subgoals: usize) -> String {
         columns.extend((0..subgoals).map(|k| format!("{prefix}_{k}")));
     }
     for k in 0..subgoals {
-        columns.extend([format!("epsilon_{k}"), format!("sigma_{k}"), format!("std_scale_{k}")]);
+        columns.extend(exploration.iter().map(|name| format!("{name}_{k}")));
     }
     columns.join(",")
 }
@@ -142,8 +163,8 @@ impl EpochMetrics {
         ];
         fields.extend(self.chained.iter().map(f32::to_string));
         fields.extend(self.direct.iter().map(f32::to_string));
-        for k in 0..self.epsilon.len() {
-            fields.extend([self.epsilon[k].to_string(), self.sigma[k].to_string(), self.std_scale[k].to_string()]);
+        for values in &self.exploration.values {
+            fields.extend(values.iter().map(f32::to_string));
         }
         fields.join(",")
     }
@@ -154,7 +175,7 @@ impl EpochMetrics {
     /// code gained or dropped a column.
     #[must_use]
     pub fn to_csv_with(&self, columns: &[String]) -> String {
-        let own = metrics_header(self.chained.len());
+        let own = metrics_header_with(self.chained.len(), &self.exploration.names);
         let row = self.to_csv();
         let values: std::collections::HashMap<&str, &str> = own.split(',').zip(row.split(',')).collect();
         columns.iter().map(|column| values.get(column.as_str()).copied().unwrap_or("")).collect::<Vec<_>>().join(",")
@@ -400,9 +421,10 @@ mod tests {
             temperature: None,
             chained: vec![1.0, 0.5, 0.5],
             direct: vec![1.0, 0.4, 0.5],
-            epsilon: vec![0.2; 3],
-            sigma: vec![0.05; 3],
-            std_scale: vec![1.0; 3],
+            exploration: ExplorationColumns {
+                names: ExplorationColumns::shipped_names(),
+                values: vec![vec![0.2, 0.05, 1.0]; 3],
+            },
             update_ms: Some(7.5),
             training: TrainingEpisodes::default(),
         };
@@ -453,9 +475,10 @@ mod tests {
             temperature: None,
             chained: vec![1.0, success],
             direct: vec![1.0, success],
-            epsilon: vec![0.2; 2],
-            sigma: vec![0.05; 2],
-            std_scale: vec![1.0; 2],
+            exploration: ExplorationColumns {
+                names: ExplorationColumns::shipped_names(),
+                values: vec![vec![0.2, 0.05, 1.0]; 2],
+            },
             update_ms: Some(7.0),
             training: TrainingEpisodes::default(),
         };

@@ -26,7 +26,10 @@
 //! other. The `own_learner` example (`crates/cairn-train/examples/own_learner/`) writes a tabular Q-learner with a
 //! `[tabular-q]` table against the public API only and trains it on the lever corridor (`cargo run --release
 //! --example own_learner`; `tests/own_learner.rs` checks that the trainer acts with it, updates it, checkpoints
-//! and resumes it).
+//! and resumes it). The same setup takes a user's own exploration strategy, any
+//! [`Exploration`](cairn_explore::Exploration): `Trainer::setup(task, agent).with_exploration(make)` (the
+//! example's `exploration.rs`; its per-subtask parameters become the run's `metrics.csv` columns and its state is
+//! checkpointed).
 //!
 //! ```no_run
 //! use std::sync::atomic::AtomicBool;
@@ -71,9 +74,10 @@ mod trainer;
 
 pub use agent::{Actions, Agent, AgentConfig, LearnerInputs, Networks};
 pub use cairn_demo::Task;
+pub use cairn_explore::Exploration;
 pub use cairn_run_dir::{EpochMetrics, Summary};
 pub use config::{Algo, LearnerSection, MAX_TEST_EPISODES, RunConfig, ScheduleConfig, TrainConfig, Variant};
 pub use error::TrainError;
 pub use profile::{Profile, resolve, resolve_for};
 pub use run_dir::read_config;
-pub use trainer::{Observer, Progress, Quiet, Setup, Trainer, run_dir};
+pub use trainer::{MakeExploration, Observer, Progress, Quiet, Setup, Trainer, run_dir};

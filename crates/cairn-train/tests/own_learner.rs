@@ -1,6 +1,7 @@
 //! A learner Cairn does not ship (the `own_learner` example's tabular Q-learner, with its own `[tabular-q]`
 //! table) trains through the public `Trainer::setup`: the trainer acts with it, hands it episodes, updates it,
-//! checkpoints it every epoch and resumes it to the numbers of an uninterrupted run.
+//! checkpoints it every epoch and resumes it to the numbers of an uninterrupted run; and the same for an
+//! exploration strategy Cairn does not ship (the example's `LastTestEpsilon`, through `Setup::with_exploration`).
 //!
 //! Budget: the lever corridor, 10 epochs of 80 episodes, 40 updates an episode, seed 11 (about 3 s). Measured
 //! (final-goal success by epoch, 16 test episodes): vanilla 0, 0, 0, 0, 0, 0, 0.19, 0.25, 0.31, 0.88. The table's
@@ -11,6 +12,8 @@ mod env;
 #[allow(dead_code)] // the lever corridor's own DQN runs are not used here
 #[path = "../examples/lever_corridor/experiment.rs"]
 mod experiment;
+#[path = "../examples/own_learner/exploration.rs"]
+mod exploration;
 #[path = "../examples/own_learner/run.rs"]
 mod run;
 #[path = "../examples/own_learner/tabular.rs"]
@@ -145,11 +148,13 @@ fn walk(dir: &Path) -> Vec<String> {
     files
 }
 
-/// Raises `stop` once the first epoch is done.
-struct StopAfterFirstEpoch<'a>(&'a AtomicBool);
-impl Observer for StopAfterFirstEpoch<'_> {
-    fn epoch(&mut self, _: &EpochMetrics) {
-        self.0.store(true, Ordering::SeqCst);
+/// Raises `stop` once epoch `.1` is done.
+struct StopAfterEpoch<'a>(&'a AtomicBool, usize);
+impl Observer for StopAfterEpoch<'_> {
+    fn epoch(&mut self, metrics: &EpochMetrics) {
+        if metrics.epoch >= self.1 {
+            self.0.store(true, Ordering::SeqCst);
+        }
     }
 }
 
@@ -166,7 +171,7 @@ fn an_interrupted_run_of_a_users_learner_resumes_with_it_to_the_same_metrics() {
     let calls = Arc::new(Calls::default());
     let mut trainer = Trainer::setup(task(), counted(&calls)).create(config(3), broken.path()).unwrap();
     let stop = AtomicBool::new(false);
-    let err = trainer.run(&mut StopAfterFirstEpoch(&stop), &stop).unwrap_err();
+    let err = trainer.run(&mut StopAfterEpoch(&stop, 1), &stop).unwrap_err();
     assert!(matches!(err, TrainError::Interrupted { epoch: 1, cycle: 1, .. }), "{err}");
     let dir = trainer.dir().to_path_buf();
     drop(trainer);
@@ -196,4 +201,50 @@ fn the_learners_own_table_is_checked_naming_the_key() {
     // A set value lands in the learner's configuration.
     let config = run::config(Variant::Ad, 11, 1, &["tabular-q.learning_rate=0.25".into()]).unwrap();
     assert_eq!(config.agent_table()["learning_rate"].as_float(), Some(0.25));
+}
+
+fn ad(epochs: usize) -> TrainConfig {
+    run::config(Variant::Ad, 11, epochs, &[]).unwrap()
+}
+
+fn with_last_test_epsilon(setup: cairn_train::Setup) -> cairn_train::Setup {
+    setup.with_exploration(|_, subtasks| {
+        Ok(Box::new(exploration::LastTestEpsilon::new(subtasks, 0.05)) as Box<dyn cairn_train::Exploration>)
+    })
+}
+
+#[test]
+fn a_users_own_exploration_drives_the_run_logs_its_columns_and_resumes_with_its_state() {
+    let task = || experiment::task().unwrap();
+    let straight = tempfile::tempdir().unwrap();
+    let mut trainer =
+        with_last_test_epsilon(Trainer::setup(task(), tabular::agent())).create(ad(4), straight.path()).unwrap();
+    trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    let reference = metrics(trainer.dir());
+    // Its own columns, one per subtask, and none of the shipped explorer's.
+    let text = std::fs::read_to_string(trainer.dir().join(cairn_run_dir::METRICS)).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(header.ends_with("direct_success_1,epsilon_0,epsilon_1") && !header.contains("sigma"), "{header}");
+    // Epsilon 1 before any test, then 1 - the last chained success (floored): the rows hold what the strategy said.
+    let first: Vec<&str> = text.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(first[first.len() - 2..], ["1", "1"]);
+    let third: Vec<&str> = text.lines().nth(3).unwrap().split(',').collect();
+    assert_eq!(third[third.len() - 2..], ["0.05", "1"], "{text}");
+    drop(trainer);
+
+    let broken = tempfile::tempdir().unwrap();
+    let mut trainer =
+        with_last_test_epsilon(Trainer::setup(task(), tabular::agent())).create(ad(4), broken.path()).unwrap();
+    let stop = AtomicBool::new(false);
+    // Stopped after epoch 2, when the strategy's state has moved (AD's first subgoal is tested solved by then:
+    // epsilon_0 is 0.05 from epoch 3), so a resume that dropped the state would not give the same metrics.
+    trainer.run(&mut StopAfterEpoch(&stop, 2), &stop).unwrap_err();
+    let dir = trainer.dir().to_path_buf();
+    drop(trainer);
+    // Its state is in the checkpoint; the shipped explorer cannot take it, so resuming without it is refused.
+    let err = Trainer::setup(task(), tabular::agent()).resume(&dir).err().expect("the state does not fit").to_string();
+    assert!(err.contains("adaptive record"), "{err}");
+    let mut resumed = with_last_test_epsilon(Trainer::setup(task(), tabular::agent())).resume(&dir).unwrap();
+    resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert_eq!(metrics(&dir), reference);
 }

@@ -1,6 +1,7 @@
 //! Trains a learner Cairn does not ship: a tabular goal-conditioned Q-learner (`tabular.rs`, its own
 //! configuration table `[tabular-q]`) on the lever corridor (the `lever_corridor` example's env), with and
-//! without abstract demonstrations, through `Trainer::setup(task, agent)`. Run it with
+//! without abstract demonstrations, through `Trainer::setup(task, agent)`; then with an exploration strategy
+//! Cairn does not ship either (`exploration.rs`, through `Setup::with_exploration`). Run it with
 //!
 //! ```text
 //! cargo run --release --example own_learner -- [OUT] [EPOCHS] [KEY=VALUE ...]
@@ -14,6 +15,7 @@ mod env;
 #[allow(dead_code)] // the lever corridor's own DQN runs are not used here
 #[path = "../lever_corridor/experiment.rs"]
 mod experiment;
+mod exploration;
 mod run;
 mod tabular;
 
@@ -27,13 +29,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let out = PathBuf::from(args.next().unwrap_or_else(|| "runs/own-learner".into()));
     let epochs: usize = args.next().map_or(Ok(10), |e| e.parse())?;
     let extra: Vec<String> = args.collect();
-    for variant in [Variant::Vanilla, Variant::Ad] {
+    for (variant, own_exploration) in [(Variant::Vanilla, false), (Variant::Ad, false), (Variant::Ad, true)] {
         let config = run::config(variant, 11, epochs, &extra)?;
-        let mut trainer = Trainer::setup(experiment::task()?, tabular::agent()).create(config, &out)?;
+        let mut setup = Trainer::setup(experiment::task()?, tabular::agent());
+        let mut out = out.clone();
+        if own_exploration {
+            // Epsilon-greedy driven by the last test (`exploration.rs`), in a folder of its own.
+            setup = setup.with_exploration(|_, subtasks| {
+                Ok(Box::new(exploration::LastTestEpsilon::new(subtasks, 0.05)) as Box<dyn cairn_train::Exploration>)
+            });
+            out.push("last-test-epsilon");
+        }
+        let mut trainer = setup.create(config, &out)?;
         let summary = trainer.run(&mut Quiet, &AtomicBool::new(false))?;
         println!(
-            "{}: final-goal success {:.2} after {} episodes ({:.1} s)",
-            summary.name, summary.final_success, summary.episodes, summary.wall_seconds
+            "{}{}: final-goal success {:.2} after {} episodes ({:.1} s)",
+            summary.name,
+            if own_exploration { " (last-test epsilon)" } else { "" },
+            summary.final_success,
+            summary.episodes,
+            summary.wall_seconds
         );
     }
     Ok(())

@@ -6,7 +6,6 @@ use std::time::Instant;
 
 use cairn_demo::Decomposition;
 use cairn_env::EnvSpec;
-use cairn_explore::AdaptiveRecord;
 use cairn_her::{ReplayBuffer, Shapes};
 use cairn_run_dir::Provenance;
 use rand::SeedableRng;
@@ -30,7 +29,9 @@ struct TrainerState {
     config: String,
     progress: Progress,
     rng: (String, [u8; 32], u64),
-    record: Option<AdaptiveRecord>,
+    /// The exploration's state ([`cairn_explore::Exploration::state`]; the shipped explorer's is its adaptive
+    /// record, as checkpoints written before exploration was a value hold it).
+    record: Option<serde_json::Value>,
     /// The spec of the task's env, checked when the run is resumed with a task handed in again (absent in
     /// checkpoints written before it was recorded).
     #[serde(default)]
@@ -69,7 +70,7 @@ impl Trainer {
             config: self.config.to_toml()?,
             progress,
             rng: (self.rng.get_word_pos().to_string(), self.rng.get_seed(), self.rng.get_stream()),
-            record: self.explorer.record().cloned(),
+            record: self.explorer.state(),
             spec: Some(self.spec.clone()),
             provenance: self.provenance.clone(),
             decomposition: Some(self.task.decomposition().clone()),
@@ -143,7 +144,7 @@ impl Trainer {
         }
         self.learner.load(&dir.join(LEARNER))?;
         if let Some(record) = state.record {
-            self.explorer.restore_record(record)?;
+            self.explorer.restore(record)?;
         }
         let (word_pos, seed, stream) = state.rng;
         let mut rng = ChaCha8Rng::from_seed(seed);

@@ -10,13 +10,15 @@ use std::time::Instant;
 use cairn_agents::Learner;
 use cairn_demo::{Decomposition, Demonstrator, Task};
 use cairn_env::{EnvSpec, GoalEnv};
-use cairn_explore::Explorer;
+use cairn_explore::Exploration;
 use cairn_her::{Batch, ReplayBuffer, Shapes};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use cairn_run_dir::{EpochMetrics, FinalEvaluation, Provenance, Summary, TrainingEpisodes, metrics_header};
+use cairn_run_dir::{
+    EpochMetrics, ExplorationColumns, FinalEvaluation, Provenance, Summary, TrainingEpisodes, metrics_header_with,
+};
 
 use crate::agent::Agent;
 use crate::checkpoints;
@@ -29,8 +31,8 @@ mod evaluation;
 mod rollout;
 mod setup;
 
-pub use setup::Setup;
-use setup::make_learner;
+pub use setup::{MakeExploration, Setup};
+use setup::{Parts, make_learner};
 
 /// What the trainer tells its caller as it goes (progress bars, logs).
 pub trait Observer {
@@ -96,7 +98,7 @@ pub struct Trainer {
     test_envs: Vec<Box<dyn GoalEnv>>,
     learner: Box<dyn Learner>,
     buffer: ReplayBuffer,
-    explorer: Explorer,
+    explorer: Box<dyn Exploration>,
     batch: Batch,
     rng: ChaCha8Rng,
     progress: Progress,
@@ -157,11 +159,14 @@ impl Trainer {
     /// An invalid configuration, a task of another name, a decomposition that does not fit the task's env, or a
     /// run directory that already holds a run.
     pub fn create(task: Task, config: TrainConfig, out: &Path) -> Result<Self, TrainError> {
-        let agent = crate::agent::find(&config.run.algo)?;
-        Self::create_with(task, agent, config, out)
+        Self::create_with(task, Parts::default(), config, out)
     }
 
-    pub(super) fn create_with(task: Task, agent: Agent, config: TrainConfig, out: &Path) -> Result<Self, TrainError> {
+    pub(super) fn create_with(task: Task, parts: Parts, config: TrainConfig, out: &Path) -> Result<Self, TrainError> {
+        let agent = match parts.agent {
+            Some(agent) => agent,
+            None => crate::agent::find(&config.run.algo)?,
+        };
         config.validate_for(&agent)?;
         let dir = out.join(config.run_name());
         check_task(&task, &config, &dir)?;
@@ -172,13 +177,13 @@ impl Trainer {
         let lock = RunLock::acquire(&dir)?;
         let paths = RunPaths { dir };
         clear_unstarted(&disk, &paths)?;
-        let mut trainer = Self::build(task, agent, config, paths, true)?;
+        let mut trainer = Self::build(task, agent, parts.exploration, config, paths, true)?;
         trainer.disk = disk;
         trainer.lock = Some(lock);
         trainer.provenance.push(this_process("created", 0));
         trainer.disk.write_atomic(&trainer.paths.config(), trainer.config_text()?.as_bytes())?;
-        trainer.metrics_columns =
-            trainer.paths.settle_metrics(&trainer.disk, 0, &metrics_header(trainer.subgoal_names.len()))?;
+        let header = trainer.metrics_columns.join(",");
+        trainer.metrics_columns = trainer.paths.settle_metrics(&trainer.disk, 0, &header)?;
         trainer.paths.settle_events(&trainer.disk)?;
         let name = trainer.config.run_name();
         trainer.paths.event(&trainer.disk, 0.0, "start", serde_json::json!({ "name": name }))?;
@@ -193,10 +198,10 @@ impl Trainer {
     /// A missing or malformed `config.toml`, a corrupt checkpoint, a checkpoint of another configuration, or
     /// another task; the run directory is left as it was.
     pub fn resume(task: Task, dir: &Path) -> Result<Self, TrainError> {
-        Self::resume_with(task, None, dir)
+        Self::resume_with(task, Parts::default(), dir)
     }
 
-    pub(super) fn resume_with(task: Task, agent: Option<Agent>, dir: &Path) -> Result<Self, TrainError> {
+    pub(super) fn resume_with(task: Task, parts: Parts, dir: &Path) -> Result<Self, TrainError> {
         if !dir.join("config.toml").is_file() {
             return Err(TrainError::Resume {
                 path: dir.to_path_buf(),
@@ -204,10 +209,10 @@ impl Trainer {
             });
         }
         let lock = RunLock::acquire(dir)?;
-        let mut trainer = Self::load(task, agent, dir, true)?;
+        let mut trainer = Self::load(task, parts, dir, true)?;
         trainer.lock = Some(lock);
         trainer.provenance.push(this_process("resumed", trainer.progress.epoch));
-        let header = metrics_header(trainer.subgoal_names.len());
+        let header = trainer.metrics_columns.join(",");
         trainer.metrics_columns = trainer.paths.settle_metrics(&trainer.disk, trainer.progress.epoch, &header)?;
         trainer.paths.settle_events(&trainer.disk)?;
         let p = &trainer.progress;
@@ -223,7 +228,7 @@ impl Trainer {
     /// # Errors
     /// As [`Trainer::resume`], except that a run being trained elsewhere is no error.
     pub fn open(task: Task, dir: &Path) -> Result<Self, TrainError> {
-        Self::load(task, None, dir, true)
+        Self::load(task, Parts::default(), dir, true)
     }
 
     /// Loads the policy of the run of `task` in `dir` at its last checkpoint, for evaluation and rendering: as
@@ -234,17 +239,17 @@ impl Trainer {
     /// # Errors
     /// As [`Trainer::open`].
     pub fn open_policy(task: Task, dir: &Path) -> Result<Self, TrainError> {
-        Self::open_policy_with(task, None, dir)
+        Self::open_policy_with(task, Parts::default(), dir)
     }
 
-    pub(super) fn open_policy_with(task: Task, agent: Option<Agent>, dir: &Path) -> Result<Self, TrainError> {
+    pub(super) fn open_policy_with(task: Task, parts: Parts, dir: &Path) -> Result<Self, TrainError> {
         const ATTEMPTS: usize = 3;
         let checkpoints = RunPaths { dir: dir.to_path_buf() }.checkpoints();
         let committed_dir = || checkpoints::committed(&checkpoints).ok().flatten().map(|c| c.dir);
         let mut attempt = 1;
         loop {
             let before = committed_dir();
-            match Self::load(task.clone(), agent.clone(), dir, false) {
+            match Self::load(task.clone(), parts.clone(), dir, false) {
                 Err(_) if attempt < ATTEMPTS && committed_dir() != before => attempt += 1,
                 result => return result,
             }
@@ -253,12 +258,12 @@ impl Trainer {
 
     /// Opens the run in `dir` at its committed checkpoint (with or without its replay), or at its start when it
     /// has none, refusing a run whose files say it had one. Without an `agent`, the shipped one of `run.algo`.
-    pub(super) fn load(task: Task, agent: Option<Agent>, dir: &Path, with_replay: bool) -> Result<Self, TrainError> {
+    pub(super) fn load(task: Task, parts: Parts, dir: &Path, with_replay: bool) -> Result<Self, TrainError> {
         let paths = RunPaths { dir: dir.to_path_buf() };
         let refuse = |reason: String| TrainError::Resume { path: dir.to_path_buf(), reason };
         let text = std::fs::read_to_string(paths.config()).map_err(|e| refuse(format!("config.toml: {e}")))?;
         let config = TrainConfig::from_toml(&text).map_err(|e| refuse(e.to_string()))?;
-        let agent = match agent {
+        let agent = match parts.agent {
             Some(agent) => agent,
             None => crate::agent::find(&config.run.algo).map_err(|e| refuse(e.to_string()))?,
         };
@@ -268,7 +273,7 @@ impl Trainer {
         if checkpoint.is_none() {
             refuse_lost_checkpoint(&paths)?;
         }
-        let mut trainer = Self::build(task, agent, config, paths, with_replay)?;
+        let mut trainer = Self::build(task, agent, parts.exploration, config, paths, with_replay)?;
         if let Some(checkpoint) = checkpoint {
             trainer.load_checkpoint(&checkpoint, &text, with_replay).map_err(|e| match e {
                 TrainError::Resume { .. } | TrainError::TaskMismatch { .. } => e,
@@ -291,6 +296,7 @@ impl Trainer {
     fn build(
         task: Task,
         agent: Agent,
+        exploration: Option<MakeExploration>,
         config: TrainConfig,
         paths: RunPaths,
         with_replay: bool,
@@ -316,7 +322,12 @@ impl Trainer {
             cairn_her::HerConfig { capacity: spec.max_episode_steps + 1, ..config.her }
         };
         let buffer = ReplayBuffer::new(Shapes::of_spec(&spec), her)?;
-        let explorer = config.exploration.init(subgoal_names.len())?;
+        let explorer: Box<dyn Exploration> = match exploration {
+            Some(make) => make(&config, subgoal_count)?,
+            None => Box::new(config.exploration.init(subgoal_count)?),
+        };
+        let header = metrics_header_with(subgoal_count, &explorer.columns());
+        let metrics_columns = header.split(',').map(str::to_string).collect();
         let rng = ChaCha8Rng::seed_from_u64(config.run.seed);
         let progress = Progress {
             epoch: 0,
@@ -352,7 +363,7 @@ impl Trainer {
             provenance: Vec::new(),
             final_evaluation: None,
             disk: Disk::new(),
-            metrics_columns: metrics_header(subgoal_count).split(',').map(str::to_string).collect(),
+            metrics_columns,
         })
     }
 
@@ -491,15 +502,9 @@ impl Trainer {
         let tests = self.epoch_tests()?;
         let k_count = self.subgoal_names.len();
         // Parameters in force during the epoch, then the adaptive record moves (chained tests feed it).
-        let mut epsilon = Vec::with_capacity(k_count);
-        let mut sigma = Vec::with_capacity(k_count);
-        let mut std_scale = Vec::with_capacity(k_count);
-        for k in 0..k_count {
-            let p = self.explorer.parameters(k, self.progress.env_steps)?;
-            epsilon.push(p.epsilon);
-            sigma.push(p.sigma);
-            std_scale.push(p.std_scale);
-        }
+        let values =
+            (0..k_count).map(|k| self.explorer.parameters(k, self.progress.env_steps)).collect::<Result<_, _>>()?;
+        let exploration = ExplorationColumns { names: self.explorer.columns(), values };
         self.explorer.update(&tests.chained)?;
         let acc = std::mem::take(&mut self.progress.accumulator);
         let mean = |sum: f64, n: u64| (n > 0).then(|| (sum / n as f64) as f32);
@@ -522,9 +527,7 @@ impl Trainer {
             temperature: acc.temperature,
             chained: tests.chained,
             direct: tests.direct,
-            epsilon,
-            sigma,
-            std_scale,
+            exploration,
             update_ms: self.update_clock.take_mean_ms(),
             training: acc.training,
         };

@@ -164,20 +164,7 @@ impl Trainer {
     ) -> Result<Vec<f32>, TrainError> {
         let scales = subtasks.iter().map(|&k| self.explorer.std_scale(k)).collect::<Result<Vec<_>, _>>()?;
         let mut actions = self.learner.act(observations, goals, ActMode::Behaviour { std_scale: &scales })?;
-        match space {
-            ActionSpace::Discrete { n } => {
-                let mut chosen: Vec<usize> = actions.iter().map(|&a| a as usize).collect();
-                self.explorer.choose_discrete_batch(
-                    &mut chosen,
-                    *n,
-                    subtasks,
-                    self.progress.env_steps,
-                    &mut self.rng,
-                )?;
-                actions = chosen.into_iter().map(|a| a as f32).collect();
-            }
-            ActionSpace::Box { .. } => self.explorer.perturb_batch(&mut actions, space, subtasks, &mut self.rng)?,
-        }
+        self.explorer.explore(&mut actions, space, subtasks, self.progress.env_steps, &mut self.rng)?;
         Ok(actions)
     }
 

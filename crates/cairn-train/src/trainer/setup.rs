@@ -2,10 +2,12 @@
 //! learner that agent makes for the task's env.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use cairn_agents::Learner;
 use cairn_demo::Task;
 use cairn_env::EnvSpec;
+use cairn_explore::Exploration;
 
 use super::Trainer;
 use crate::agent::{Actions, Agent, LearnerInputs};
@@ -32,18 +34,57 @@ pub(super) fn make_learner(
     agent.learner(&config.agent_table(), &inputs)
 }
 
+/// A factory of a run's exploration from its configuration and its number of subtasks ([`Setup::with_exploration`]).
+pub type MakeExploration = Arc<dyn Fn(&TrainConfig, usize) -> Result<Box<dyn Exploration>, TrainError> + Send + Sync>;
+
+/// What a run is made of besides its task; `None`: the shipped agent of `run.algo`, the `[exploration]` section's
+/// explorer.
+#[derive(Clone, Default)]
+pub(crate) struct Parts {
+    pub(crate) agent: Option<Agent>,
+    pub(crate) exploration: Option<MakeExploration>,
+}
+
 /// A task and the agent that learns it, before a run is made or opened: [`Trainer::setup`]. The shorthands
 /// [`Trainer::create`], [`Trainer::resume`], [`Trainer::open`] and [`Trainer::open_policy`] take the shipped
 /// agent that the run's `run.algo` names.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct Setup {
     task: Task,
     agent: Agent,
+    exploration: Option<MakeExploration>,
+}
+
+impl std::fmt::Debug for Setup {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Setup")
+            .field("task", &self.task.name())
+            .field("agent", &self.agent)
+            .field("own_exploration", &self.exploration.is_some())
+            .finish()
+    }
 }
 
 impl Setup {
     pub(super) fn new(task: Task, agent: Agent) -> Self {
-        Self { task, agent }
+        Self { task, agent, exploration: None }
+    }
+
+    /// The same setup exploring with a strategy of one's own instead of the `[exploration]` section's explorer:
+    /// `make` gets the run's configuration and its number of subtasks. Its [`Exploration::columns`] name the
+    /// run's per-subtask `metrics.csv` columns, and its [`Exploration::state`] is saved in every checkpoint and
+    /// handed back on resume (resume with the same setup).
+    #[must_use]
+    pub fn with_exploration<F>(mut self, make: F) -> Self
+    where
+        F: Fn(&TrainConfig, usize) -> Result<Box<dyn Exploration>, TrainError> + Send + Sync + 'static,
+    {
+        self.exploration = Some(Arc::new(make));
+        self
+    }
+
+    fn parts(&self) -> Parts {
+        Parts { agent: Some(self.agent.clone()), exploration: self.exploration.clone() }
     }
 
     /// Sets up a new run in `out/<run name>/`, as [`Trainer::create`], with this setup's agent (the
@@ -52,7 +93,8 @@ impl Setup {
     /// # Errors
     /// As [`Trainer::create`].
     pub fn create(self, config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
-        Trainer::create_with(self.task, self.agent, config, out)
+        let parts = self.parts();
+        Trainer::create_with(self.task, parts, config, out)
     }
 
     /// Continues the run in `dir`, as [`Trainer::resume`], with this setup's agent.
@@ -60,7 +102,8 @@ impl Setup {
     /// # Errors
     /// As [`Trainer::resume`].
     pub fn resume(self, dir: &Path) -> Result<Trainer, TrainError> {
-        Trainer::resume_with(self.task, Some(self.agent), dir)
+        let parts = self.parts();
+        Trainer::resume_with(self.task, parts, dir)
     }
 
     /// Loads the run in `dir` without writing anything, as [`Trainer::open`], with this setup's agent.
@@ -68,7 +111,8 @@ impl Setup {
     /// # Errors
     /// As [`Trainer::open`].
     pub fn open(self, dir: &Path) -> Result<Trainer, TrainError> {
-        Trainer::load(self.task, Some(self.agent), dir, true)
+        let parts = self.parts();
+        Trainer::load(self.task, parts, dir, true)
     }
 
     /// Loads the policy of the run in `dir`, as [`Trainer::open_policy`], with this setup's agent.
@@ -76,6 +120,7 @@ impl Setup {
     /// # Errors
     /// As [`Trainer::open_policy`].
     pub fn open_policy(self, dir: &Path) -> Result<Trainer, TrainError> {
-        Trainer::open_policy_with(self.task, Some(self.agent), dir)
+        let parts = self.parts();
+        Trainer::open_policy_with(self.task, parts, dir)
     }
 }
