@@ -452,8 +452,9 @@ impl TrainConfig {
     /// Every agent table is a table, and the run's algorithm's or a shipped one's (which configurations written
     /// before agents were values hold).
     fn check_agent_tables(&self) -> Result<(), TrainError> {
+        let shipped = agent::shipped();
         for (name, value) in &self.agents {
-            let known = name == self.run.algo.name() || agent::shipped().iter().any(|a| a.algo().name() == name);
+            let known = name == self.run.algo.name() || shipped.iter().any(|a| a.algo().name() == name);
             if !known {
                 return Err(TrainError::UnknownKey {
                     origin: "configuration".into(),

@@ -40,14 +40,13 @@ pub(crate) fn estimate(
     let batch = config.schedule.batch_size as u64;
     let mut bytes = 0u64;
     for (inputs, outputs, count) in networks.networks {
-        let ends = |w: usize| w as u64;
         let widths: Vec<u64> =
-            std::iter::once(ends(inputs)).chain(hidden.iter().copied()).chain([ends(outputs)]).collect();
+            std::iter::once(inputs as u64).chain(hidden.iter().copied()).chain([outputs as u64]).collect();
         let weights: u64 = widths.windows(2).map(|w| (w[0] + 1).saturating_mul(w[1])).sum();
         // Forward activations and their gradients for one batch, twice over (the target's forward pass).
         let activations = batch.saturating_mul(widths.iter().sum::<u64>()).saturating_mul(4);
         bytes = bytes.saturating_add(
-            ends(count)
+            (count as u64)
                 .saturating_mul(weights.saturating_mul(COPIES).saturating_add(activations).saturating_mul(FLOAT)),
         );
     }

@@ -98,12 +98,9 @@ fn config(epochs: usize) -> TrainConfig {
     run::config(Variant::Vanilla, 11, epochs, &[]).unwrap()
 }
 
-/// Every metrics row without its wall time.
-fn metrics(dir: &Path) -> Vec<Vec<String>> {
-    let text = std::fs::read_to_string(dir.join(cairn_run_dir::METRICS)).unwrap();
-    let mut lines = text.lines();
-    let wall = lines.next().unwrap().split(',').position(|column| column == "wall_seconds").unwrap();
-    lines.map(|line| line.split(',').enumerate().filter(|(i, _)| *i != wall).map(|(_, v)| v.into()).collect()).collect()
+/// Every line of `metrics.csv` (the header included) without its wall time.
+fn metrics(dir: &Path) -> Vec<String> {
+    cairn_run_dir::without_wall_clock(&std::fs::read_to_string(dir.join(cairn_run_dir::METRICS)).unwrap())
 }
 
 #[test]

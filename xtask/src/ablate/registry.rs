@@ -68,8 +68,13 @@ impl Registry {
     /// Every algorithm a paper task pairs with, in the order first met (DQN, DDPG, SAC): the default algorithms.
     #[must_use]
     pub fn algorithms(&self) -> Vec<Algo> {
+        self.algorithms_of(|t| t.paper)
+    }
+
+    /// Every algorithm of the tasks `keep` selects, once each, in the order first met.
+    fn algorithms_of(&self, keep: impl Fn(&Entry) -> bool) -> Vec<Algo> {
         let mut algos: Vec<Algo> = Vec::new();
-        for name in self.tasks.iter().filter(|t| t.paper).flat_map(|t| &t.algorithms) {
+        for name in self.tasks.iter().filter(|t| keep(t)).flat_map(|t| &t.algorithms) {
             if !algos.iter().any(|a| &a.0 == name) {
                 algos.push(Algo(name.clone()));
             }
@@ -102,15 +107,11 @@ impl Registry {
                 bail!("unknown task `{task}` (the catalogue's: {})", known.join(", "));
             }
         }
-        let mut known: Vec<&str> = Vec::new();
-        for name in self.tasks.iter().flat_map(|t| &t.algorithms) {
-            if !known.contains(&name.as_str()) {
-                known.push(name);
-            }
-        }
+        let known = self.algorithms_of(|_| true);
         for algo in algos {
-            if !known.contains(&algo.0.as_str()) {
-                bail!("unknown algorithm `{algo}` (the shipped ones: {})", known.join(", "));
+            if !known.contains(algo) {
+                let names: Vec<String> = known.iter().map(ToString::to_string).collect();
+                bail!("unknown algorithm `{algo}` (the shipped ones: {})", names.join(", "));
             }
         }
         Ok(())

@@ -6,7 +6,8 @@ use crate::tabular;
 
 /// Overrides of the paper's schedule for this small env, as the lever corridor example's (short epochs, a smaller
 /// replay), and a faster epsilon decay; the paper's 40 updates an episode (measured, 10 epochs: vanilla reaches
-/// 0.88 with 40, 0.00 with 10; a table learns from one transition at a time, so values travel back slowly).
+/// 0.88 with 40, 0.00 with 10, `cargo run --release --example own_learner -- OUT 10
+/// schedule.updates_per_episode=10`; a table learns from one transition at a time, so values travel back slowly).
 pub const SETTINGS: [&str; 4] = [
     "schedule.cycles_per_epoch=5",
     "schedule.test_episodes=16",
