@@ -151,6 +151,24 @@ pub enum DemoError {
     /// A recorded episode does not fit the decomposition or the tracker that followed it.
     #[error("episode does not match: {0}")]
     Episode(String),
+    /// A task's scripted solver failed, or the task has none ([`crate::Task::scripted`]).
+    #[error("the scripted solver of task `{task}`: {message}")]
+    Scripted {
+        /// The task.
+        task: String,
+        /// What went wrong.
+        message: String,
+    },
+    /// A task has no view of this name ([`crate::Task::make_view`]).
+    #[error("task `{task}` has no view `{view}` (its views: {known})")]
+    UnknownView {
+        /// The task.
+        task: String,
+        /// The view asked for.
+        view: String,
+        /// The task's views, comma separated.
+        known: String,
+    },
 }
 
 /// How a subgoal is named in errors: ``subgoal 2 (`grasp`)``, or `subgoal 2` when it has no name.

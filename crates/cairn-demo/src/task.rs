@@ -1,5 +1,6 @@
 //! A task: a goal env to build, and the decomposition its abstract demonstrations follow.
 
+use std::collections::BTreeMap;
 use std::fmt;
 use std::sync::Arc;
 
@@ -9,6 +10,9 @@ use crate::{BoundDecomposition, Decomposition, DemoError};
 
 /// Builds a fresh env of a task.
 type EnvFactory = dyn Fn() -> Box<dyn GoalEnv> + Send + Sync;
+
+/// The actions of a scripted episode from a reset seed ([`Task::with_scripted`]).
+type Solver = dyn Fn(u64) -> Result<Vec<Vec<f32>>, String> + Send + Sync;
 
 /// What a trainer needs to know about a task: a name, how to build its env (one per lockstep slot and per test
 /// episode), and the subgoal sequence of its abstract demonstrations.
@@ -43,6 +47,9 @@ pub struct Task {
     description: String,
     make: Arc<EnvFactory>,
     decomposition: Decomposition,
+    epochs: BTreeMap<String, usize>,
+    solver: Option<Arc<Solver>>,
+    views: Vec<(String, Arc<EnvFactory>)>,
 }
 
 impl fmt::Debug for Task {
@@ -51,6 +58,9 @@ impl fmt::Debug for Task {
             .field("name", &self.name)
             .field("description", &self.description)
             .field("decomposition", &self.decomposition)
+            .field("epochs", &self.epochs)
+            .field("scripted", &self.solver.is_some())
+            .field("views", &self.views())
             .finish_non_exhaustive()
     }
 }
@@ -62,7 +72,15 @@ impl Task {
         make: impl Fn() -> Box<dyn GoalEnv> + Send + Sync + 'static,
         decomposition: Decomposition,
     ) -> Self {
-        Self { name: name.into(), description: String::new(), make: Arc::new(make), decomposition }
+        Self {
+            name: name.into(),
+            description: String::new(),
+            make: Arc::new(make),
+            decomposition,
+            epochs: BTreeMap::new(),
+            solver: None,
+            views: Vec::new(),
+        }
     }
 
     /// A task whose only subgoal is the final goal (every goal component from `final`): abstract demonstrations
@@ -77,6 +95,89 @@ impl Task {
     pub fn with_description(mut self, description: impl Into<String>) -> Self {
         self.description = description.into();
         self
+    }
+
+    /// The same task with its own budget under a profile: `epochs` epochs when a run of it uses the profile named
+    /// `profile` and that profile's `[epochs]` table does not list the task (a line there wins, and `--epochs`
+    /// over both). A new task carries its budgets here, in its catalogue entry, instead of a line in every profile.
+    ///
+    /// ```
+    /// use cairn_demo::Task;
+    /// use cairn_env::envs::PointReach;
+    /// let task = Task::single_goal("point-reach", || Box::new(PointReach::new())).with_epochs("fast", 8);
+    /// assert_eq!(task.epochs("fast"), Some(8));
+    /// assert_eq!(task.epochs("paper"), None);
+    /// ```
+    #[must_use]
+    pub fn with_epochs(mut self, profile: impl Into<String>, epochs: usize) -> Self {
+        self.epochs.insert(profile.into(), epochs);
+        self
+    }
+
+    /// The task's own budget under the profile named `profile` ([`Task::with_epochs`]), if it has one.
+    #[must_use]
+    pub fn epochs(&self, profile: &str) -> Option<usize> {
+        self.epochs.get(profile).copied()
+    }
+
+    /// The same task with a scripted solver: `solve(seed)` returns the actions of a solved episode of an env reset
+    /// with `seed` (`cairn render --scripted` replays them in the task's env and draws each state).
+    #[must_use]
+    pub fn with_scripted(
+        mut self,
+        solve: impl Fn(u64) -> Result<Vec<Vec<f32>>, String> + Send + Sync + 'static,
+    ) -> Self {
+        self.solver = Some(Arc::new(solve));
+        self
+    }
+
+    /// Whether the task has a scripted solver ([`Task::with_scripted`]).
+    #[must_use]
+    pub fn has_scripted(&self) -> bool {
+        self.solver.is_some()
+    }
+
+    /// The actions of the task's scripted episode from reset seed `seed`.
+    ///
+    /// # Errors
+    /// [`DemoError::Scripted`] when the task has no solver or the solver fails.
+    pub fn scripted(&self, seed: u64) -> Result<Vec<Vec<f32>>, DemoError> {
+        let scripted = |message: String| DemoError::Scripted { task: self.name.clone(), message };
+        let solve = self.solver.as_ref().ok_or_else(|| scripted("the task has none".into()))?;
+        solve(seed).map_err(scripted)
+    }
+
+    /// The same task with another view: `make` builds envs like the task's own whose [`GoalEnv::render`] draws
+    /// differently (another camera). The task's own env is the default view.
+    #[must_use]
+    pub fn with_view(
+        mut self,
+        name: impl Into<String>,
+        make: impl Fn() -> Box<dyn GoalEnv> + Send + Sync + 'static,
+    ) -> Self {
+        self.views.push((name.into(), Arc::new(make)));
+        self
+    }
+
+    /// The names of the task's views ([`Task::with_view`]), in the order they were added.
+    #[must_use]
+    pub fn views(&self) -> Vec<&str> {
+        self.views.iter().map(|(name, _)| name.as_str()).collect()
+    }
+
+    /// A fresh env of the task drawn with view `view`.
+    ///
+    /// # Errors
+    /// [`DemoError::UnknownView`] naming the task's views.
+    pub fn make_view(&self, view: &str) -> Result<Box<dyn GoalEnv>, DemoError> {
+        match self.views.iter().find(|(name, _)| name == view) {
+            Some((_, make)) => Ok(make()),
+            None => Err(DemoError::UnknownView {
+                task: self.name.clone(),
+                view: view.to_string(),
+                known: if self.views.is_empty() { "none".into() } else { self.views().join(", ") },
+            }),
+        }
     }
 
     /// The same task with another decomposition (an experiment with other subgoals).
@@ -123,5 +224,37 @@ impl Task {
     pub fn bind(&self) -> Result<BoundDecomposition, DemoError> {
         let spec = self.spec();
         self.decomposition.bind(&spec.goal_layout, &spec.observation_layout)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use cairn_env::envs::BitFlip;
+
+    use super::*;
+
+    fn bits(n: usize) -> Box<dyn GoalEnv> {
+        Box::new(BitFlip::new(n).expect("a valid size"))
+    }
+
+    #[test]
+    fn a_scripted_solver_and_views_are_named_and_their_absence_is_an_error_naming_the_task() {
+        let plain = Task::single_goal("flip", || bits(4));
+        assert!(!plain.has_scripted());
+        let err = plain.scripted(3).unwrap_err().to_string();
+        assert_eq!(err, "the scripted solver of task `flip`: the task has none");
+        let err = plain.make_view("side").err().unwrap().to_string();
+        assert_eq!(err, "task `flip` has no view `side` (its views: none)");
+
+        let solved = plain
+            .with_scripted(|seed| if seed == 0 { Err("no seed 0".into()) } else { Ok(vec![vec![seed as f32]]) })
+            .with_view("wide", || bits(4));
+        assert!(solved.has_scripted());
+        assert_eq!(solved.scripted(2).unwrap(), [[2.0]]);
+        assert_eq!(solved.scripted(0).unwrap_err().to_string(), "the scripted solver of task `flip`: no seed 0");
+        assert_eq!(solved.views(), ["wide"]);
+        assert_eq!(solved.make_view("wide").unwrap().spec().name, "bit-flip-4");
+        assert!(solved.make_view("narrow").err().unwrap().to_string().contains("(its views: wide)"));
+        assert!(format!("{solved:?}").contains("scripted: true"));
     }
 }

@@ -34,7 +34,7 @@
 //! # Exploration as a value
 //! The trainer drives any [`Exploration`] (behaviour actions, a std factor, its own logged parameters, an update
 //! per epoch, its checkpointed state); [`Explorer`] is the shipped one, and a user's own trains through
-//! `cairn_train::Trainer::setup(..).with_exploration(..)`.
+//! `cairn_train::Agent::with_own_exploration(..)` (with a configuration table of its own).
 //!
 //! ```
 //! use cairn_env::ActionSpace;

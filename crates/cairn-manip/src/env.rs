@@ -95,6 +95,7 @@ pub struct ManipEnv {
     final_goal: Vec<f32>,
     desired_goal: Vec<f32>,
     clock: EpisodeClock,
+    camera: crate::render::Camera,
 }
 
 impl std::fmt::Debug for ManipEnv {
@@ -169,7 +170,15 @@ impl ManipEnv {
             final_goal: Vec::new(),
             desired_goal: Vec::new(),
             clock: EpisodeClock::new(),
+            camera: crate::render::Camera::front(RENDER_WIDTH, RENDER_HEIGHT),
         })
+    }
+
+    /// The same env drawing [`GoalEnv::render`]'s pictures with `camera` instead of the front camera.
+    #[must_use]
+    pub fn with_camera(mut self, camera: crate::render::Camera) -> Self {
+        self.camera = camera;
+        self
     }
 
     /// The configuration.
@@ -358,11 +367,11 @@ impl GoalEnv for ManipEnv {
         self.scene.as_ref().map(|s| self.current(s)).ok_or(EnvError::NotReset { call: "observe" })
     }
 
-    /// The scene from the front camera ([`crate::render::Camera::front`]), [`RENDER_WIDTH`] x [`RENDER_HEIGHT`],
-    /// with the desired goal's markers; after a reset.
+    /// The scene with the desired goal's markers, after a reset; from the front camera
+    /// ([`crate::render::Camera::front`], [`RENDER_WIDTH`] x [`RENDER_HEIGHT`]) unless [`ManipEnv::with_camera`]
+    /// chose another.
     fn render(&self) -> Option<Frame> {
-        let camera = crate::render::Camera::front(RENDER_WIDTH, RENDER_HEIGHT);
-        let image = crate::render::render_env(self, &camera).ok()?;
+        let image = crate::render::render_env(self, &self.camera).ok()?;
         Some(Frame::Rgb { width: image.width(), height: image.height(), pixels: image.into_raw() })
     }
 }

@@ -379,6 +379,24 @@ pub fn run_episode(env: &mut ManipEnv, solver: &mut ScriptedSolver, seed: u64) -
     Ok(Outcome { success, first_success, subgoal: solver.subgoal_index() })
 }
 
+/// The actions the scripted solver takes in an episode of `task` from reset seed `seed`, one per step of the
+/// episode (the catalogue's scripted episode, replayed by `cairn render --scripted`).
+///
+/// # Errors
+/// An invalid task (a bad block count) or an env error (a bug).
+pub fn episode_actions(task: Task, seed: u64) -> Result<Vec<Vec<f32>>, ManipError> {
+    let mut env = ManipEnv::new(task)?;
+    let mut solver = ScriptedSolver::new(&env)?;
+    env.reset(seed);
+    let mut actions = Vec::with_capacity(env.spec().max_episode_steps);
+    for _ in 0..env.spec().max_episode_steps {
+        let action = solver.act(&env)?;
+        env.step(&action)?;
+        actions.push(action);
+    }
+    Ok(actions)
+}
+
 /// Runs the scripted solver of `task` on every seed of `seeds`.
 ///
 /// # Errors

@@ -1,7 +1,10 @@
 """Env steps per second through Python: Cairn's tasks against MuJoCo's Fetch and panda-gym's Panda tasks, one env
 and a vector env of 16, random actions, resets counted (as a user's loop sees them).
 
-    python crates/cairn-py/bench/env_steps.py [--steps N] [--rounds R] [--only cairn|fetch|panda]
+    python crates/cairn-py/bench/env_steps.py [--steps N] [--rounds R] [--only cairn|fetch|panda] [--threads T]
+
+With ``--threads T`` (T > 1) Cairn's vector env is also measured stepping its envs on T threads (a column of its
+own; the peers' rows have none: their vector envs step in one process).
 
 The rounds alternate between the envs, so a change in the machine's load reaches every env alike; the median of
 the rounds is reported, with the min and max. The peers are installed as ../shared/peers.md says; an env whose
@@ -67,11 +70,11 @@ def single(gym_id: str):
     return run
 
 
-def vector(gym_id: str, n: int):
+def vector(gym_id: str, n: int, threads: int = 1):
     if family(gym_id) == "cairn":
         import cairn_rl
 
-        envs = cairn_rl.CairnVectorEnv(gym.spec(gym_id).kwargs["task"], n)
+        envs = cairn_rl.CairnVectorEnv(gym.spec(gym_id).kwargs["task"], n, threads=threads)
     else:
         envs = gym.vector.SyncVectorEnv([lambda: gym.make(gym_id) for _ in range(n)])
     envs.reset(seed=0)
@@ -94,7 +97,9 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=5, help="rounds (default 5)")
     parser.add_argument("--vector", type=int, default=16, help="envs of the vector env (default 16)")
     parser.add_argument("--only", choices=["cairn", "fetch", "panda"], help="one family of envs")
+    parser.add_argument("--threads", type=int, default=1, help="also Cairn's vector env on this many threads")
     args = parser.parse_args()
+    threaded = args.threads > 1
     kinds = {k for k in ("cairn", "fetch", "panda") if args.only in (None, k) and register(k)}
     runners = {}
     for row in PAIRS:
@@ -102,6 +107,8 @@ def main() -> None:
             if gym_id and family(gym_id) in kinds:
                 runners[(gym_id, 1)] = single(gym_id)
                 runners[(gym_id, args.vector)] = vector(gym_id, args.vector)
+                if threaded and family(gym_id) == "cairn":
+                    runners[(gym_id, "threads")] = vector(gym_id, args.vector, args.threads)
     rates: dict = {key: [] for key in runners}
     for key, run in runners.items():
         run(200)  # warm-up
@@ -110,17 +117,19 @@ def main() -> None:
             rates[key].append(run(args.steps))
     print(f"# {platform.processor() or platform.machine()}, load {os.getloadavg()[0]:.2f}, {args.rounds} rounds of "
           f"{args.steps} steps; steps/s median (min-max)")
-    print("| env | 1 env | vector of %d |" % args.vector)
-    print("|---|---|---|")
+    columns = [1, args.vector] + (["threads"] if threaded else [])
+    extra = f" {args.threads} threads |" if threaded else ""
+    print(f"| env | 1 env | vector of {args.vector} |{extra}")
+    print("|---|---|---|" + ("---|" if threaded else ""))
     for row in PAIRS:
         for gym_id in row:
             if (gym_id, 1) not in rates:
                 continue
             cells = []
-            for n in (1, args.vector):
-                r = rates[(gym_id, n)]
-                cells.append(f"{statistics.median(r):,.0f} ({min(r):,.0f}-{max(r):,.0f})")
-            print(f"| {gym_id} | {cells[0]} | {cells[1]} |")
+            for column in columns:
+                r = rates.get((gym_id, column))
+                cells.append(f"{statistics.median(r):,.0f} ({min(r):,.0f}-{max(r):,.0f})" if r else "")
+            print(f"| {gym_id} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":

@@ -33,6 +33,12 @@ pub enum BindingError {
         /// Entries given.
         got: usize,
     },
+    /// A vector env stepped on no threads, or on more than [`MAX_THREADS`](crate::MAX_THREADS).
+    #[error("a vector env steps on 1 to {max} threads, not {got}", max = crate::MAX_THREADS)]
+    Threads {
+        /// The number asked for.
+        got: usize,
+    },
     /// A vector env of no envs, or of more than [`MAX_ENVS`](crate::MAX_ENVS).
     #[error("a vector env needs 1 to {max} envs, not {got}", max = crate::MAX_ENVS)]
     NumEnvs {

@@ -52,6 +52,8 @@ pub use vector::{Observations, VecEnv, VecStep};
 
 /// The most envs of one vector env (each holds a simulator).
 pub const MAX_ENVS: usize = 4096;
+/// The most threads a vector env steps its envs on.
+pub const MAX_THREADS: usize = 256;
 
 /// The Gymnasium id of a shipped task: `Cairn/` and its name in words joined capitalised, a number kept apart by
 /// a dash, and `-v0` (`door-key-15` is `Cairn/DoorKey-15-v0`, `block-stack-3` is `Cairn/BlockStack-3-v0`).

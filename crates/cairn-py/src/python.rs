@@ -218,15 +218,21 @@ struct PyVecEnv {
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    fn new(task: &str, num_envs: usize) -> PyResult<Self> {
+    #[pyo3(signature = (task, num_envs, threads = 1))]
+    fn new(task: &str, num_envs: usize, threads: usize) -> PyResult<Self> {
         let task = find_task(task)?;
-        let inner = Mutex::new(VecEnv::new(&task, num_envs).map_err(to_py)?);
-        Ok(Self { inner, about: About::of(&task) })
+        let vector = VecEnv::new(&task, num_envs).and_then(|v| v.with_threads(threads)).map_err(to_py)?;
+        Ok(Self { inner: Mutex::new(vector), about: About::of(&task) })
     }
 
     #[getter]
     fn num_envs(&self) -> PyResult<usize> {
         Ok(locked(&self.inner)?.num_envs())
+    }
+
+    #[getter]
+    fn threads(&self) -> PyResult<usize> {
+        Ok(locked(&self.inner)?.threads())
     }
 
     fn spec_json(&self) -> PyResult<String> {

@@ -49,7 +49,7 @@ pub fn create(options: &TrainOptions) -> Result<Trainer, BindingError> {
     if let Some(path) = &options.decomposition {
         run = run.with_decomposition(path.display().to_string());
     }
-    let profile = Profile::load(&options.profile)?;
+    let profile = Profile::load(&options.profile)?.with_budget_of(&task);
     let config = resolve(run, &profile, options.config.as_deref(), &options.sets, options.epochs)?;
     Ok(Trainer::create(task, config, &options.out)?)
 }

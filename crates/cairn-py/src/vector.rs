@@ -2,7 +2,7 @@
 //! steps with the interpreter's lock released.
 
 use cairn_demo::Task;
-use cairn_env::{EnvError, EnvSpec, GoalObservation};
+use cairn_env::{EnvError, EnvSpec, GoalObservation, Step};
 
 use crate::{BindingError, EnvHandle, MAX_ENVS};
 
@@ -58,11 +58,14 @@ enum Status {
 
 /// `num_envs` envs of one task. A step checks every action and every env before it steps any, so a refused step
 /// changes nothing; the caller resets the envs whose episodes ended (autoreset is the Python layer's, which knows
-/// Gymnasium's modes).
+/// Gymnasium's modes). With more than one thread ([`VecEnv::with_threads`]) a step splits the envs into that many
+/// contiguous groups and steps each group on its own thread; every env's episode is its own, so the results are
+/// the same as on one thread.
 pub struct VecEnv {
     envs: Vec<EnvHandle>,
     status: Vec<Status>,
     spec: EnvSpec,
+    threads: usize,
 }
 
 impl std::fmt::Debug for VecEnv {
@@ -83,7 +86,25 @@ impl VecEnv {
         }
         let envs = (0..num_envs).map(|_| EnvHandle::new(task)).collect::<Result<Vec<_>, _>>()?;
         let spec = envs[0].spec().clone();
-        Ok(Self { status: vec![Status::NotReset; num_envs], envs, spec })
+        Ok(Self { status: vec![Status::NotReset; num_envs], envs, spec, threads: 1 })
+    }
+
+    /// The same envs stepped on `threads` threads (at most one per env is used).
+    ///
+    /// # Errors
+    /// [`BindingError::Threads`] outside 1 to [`MAX_THREADS`](crate::MAX_THREADS).
+    pub fn with_threads(mut self, threads: usize) -> Result<Self, BindingError> {
+        if !(1..=crate::MAX_THREADS).contains(&threads) {
+            return Err(BindingError::Threads { got: threads });
+        }
+        self.threads = threads;
+        Ok(self)
+    }
+
+    /// The threads a step uses.
+    #[must_use]
+    pub fn threads(&self) -> usize {
+        self.threads.min(self.envs.len())
     }
 
     /// The number of envs.
@@ -192,8 +213,9 @@ impl VecEnv {
             truncated: Vec::with_capacity(n),
             success: Vec::with_capacity(n),
         };
-        for (index, action) in actions.chunks_exact(action_dim).enumerate() {
-            if !active[index] {
+        let steps = self.step_envs(actions, active);
+        for (index, step) in steps.into_iter().enumerate() {
+            let Some(step) = step else {
                 let here = self.envs[index].observe().unwrap_or_else(|_| self.blank());
                 out.observations.push(&here);
                 out.reward.push(0.0);
@@ -201,8 +223,8 @@ impl VecEnv {
                 out.truncated.push(false);
                 out.success.push(false);
                 continue;
-            }
-            let step = self.envs[index].step(action).map_err(|e| match e {
+            };
+            let step = step.map_err(|e| match e {
                 BindingError::Env { source, .. } => BindingError::env(Some(index), source),
                 other => other,
             })?;
@@ -216,6 +238,37 @@ impl VecEnv {
             out.success.push(step.success);
         }
         Ok(out)
+    }
+
+    /// Steps the active envs with their rows of `actions`, on [`VecEnv::threads`] threads; `None` for an inactive
+    /// env. The actions were checked.
+    fn step_envs(&mut self, actions: &[f32], active: &[bool]) -> Vec<Option<Result<Step, BindingError>>> {
+        let action_dim = self.spec.action_dim();
+        let step_group = |envs: &mut [EnvHandle], actions: &[f32], active: &[bool]| {
+            envs.iter_mut()
+                .zip(actions.chunks_exact(action_dim))
+                .zip(active)
+                .map(|((env, action), &on)| on.then(|| env.step(action)))
+                .collect::<Vec<_>>()
+        };
+        let threads = self.threads();
+        if threads <= 1 {
+            return step_group(&mut self.envs, actions, active);
+        }
+        let group = self.envs.len().div_ceil(threads);
+        std::thread::scope(|scope| {
+            let running: Vec<_> = self
+                .envs
+                .chunks_mut(group)
+                .zip(actions.chunks(group * action_dim))
+                .zip(active.chunks(group))
+                .map(|((envs, actions), active)| scope.spawn(move || step_group(envs, actions, active)))
+                .collect();
+            running
+                .into_iter()
+                .flat_map(|thread| thread.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)))
+                .collect()
+        })
     }
 
     /// The reward of every pair of goals (see [`EnvHandle::compute_rewards`]).
@@ -254,6 +307,29 @@ mod tests {
                 assert_eq!(step.truncated[i], one.truncated);
             }
         }
+    }
+
+    /// Seven ChestPush envs on three threads (groups of 3, 3 and 1), some inactive, step as on one thread.
+    #[test]
+    fn threads_step_the_envs_as_one_thread_does() {
+        let task = cairn_tasks::find("chest-push").unwrap();
+        let mut one = VecEnv::new(&task, 7).unwrap();
+        let mut three = VecEnv::new(&task, 7).unwrap().with_threads(3).unwrap();
+        assert_eq!((one.threads(), three.threads()), (1, 3));
+        let seeds: Vec<u64> = (20..27).collect();
+        let indices: Vec<usize> = (0..7).collect();
+        assert_eq!(one.reset(&indices, &seeds).unwrap(), three.reset(&indices, &seeds).unwrap());
+        let width = one.spec().action_dim();
+        for t in 0..12 {
+            let actions: Vec<f32> = (0..7 * width).map(|i| ((t * 31 + i) as f32 * 0.73).sin()).collect();
+            let active: Vec<bool> = (0..7).map(|i| (i + t) % 4 != 0).collect();
+            assert_eq!(one.step_some(&actions, &active).unwrap(), three.step_some(&actions, &active).unwrap(), "{t}");
+        }
+        // More threads than envs use one per env; none, or too many, is refused.
+        assert_eq!(VecEnv::new(&task, 2).unwrap().with_threads(8).unwrap().threads(), 2);
+        assert!(matches!(VecEnv::new(&task, 2).unwrap().with_threads(0), Err(BindingError::Threads { got: 0 })));
+        let err = VecEnv::new(&task, 2).unwrap().with_threads(1000).err().unwrap().to_string();
+        assert_eq!(err, "a vector env steps on 1 to 256 threads, not 1000");
     }
 
     #[test]

@@ -14,7 +14,10 @@
 //! | `reach`, `push` | rapier3d sanity tasks | the final goal |
 //! | `point-reach`, `bit-flip-10` | `cairn-env`'s small envs (sanity tasks) | the final goal |
 //!
-//! Adding a task takes its env, its decomposition file, and one entry in [`catalogue`].
+//! Adding a task takes its env, its decomposition file, and one entry in [`catalogue`]; the entry may carry the
+//! task's epochs per profile ([`Task::with_epochs`], as the sanity tasks `reach`, `push`, `point-reach` and
+//! `bit-flip-10` do), used wherever a profile's `[epochs]` table does not list it, a scripted solver
+//! ([`Task::with_scripted`]) and views ([`Task::with_view`]) for `cairn render`.
 //!
 //! ```
 //! let task = cairn_tasks::find("chest-pick").unwrap();
@@ -29,6 +32,7 @@ use cairn_demo::Task;
 use cairn_env::GoalEnv;
 use cairn_env::envs::{BitFlip, PointReach};
 use cairn_grid::{DoorKey, DoorKeyConfig, PAPER_SIZES};
+use cairn_manip::render::Camera;
 
 /// The error of [`find`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -50,13 +54,31 @@ fn door_key(size: usize) -> Task {
     let decomposition = cairn_grid::decomposition().expect("the shipped file parses (tested)");
     Task::new(format!("door-key-{size}"), make, decomposition)
         .with_description("DoorKey gridworld: key, locked door, goal (DQN)")
+        .with_scripted(move |seed| {
+            let mut env =
+                DoorKey::new(DoorKeyConfig::paper(size).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+            env.reset(seed);
+            let world = env.world().ok_or("the env was reset")?;
+            let plan = cairn_grid::scripted::plan(world).ok_or("no path to the goal")?;
+            Ok(plan.iter().map(|action| vec![action.index() as f32]).collect())
+        })
 }
 
 fn manipulation(name: &str) -> Task {
     let task = cairn_manip::Task::from_name(name).expect("a listed task");
     let description = task.description();
     let make = move || -> Box<dyn GoalEnv> { Box::new(cairn_manip::ManipEnv::new(task).expect("a built-in task")) };
-    Task::new(name, make, task.decomposition().expect("the shipped file parses (tested)")).with_description(description)
+    let view = move |camera: fn(u32, u32) -> Camera| {
+        move || -> Box<dyn GoalEnv> {
+            let env = cairn_manip::ManipEnv::new(task).expect("a built-in task");
+            Box::new(env.with_camera(camera(cairn_manip::RENDER_WIDTH, cairn_manip::RENDER_HEIGHT)))
+        }
+    };
+    Task::new(name, make, task.decomposition().expect("the shipped file parses (tested)"))
+        .with_description(description)
+        .with_scripted(move |seed| cairn_manip::scripted::episode_actions(task, seed).map_err(|e| e.to_string()))
+        .with_view("front", view(Camera::front))
+        .with_view("side", view(Camera::side))
 }
 
 /// The tasks of the paper's ablation (its Fig. 3): the default matrix of `cargo xtask ablate`, which reads it from
@@ -68,16 +90,23 @@ pub const PAPER_TASKS: [&str; 6] =
 #[must_use]
 pub fn catalogue() -> Vec<Task> {
     let mut tasks: Vec<Task> = PAPER_SIZES.iter().map(|&(size, _)| door_key(size)).collect();
-    tasks.extend(cairn_manip::TASK_NAMES.iter().map(|name| manipulation(name)));
-    tasks.push(
+    tasks.extend(["chest-push", "chest-pick", "block-stack", "block-stack-3"].map(manipulation));
+    tasks.extend(["reach", "push"].map(|name| sanity_budgets(manipulation(name))));
+    tasks.push(sanity_budgets(
         Task::single_goal("point-reach", || Box::new(PointReach::new()))
             .with_description("2-D point reach, a sanity task for DDPG and SAC"),
-    );
-    tasks.push(
+    ));
+    tasks.push(sanity_budgets(
         Task::single_goal("bit-flip-10", || Box::new(BitFlip::new(10).expect("10 bits")))
             .with_description("bit flipping with 10 bits, the classic HER test (DQN)"),
-    );
+    ));
     tasks
+}
+
+/// The budgets of the sanity tasks under each built-in profile, kept in their entries rather than in
+/// the profiles' `[epochs]` tables (a profile line, where one is added, wins).
+fn sanity_budgets(task: Task) -> Task {
+    task.with_epochs("smoke", 2).with_epochs("quick", 3).with_epochs("paper", 10).with_epochs("fast", 5)
 }
 
 /// The names of [`catalogue`], in its order.

@@ -16,7 +16,7 @@ use cairn_explore::Strategy;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::{Algo, TrainError};
+use crate::{Algo, OwnExploration, TrainError};
 
 /// The sizes a learner of `spec`'s env is built for: for a discrete env, `action_dim` is the number of actions.
 #[must_use]
@@ -111,6 +111,7 @@ pub struct Agent {
     check: Arc<Check>,
     sizes: Arc<Sizes>,
     make: Arc<Make>,
+    own_exploration: Option<OwnExploration>,
 }
 
 impl fmt::Debug for Agent {
@@ -119,6 +120,7 @@ impl fmt::Debug for Agent {
             .field("algo", &self.algo)
             .field("actions", &self.actions)
             .field("exploration", &self.exploration)
+            .field("own_exploration", &self.own_exploration)
             .finish_non_exhaustive()
     }
 }
@@ -148,7 +150,29 @@ impl Agent {
             check: Arc::new(move |table| parse::<C>(&checked, table)?.validate()),
             sizes: Arc::new(move |table, shapes| Ok(parse::<C>(&sized, table)?.networks(shapes))),
             make: Arc::new(move |table, inputs| make(parse::<C>(&made, table)?, inputs)),
+            own_exploration: None,
         }
+    }
+
+    /// The same agent exploring with a strategy of its own instead of the `[exploration]` section's explorer:
+    /// its table `[name]` is in every run's `config.toml`, its [`Exploration::columns`] name the run's
+    /// per-subtask `metrics.csv` columns, and its [`Exploration::state`] is saved in every checkpoint and handed
+    /// back on resume (resume with the same agent). The `[exploration]` section's `adaptive` still follows the
+    /// variant and reaches the strategy ([`ExplorationInputs::adaptive`]); its other keys are unused.
+    ///
+    /// [`Exploration::columns`]: cairn_explore::Exploration::columns
+    /// [`Exploration::state`]: cairn_explore::Exploration::state
+    /// [`ExplorationInputs::adaptive`]: crate::ExplorationInputs::adaptive
+    #[must_use]
+    pub fn with_own_exploration(mut self, exploration: OwnExploration) -> Self {
+        self.own_exploration = Some(exploration);
+        self
+    }
+
+    /// The strategy of its own it explores with, if any ([`Agent::with_own_exploration`]).
+    #[must_use]
+    pub fn own_exploration(&self) -> Option<&OwnExploration> {
+        self.own_exploration.as_ref()
     }
 
     /// The name runs and configurations use (`run.algo`).

@@ -249,8 +249,9 @@ pub struct TrainConfig {
     /// The learner's backend.
     #[serde(default)]
     pub learner: LearnerSection,
-    /// The agents' own tables by name (`[ddpg]`, `[sac]`, `[dqn]`, a user's `[my-learner]`): the run's
-    /// algorithm reads its own, with every key at its agent's default unless set. Configurations written before
+    /// The agents' own tables by name (`[ddpg]`, `[sac]`, `[dqn]`, a user's `[my-learner]`, and a user's own
+    /// exploration's, `[my-exploration]`): the run's algorithm reads its own, with every key at its agent's
+    /// default unless set. Configurations written before
     /// agents were values hold the three shipped tables; the ones that are not the run's are kept and unused.
     #[serde(flatten)]
     pub agents: BTreeMap<String, toml::Value>,
@@ -274,6 +275,9 @@ impl TrainConfig {
     pub fn defaults_for(run: RunConfig, agent: &Agent) -> Self {
         let mut config = Self::bare(run, agent.exploration());
         config.agents.insert(agent.algo().to_string(), toml::Value::Table(agent.defaults().clone()));
+        if let Some(own) = agent.own_exploration() {
+            config.agents.insert(own.name().to_string(), toml::Value::Table(own.defaults().clone()));
+        }
         config
     }
 
@@ -298,7 +302,13 @@ impl TrainConfig {
     /// The run's agent's table (empty when the configuration has none: every key at its default).
     #[must_use]
     pub fn agent_table(&self) -> toml::Table {
-        match self.agents.get(self.run.algo.name()) {
+        self.table(self.run.algo.name())
+    }
+
+    /// The table `[name]` of an agent or of an agent's own exploration (empty when the configuration has none).
+    #[must_use]
+    pub fn table(&self, name: &str) -> toml::Table {
+        match self.agents.get(name) {
             Some(toml::Value::Table(table)) => table.clone(),
             _ => toml::Table::new(),
         }
@@ -441,33 +451,40 @@ impl TrainConfig {
                 &format!("a {} strategy for `{}`", agent.actions(), self.run.algo),
             );
         }
-        self.check_agent_tables()?;
+        self.check_agent_tables(agent)?;
         agent.validate(&self.agent_table())?;
+        if let Some(own) = agent.own_exploration() {
+            own.validate(&self.table(own.name()))?;
+        }
         if let Err(cairn_agents::AgentError::Config { allowed, .. }) = cairn_agents::device(&self.learner.backend) {
             return bad("learner.backend", format!("\"{}\"", self.learner.backend), &allowed);
         }
         Ok(())
     }
 
-    /// Every agent table is a table, and the run's algorithm's or a shipped one's (which configurations written
-    /// before agents were values hold).
-    fn check_agent_tables(&self) -> Result<(), TrainError> {
+    /// Every agent table is a table, and the run's algorithm's, its own exploration's, or a shipped agent's
+    /// (which configurations written before agents were values hold).
+    fn check_agent_tables(&self, agent: &Agent) -> Result<(), TrainError> {
         let shipped = agent::shipped();
+        let own = agent.own_exploration().map(crate::OwnExploration::name);
         for (name, value) in &self.agents {
-            let known = name == self.run.algo.name() || shipped.iter().any(|a| a.algo().name() == name);
+            let known = name == self.run.algo.name()
+                || own == Some(name.as_str())
+                || shipped.iter().any(|a| a.algo().name() == name);
             if !known {
+                let own = own.map_or_else(String::new, |own| format!(", and its exploration's, `[{own}]`"));
                 return Err(TrainError::UnknownKey {
                     origin: "configuration".into(),
                     key: name.clone(),
                     hint: format!(
-                        " (the sections are {}, and the table of the run's algorithm, `[{}]`)",
+                        " (the sections are {}, the table of the run's algorithm, `[{}]`{own})",
                         SECTIONS.join(", "),
                         self.run.algo
                     ),
                 });
             }
             if !value.is_table() {
-                return Err(TrainError::out_of_range(name, value, format!("a table, the settings of agent `{name}`")));
+                return Err(TrainError::out_of_range(name, value, format!("a table, the settings of `{name}`")));
             }
         }
         Ok(())

@@ -65,6 +65,14 @@ pub enum TrainError {
         /// The name given.
         name: String,
     },
+    /// An own exploration strategy's name cannot name its configuration table.
+    #[error("`{name}` cannot name an exploration strategy's table: {why}")]
+    InvalidTableName {
+        /// The name given.
+        name: String,
+        /// Why not.
+        why: String,
+    },
     /// The agent handed to the trainer is not the one the configuration's `run.algo` names.
     #[error("`run.algo` = `{configured}`, but the run was handed agent `{agent}`")]
     AgentMismatch {

@@ -26,10 +26,10 @@
 //! other. The `own_learner` example (`crates/cairn-train/examples/own_learner/`) writes a tabular Q-learner with a
 //! `[tabular-q]` table against the public API only and trains it on the lever corridor (`cargo run --release
 //! --example own_learner`; `tests/own_learner.rs` checks that the trainer acts with it, updates it, checkpoints
-//! and resumes it). The same setup takes a user's own exploration strategy, any
-//! [`Exploration`](cairn_explore::Exploration): `Trainer::setup(task, agent).with_exploration(make)` (the
-//! example's `exploration.rs`; its per-subtask parameters become the run's `metrics.csv` columns and its state is
-//! checkpointed).
+//! and resumes it). An agent may explore with a strategy of its own too, any
+//! [`Exploration`](cairn_explore::Exploration) made from its own table: `agent.with_own_exploration(own)` with an
+//! [`OwnExploration`] (the example's `exploration.rs`, `[last-test-epsilon]`; its per-subtask parameters become the
+//! run's `metrics.csv` columns and its state is checkpointed).
 //!
 //! ```no_run
 //! use std::sync::atomic::AtomicBool;
@@ -67,6 +67,7 @@ mod checkpoints;
 mod config;
 mod disk;
 mod error;
+mod exploration;
 mod memory;
 mod profile;
 pub mod run_dir;
@@ -78,6 +79,7 @@ pub use cairn_explore::Exploration;
 pub use cairn_run_dir::{EpochMetrics, Summary};
 pub use config::{Algo, LearnerSection, MAX_TEST_EPISODES, RunConfig, ScheduleConfig, TrainConfig, Variant};
 pub use error::TrainError;
+pub use exploration::{ExplorationInputs, ExplorationTable, OwnExploration};
 pub use profile::{Profile, resolve, resolve_for};
 pub use run_dir::read_config;
-pub use trainer::{MakeExploration, Observer, Progress, Quiet, Setup, Trainer, run_dir};
+pub use trainer::{Observer, Progress, Quiet, Setup, Trainer, run_dir};

@@ -10,6 +10,8 @@ use std::path::Path;
 
 use serde::Deserialize;
 
+use cairn_demo::Task;
+
 use crate::{Agent, RunConfig, TrainConfig, TrainError};
 
 /// The profiles shipped in `profiles/`, by name.
@@ -93,6 +95,26 @@ impl Profile {
             .copied()
             .ok_or_else(|| TrainError::NoEpochs { profile: self.name.clone(), task: task.to_string() })
     }
+
+    /// Epochs of a run of `task` under this profile: the profile's `[epochs]` line for it, else the task's own
+    /// budget for a profile of this name ([`Task::with_epochs`]).
+    ///
+    /// # Errors
+    /// [`TrainError::NoEpochs`] when neither gives one.
+    pub fn epochs_for(&self, task: &Task) -> Result<usize, TrainError> {
+        self.epochs(task.name()).or_else(|e| task.epochs(&self.name).ok_or(e))
+    }
+
+    /// This profile with `task`'s own budget for it ([`Task::with_epochs`]) added to its `[epochs]` table, where
+    /// the table does not list the task: what `cairn train` resolves a run with, so that `--set run.epochs=N` and
+    /// `--epochs` still override it.
+    #[must_use]
+    pub fn with_budget_of(mut self, task: &Task) -> Self {
+        if let Ok(epochs) = self.epochs_for(task) {
+            self.epochs.insert(task.name().to_string(), epochs);
+        }
+        self
+    }
 }
 
 /// Resolves a run's configuration: the paper's defaults for its algorithm (a shipped one) and variant, then the
@@ -170,5 +192,30 @@ mod tests {
         assert_eq!(paper.epochs("door-key-35").unwrap(), 71);
         assert_eq!(Profile::builtin("fast").unwrap().epochs("chest-push").unwrap(), 20);
         assert!(Profile::builtin("fastest").unwrap_err().to_string().contains("smoke, quick, paper, fast"));
+    }
+
+    #[test]
+    fn a_tasks_own_budget_is_used_where_the_profile_lists_none_and_a_profile_line_wins() {
+        let fast = Profile::builtin("fast").unwrap();
+        let own = |name: &str| {
+            Task::single_goal(name, || Box::new(cairn_env::envs::PointReach::new()))
+                .with_epochs("fast", 7)
+                .with_epochs("paper", 9)
+        };
+        assert_eq!(fast.epochs_for(&own("my-reach")).unwrap(), 7);
+        assert_eq!(Profile::builtin("paper").unwrap().epochs_for(&own("my-reach")).unwrap(), 9);
+        assert_eq!(fast.epochs_for(&own("chest-push")).unwrap(), 20, "the profile's line wins");
+        let err = Profile::builtin("quick").unwrap().epochs_for(&own("my-reach")).unwrap_err();
+        assert!(
+            matches!(err, TrainError::NoEpochs { ref profile, ref task } if profile == "quick" && task == "my-reach")
+        );
+        // Resolving through the profile with the task's budget: the budget is the base, `--set` and `--epochs`
+        // override it.
+        let profile = Profile::builtin("fast").unwrap().with_budget_of(&own("my-reach"));
+        let run = || RunConfig::new("my-reach", crate::Algo::DDPG, crate::Variant::Ad, 11, "");
+        assert_eq!(resolve(run(), &profile, None, &[], None).unwrap().run.epochs, 7);
+        assert_eq!(resolve(run(), &profile, None, &["run.epochs=3".into()], None).unwrap().run.epochs, 3);
+        assert_eq!(resolve(run(), &profile, None, &["run.epochs=3".into()], Some(4)).unwrap().run.epochs, 4);
+        assert!(resolve(run(), &Profile::builtin("fast").unwrap(), None, &[], None).is_err());
     }
 }

@@ -1,7 +1,8 @@
 //! A learner Cairn does not ship (the `own_learner` example's tabular Q-learner, with its own `[tabular-q]`
 //! table) trains through the public `Trainer::setup`: the trainer acts with it, hands it episodes, updates it,
 //! checkpoints it every epoch and resumes it to the numbers of an uninterrupted run; and the same for an
-//! exploration strategy Cairn does not ship (the example's `LastTestEpsilon`, through `Setup::with_exploration`).
+//! exploration strategy Cairn does not ship (the example's `LastTestEpsilon`, with its own `[last-test-epsilon]`
+//! table, through `Agent::with_own_exploration`).
 //!
 //! Budget: the lever corridor, 10 epochs of 80 episodes, 40 updates an episode, seed 11 (about 3 s). Measured
 //! (final-goal success by epoch, 16 test episodes): vanilla 0, 0, 0, 0, 0, 0, 0.19, 0.25, 0.31, 0.88. The table's
@@ -95,7 +96,7 @@ fn counted(calls: &Arc<Calls>) -> Agent {
 }
 
 fn config(epochs: usize) -> TrainConfig {
-    run::config(Variant::Vanilla, 11, epochs, &[]).unwrap()
+    run::config(&tabular::agent(), Variant::Vanilla, 11, epochs, &[]).unwrap()
 }
 
 /// Every line of `metrics.csv` (the header included) without its wall time.
@@ -187,7 +188,7 @@ fn an_interrupted_run_of_a_users_learner_resumes_with_it_to_the_same_metrics() {
 fn the_learners_own_table_is_checked_naming_the_key() {
     let err = |sets: &[&str]| {
         let sets: Vec<String> = sets.iter().map(|s| (*s).to_string()).collect();
-        run::config(Variant::Ad, 11, 1, &sets).unwrap_err().to_string()
+        run::config(&tabular::agent(), Variant::Ad, 11, 1, &sets).unwrap_err().to_string()
     };
     let out_of_range = err(&["tabular-q.learning_rate=2"]);
     assert!(out_of_range.contains("`tabular-q.learning_rate` = 2"), "{out_of_range}");
@@ -196,28 +197,32 @@ fn the_learners_own_table_is_checked_naming_the_key() {
     let section = err(&["tabular.learning_rate=0.1"]);
     assert!(section.contains("unknown key `tabular`"), "{section}");
     // A set value lands in the learner's configuration.
-    let config = run::config(Variant::Ad, 11, 1, &["tabular-q.learning_rate=0.25".into()]).unwrap();
+    let config = run::config(&tabular::agent(), Variant::Ad, 11, 1, &["tabular-q.learning_rate=0.25".into()]).unwrap();
     assert_eq!(config.agent_table()["learning_rate"].as_float(), Some(0.25));
 }
 
-fn ad(epochs: usize) -> TrainConfig {
-    run::config(Variant::Ad, 11, epochs, &[]).unwrap()
+fn with_last_test_epsilon() -> Agent {
+    tabular::agent().with_own_exploration(exploration::own())
 }
 
-fn with_last_test_epsilon(setup: cairn_train::Setup) -> cairn_train::Setup {
-    setup.with_exploration(|_, subtasks| {
-        Ok(Box::new(exploration::LastTestEpsilon::new(subtasks, 0.05)) as Box<dyn cairn_train::Exploration>)
-    })
+fn ad_exploring(epochs: usize, sets: &[&str]) -> Result<TrainConfig, TrainError> {
+    let sets: Vec<String> = sets.iter().map(|s| (*s).to_string()).collect();
+    run::config(&with_last_test_epsilon(), Variant::Ad, 11, epochs, &sets)
 }
 
 #[test]
 fn a_users_own_exploration_drives_the_run_logs_its_columns_and_resumes_with_its_state() {
     let task = || experiment::task().unwrap();
     let straight = tempfile::tempdir().unwrap();
-    let mut trainer =
-        with_last_test_epsilon(Trainer::setup(task(), tabular::agent())).create(ad(4), straight.path()).unwrap();
+    let mut trainer = Trainer::setup(task(), with_last_test_epsilon())
+        .create(ad_exploring(4, &[]).unwrap(), straight.path())
+        .unwrap();
     trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
     let reference = metrics(trainer.dir());
+    // Its table is in the run's configuration, with its default.
+    let written = read_config(trainer.dir()).unwrap();
+    let floor = written.table("last-test-epsilon")["floor"].as_float().unwrap();
+    assert!((floor - 0.05).abs() < 1e-6, "{floor}");
     // Its own columns, one per subtask, and none of the shipped explorer's.
     let text = std::fs::read_to_string(trainer.dir().join(cairn_run_dir::METRICS)).unwrap();
     let header = text.lines().next().unwrap();
@@ -231,17 +236,41 @@ fn a_users_own_exploration_drives_the_run_logs_its_columns_and_resumes_with_its_
 
     let broken = tempfile::tempdir().unwrap();
     let mut trainer =
-        with_last_test_epsilon(Trainer::setup(task(), tabular::agent())).create(ad(4), broken.path()).unwrap();
+        Trainer::setup(task(), with_last_test_epsilon()).create(ad_exploring(4, &[]).unwrap(), broken.path()).unwrap();
     let stop = AtomicBool::new(false);
     // Stopped after epoch 2, when the strategy's state has moved (AD's first subgoal is tested solved by then:
     // epsilon_0 is 0.05 from epoch 3), so a resume that dropped the state would not give the same metrics.
     trainer.run(&mut StopAfterEpoch(&stop, 2), &stop).unwrap_err();
     let dir = trainer.dir().to_path_buf();
     drop(trainer);
-    // Its state is in the checkpoint; the shipped explorer cannot take it, so resuming without it is refused.
-    let err = Trainer::setup(task(), tabular::agent()).resume(&dir).err().expect("the state does not fit").to_string();
-    assert!(err.contains("adaptive record"), "{err}");
-    let mut resumed = with_last_test_epsilon(Trainer::setup(task(), tabular::agent())).resume(&dir).unwrap();
+    // Resuming without it is refused, naming its table.
+    let err = Trainer::setup(task(), tabular::agent()).resume(&dir).err().expect("its table is unknown").to_string();
+    assert!(err.contains("unknown key `last-test-epsilon`"), "{err}");
+    let mut resumed = Trainer::setup(task(), with_last_test_epsilon()).resume(&dir).unwrap();
     resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
     assert_eq!(metrics(&dir), reference);
+}
+
+/// The strategy's table takes its settings and names its keys in errors, as an agent's does; a set floor reaches
+/// the strategy (its epsilons in `metrics.csv`).
+#[test]
+fn a_users_own_exploration_has_its_own_table() {
+    let err = |sets: &[&str]| ad_exploring(1, sets).unwrap_err().to_string();
+    let out_of_range = err(&["last-test-epsilon.floor=2"]);
+    assert!(out_of_range.contains("`last-test-epsilon.floor` = 2"), "{out_of_range}");
+    let unknown = err(&["last-test-epsilon.ceiling=0.5"]);
+    assert!(unknown.contains("[last-test-epsilon]") && unknown.contains("ceiling"), "{unknown}");
+    // Without the strategy, its table is an unknown key.
+    let without = run::config(&tabular::agent(), Variant::Ad, 11, 1, &["last-test-epsilon.floor=0.1".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(without.contains("unknown key `last-test-epsilon`"), "{without}");
+    let out = tempfile::tempdir().unwrap();
+    let config = ad_exploring(3, &["last-test-epsilon.floor=0.25"]).unwrap();
+    let mut trainer =
+        Trainer::setup(experiment::task().unwrap(), with_last_test_epsilon()).create(config, out.path()).unwrap();
+    trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    let text = std::fs::read_to_string(trainer.dir().join(cairn_run_dir::METRICS)).unwrap();
+    let third: Vec<&str> = text.lines().nth(3).unwrap().split(',').collect();
+    assert_eq!(third[third.len() - 2..], ["0.25", "1"], "the first subtask solved: epsilon at the floor\n{text}");
 }

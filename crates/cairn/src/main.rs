@@ -15,6 +15,7 @@ use clap::{Args, Parser, Subcommand};
 use serde::Serialize;
 
 mod bench;
+mod render;
 
 /// mimalloc, not glibc's malloc: a learner update allocates and frees a few hundred tensors of 0.5 to 256 KiB, and
 /// the 10-cycle ChestPush DDPG run is 8 % faster with it (`docs/performance.md`, "The allocator").
@@ -121,12 +122,14 @@ struct RenderArgs {
     /// Reset seed of the episode.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Where to write the episode: a `.gif` (manipulation tasks), or a text file (DoorKey; default: standard output).
+    /// Where to write the episode: a `.gif` or the last frame as a `.png` (tasks that draw pictures, as the
+    /// manipulation tasks), or a text file (DoorKey; default: standard output).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Manipulation tasks: the camera, `front` (the whole workspace) or `side` (heights of stacks and the lid).
-    #[arg(long, default_value = "front")]
-    view: String,
+    /// One of the task's views (`cairn tasks --json`, `views`): for the manipulation tasks the camera, `front`
+    /// (the whole workspace, the default) or `side` (heights of stacks and the lid).
+    #[arg(long)]
+    view: Option<String>,
 }
 
 /// `--episodes`: a whole number from 1 to [`MAX_TEST_EPISODES`].
@@ -246,7 +249,7 @@ fn train(args: TrainArgs) -> Result<()> {
             if let Some(path) = &args.decomposition {
                 run = run.with_decomposition(path.display().to_string());
             }
-            let profile = Profile::load(&args.profile)?;
+            let profile = Profile::load(&args.profile)?.with_budget_of(&task);
             let config = resolve(run, &profile, args.config.as_deref(), &args.sets, args.epochs)?;
             // The directory may exist holding only the runner's log; anything more is refused by `create`.
             Trainer::create(task, config, &args.out)?
@@ -317,94 +320,29 @@ fn eval(args: EvalArgs) -> Result<()> {
     Ok(())
 }
 
-/// The actions of the episode to show: the scripted solver's, or a trained run's policy on the final goal.
+/// The episode to show, acted by the scripted solver or a trained run's policy on the final goal, drawn by the
+/// task's env.
 fn render(args: RenderArgs) -> Result<()> {
-    let (name, trained) = match (&args.run, args.scripted) {
+    let (task, actions) = match (&args.run, args.scripted) {
         (Some(_), true) => bail!("give either a run directory or --scripted, not both"),
         (Some(dir), false) => {
             set_threads()?;
             if !has_checkpoint(dir)? {
                 bail!("{} has no checkpoint yet (checkpoints/LATEST); train it first", dir.display());
             }
-            let mut trainer = Trainer::open_policy(task_of(dir)?, dir)?;
-            (trainer.config().run.task.clone(), Some(trainer.play(args.seed)?))
+            let task = task_of(dir)?;
+            let mut trainer = Trainer::open_policy(task.clone(), dir)?;
+            let actions = trainer.play(args.seed)?;
+            (task, actions)
         }
-        (None, true) => (args.task.clone().context("--scripted needs --task")?, None),
+        (None, true) => {
+            let task = cairn_tasks::find(args.task.as_deref().context("--scripted needs --task")?)?;
+            let actions = task.scripted(args.seed)?;
+            (task, actions)
+        }
         (None, false) => bail!("give a run directory, or --scripted --task T"),
     };
-    if let Ok(task) = cairn_manip::Task::from_name(&name) {
-        let camera = match args.view.as_str() {
-            "front" => cairn_manip::render::Camera::front(640, 480),
-            "side" => cairn_manip::render::Camera::side(640, 480),
-            other => bail!("--view `{other}` is not `front` or `side`"),
-        };
-        let out = args.out.context("manipulation episodes are written as an animated GIF: give --out episode.gif")?;
-        let mut env = cairn_manip::ManipEnv::new(task)?;
-        let frames = match trained {
-            None => cairn_manip::render::record_scripted(&mut env, args.seed, std::slice::from_ref(&camera))?.remove(0),
-            Some(actions) => {
-                use cairn_env::GoalEnv;
-                env.reset(args.seed);
-                let mut frames = vec![cairn_manip::render::render_env(&env, &camera)?];
-                for action in &actions {
-                    env.step(action)?;
-                    frames.push(cairn_manip::render::render_env(&env, &camera)?);
-                }
-                frames
-            }
-        };
-        let extension = out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        match extension.as_deref() {
-            Some("gif") => {
-                cairn_manip::render::save_gif(&frames, &out, 100)?;
-                println!(
-                    "{} frames of a {name} episode (seed {}) written to {}",
-                    frames.len(),
-                    args.seed,
-                    out.display()
-                );
-            }
-            Some("png") => {
-                let last = frames.last().context("an episode has at least its first frame")?;
-                cairn_manip::render::save_png(last, &out)?;
-                println!(
-                    "the last of {} frames of a {name} episode (seed {}) written to {}",
-                    frames.len(),
-                    args.seed,
-                    out.display()
-                );
-            }
-            _ => bail!("--out {}: write an animated `.gif` or the last frame as `.png`", out.display()),
-        }
-        return Ok(());
-    }
-    let Some(size) = name.strip_prefix("door-key-").and_then(|s| s.parse::<usize>().ok()) else {
-        bail!("rendering is available for the DoorKey and manipulation tasks, not `{name}`");
-    };
-    let mut env = cairn_grid::DoorKey::new(cairn_grid::DoorKeyConfig::paper(size)?)?;
-    use cairn_env::GoalEnv;
-    env.reset(args.seed);
-    let world = env.world().context("reset")?.clone();
-    let actions: Vec<Vec<f32>> = match trained {
-        Some(actions) => actions,
-        None => cairn_grid::scripted::plan(&world).context("no path")?.iter().map(|a| vec![a.index() as f32]).collect(),
-    };
-    let mut text = format!("step 0\n{world}\n\n");
-    for (t, action) in actions.iter().enumerate() {
-        let step = env.step(action)?;
-        let label =
-            cairn_grid::GridAction::ALL.get(action[0] as usize).map_or_else(String::new, |a| format!(" ({a:?})"));
-        text.push_str(&format!("step {}{label}\n{}\n\n", t + 1, env.world().context("world")?));
-        if step.terminated || step.truncated {
-            text.push_str(if step.terminated { "reached the goal\n" } else { "out of time\n" });
-            break;
-        }
-    }
-    match args.out {
-        Some(path) => std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?,
-        None => print!("{text}"),
-    }
-    Ok(())
+    render::write(&render::Episode { task, view: args.view, seed: args.seed, actions }, args.out)
 }
 
 /// What `cairn tasks` reports of one task.
@@ -426,6 +364,10 @@ struct TaskInfo {
     epochs: std::collections::BTreeMap<String, usize>,
     /// Whether the task is in the paper's ablation (the default matrix of `cargo xtask ablate`).
     paper: bool,
+    /// Whether `cairn render --scripted` can show it (the task has a scripted solver).
+    scripted: bool,
+    /// The views `cairn render --view` can draw it from, besides its env's own.
+    views: Vec<String>,
 }
 
 fn task_infos() -> Result<Vec<TaskInfo>> {
@@ -454,11 +396,13 @@ fn task_infos() -> Result<Vec<TaskInfo>> {
                 epochs: Profile::builtin_names()
                     .into_iter()
                     .filter_map(|name| {
-                        let epochs = Profile::builtin(name).ok()?.epochs(task.name()).ok()?;
+                        let epochs = Profile::builtin(name).ok()?.epochs_for(&task).ok()?;
                         Some((name.to_string(), epochs))
                     })
                     .collect(),
                 paper: cairn_tasks::PAPER_TASKS.contains(&task.name()),
+                scripted: task.has_scripted(),
+                views: task.views().into_iter().map(String::from).collect(),
             })
         })
         .collect()

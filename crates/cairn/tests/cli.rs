@@ -52,6 +52,14 @@ fn tasks_json_is_machine_readable() {
     assert!(chest["description"].as_str().unwrap().starts_with("ChestPush"));
     let push = v.as_array().unwrap().iter().find(|t| t["name"] == "push").unwrap();
     assert!(push["description"].as_str().unwrap().starts_with("Push"));
+    // What `cairn render` can show: a scripted solver and the views besides the env's own.
+    assert_eq!((chest["scripted"].as_bool(), door["scripted"].as_bool()), (Some(true), Some(true)));
+    assert_eq!(chest["views"], serde_json::json!(["front", "side"]));
+    assert_eq!(door["views"], serde_json::json!([]));
+    // A sanity task's budgets come from its catalogue entry, not from the profiles' tables.
+    let point = v.as_array().unwrap().iter().find(|t| t["name"] == "point-reach").unwrap();
+    assert_eq!(point["epochs"], serde_json::json!({"fast": 5, "paper": 10, "quick": 3, "smoke": 2}));
+    assert_eq!(point["scripted"], false);
 }
 
 #[test]
@@ -283,10 +291,32 @@ fn render_writes_a_scripted_gif_and_doorkey_text() {
         cairn(&["render", "--scripted", "--task", "chest-push", "--out", out.path().join("e.mp4").to_str().unwrap()]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains(".png"));
+    // Another of the task's views; an unknown one is named with the task's.
+    let side = out.path().join("side.png");
+    let o = cairn(&[
+        "render",
+        "--scripted",
+        "--task",
+        "chest-push",
+        "--seed",
+        "1",
+        "--view",
+        "side",
+        "--out",
+        side.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_ne!(std::fs::read(&side).unwrap(), std::fs::read(&png).unwrap(), "another camera");
+    let o = cairn(&["render", "--scripted", "--task", "chest-push", "--view", "top", "--out", side.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no view `top` (its views: front, side)"));
     let o = cairn(&["render", "--scripted", "--task", "door-key-15", "--seed", "3"]);
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
-    assert!(text.contains("step 0") && text.contains('#'));
+    assert!(text.contains("step 0") && text.contains("step 1 (action ") && text.contains('#'));
+    assert!(text.trim_end().ends_with("reached the goal"), "{text}");
+    // A task without a solver, or one that cannot draw itself, is an error naming it.
+    let o = cairn(&["render", "--scripted", "--task", "point-reach"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("scripted solver of task `point-reach`: the task has none"));
 }
 
 /// A second writer is refused with the first one's process id; once that process is killed (-9), the lock is gone.

@@ -26,8 +26,10 @@ from .vector import CairnVectorEnv
 class CairnSb3VecEnv(VecEnv):
     """``num_envs`` envs of a Cairn task stepped in Rust, for Stable-Baselines3."""
 
-    def __init__(self, task: str = "chest-push", num_envs: int = 1, *, blocks: int | None = None):
-        self.vector = CairnVectorEnv(task, num_envs, autoreset_mode=AutoresetMode.SAME_STEP, blocks=blocks)
+    def __init__(self, task: str = "chest-push", num_envs: int = 1, *, blocks: int | None = None, threads: int = 1):
+        self.vector = CairnVectorEnv(
+            task, num_envs, autoreset_mode=AutoresetMode.SAME_STEP, blocks=blocks, threads=threads
+        )
         super().__init__(num_envs, self.vector.single_observation_space, self.vector.single_action_space)
         self._actions: np.ndarray | None = None
 

@@ -43,16 +43,21 @@ class CairnVectorEnv(VectorEnv):
         render_mode: str | None = None,
         blocks: int | None = None,
         max_episode_steps: int | None = None,
+        threads: int = 1,
     ):
-        """``max_episode_steps`` is what ``gymnasium.make_vec`` passes from the registration: a Cairn task's episode
-        length is its own, so only that value (or None) is accepted."""
+        """``threads``: how many threads a step uses (at most one per env), each stepping a contiguous group of
+        envs; the results are the same as on one thread. ``max_episode_steps`` is what ``gymnasium.make_vec``
+        passes from the registration: a Cairn task's episode length is its own, so only that value (or None) is
+        accepted."""
         self.task = task_name(task, blocks)
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
-            raise TypeError(f"num_envs must be an int, not {type(num_envs).__name__}")
+        for name, value in (("num_envs", num_envs), ("threads", threads)):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise TypeError(f"{name} must be an int, not {type(value).__name__}")
         try:
-            self._native = _native.VecEnv(self.task, int(num_envs))
-        except ValueError as error:
-            raise ValueError(f"Cairn task {self.task!r}, {num_envs} envs: {error}") from None
+            self._native = _native.VecEnv(self.task, int(num_envs), int(threads))
+        except (ValueError, OverflowError) as error:
+            raise ValueError(f"Cairn task {self.task!r}, {num_envs} envs, {threads} threads: {error}") from None
+        self.threads: int = self._native.threads
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         about = json.loads(self._native.spec_json())
         self.cairn_spec: dict = about["spec"]

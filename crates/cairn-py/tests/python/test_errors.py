@@ -88,6 +88,16 @@ def test_goals_of_the_wrong_shape_are_value_errors(push):
         push.set_desired_goal(np.full(push.observation_space["desired_goal"].shape, np.inf))
 
 
+def test_a_bad_number_of_threads_is_named():
+    with pytest.raises(ValueError, match="1 to 256 threads, not 0"):
+        cairn_rl.CairnVectorEnv("chest-push", 2, threads=0)
+    with pytest.raises(ValueError, match="threads"):
+        cairn_rl.CairnVectorEnv("chest-push", 2, threads=-1)
+    with pytest.raises(TypeError, match="threads must be an int"):
+        cairn_rl.CairnVectorEnv("chest-push", 2, threads="2")
+    assert cairn_rl.CairnVectorEnv("chest-push", 2, threads=8).threads == 2, "at most one thread per env"
+
+
 def test_vector_actions_of_the_wrong_shape_are_named():
     envs = cairn_rl.CairnVectorEnv("chest-pick", 2)
     envs.reset(seed=0)

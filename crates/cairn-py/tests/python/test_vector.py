@@ -22,11 +22,13 @@ def assert_same_obs(a, b, what):
         np.testing.assert_array_equal(a[key], b[key], err_msg=f"{what}: {key}")
 
 
+@pytest.mark.parametrize("threads", [1, 3])
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 @pytest.mark.parametrize("gym_id,task", CASES)
-def test_native_vector_env_equals_sync_vector_env(gym_id, task, mode):
+def test_native_vector_env_equals_sync_vector_env(gym_id, task, mode, threads):
     n, steps = 4, 130
-    native = cairn_rl.CairnVectorEnv(task, n, autoreset_mode=mode)
+    native = cairn_rl.CairnVectorEnv(task, n, autoreset_mode=mode, threads=threads)
+    assert native.threads == threads
     sync = SyncVectorEnv([lambda: gym.make(gym_id) for _ in range(n)], autoreset_mode=mode)
     assert native.single_observation_space == sync.single_observation_space
     assert native.single_action_space == sync.single_action_space

@@ -1,11 +1,54 @@
 //! An exploration strategy Cairn does not ship, written against `cairn-explore`'s public trait: epsilon-greedy
 //! whose epsilon for subtask `k` is `1 - s_k`, floored, where `s_k` is the last chained test success of `k` (a
 //! harsher adaptive exploration than the paper's, which averages `s_k` over epochs). Its state, the successes, is
-//! checkpointed, and it logs one column per subtask, `epsilon_k`.
+//! checkpointed, it logs one column per subtask, `epsilon_k`, and its floor is set in its own configuration
+//! table, `[last-test-epsilon]` (`--set last-test-epsilon.floor=0.1`).
 
 use cairn_env::ActionSpace;
 use cairn_explore::{Exploration, ExploreError, Strategy};
+use cairn_train::{ExplorationTable, OwnExploration, TrainError};
 use rand::{Rng, RngCore};
+use serde::{Deserialize, Serialize};
+
+/// The table `[last-test-epsilon]`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LastTestEpsilonConfig {
+    /// The lowest epsilon, in `[0, 1]`. Default 0.05, the paper's DQN floor.
+    pub floor: f32,
+}
+
+impl Default for LastTestEpsilonConfig {
+    fn default() -> Self {
+        Self { floor: 0.05 }
+    }
+}
+
+impl ExplorationTable for LastTestEpsilonConfig {
+    fn validate(&self) -> Result<(), TrainError> {
+        if (0.0..=1.0).contains(&self.floor) {
+            Ok(())
+        } else {
+            Err(TrainError::OutOfRange {
+                key: "last-test-epsilon.floor".into(),
+                value: self.floor.to_string(),
+                allowed: "0 to 1".into(),
+            })
+        }
+    }
+}
+
+/// The strategy as a value an agent explores with (`agent.with_own_exploration(exploration::own())`).
+///
+/// # Panics
+/// Never: the name is valid.
+#[must_use]
+pub fn own() -> OwnExploration {
+    OwnExploration::new("last-test-epsilon", |config: LastTestEpsilonConfig, inputs| {
+        Ok(Box::new(LastTestEpsilon::new(inputs.subtasks, config.floor)) as Box<dyn Exploration>)
+    })
+    .expect("a valid name")
+}
 
 /// Epsilon-greedy driven by the last test.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,7 +1,8 @@
 //! Trains a learner Cairn does not ship: a tabular goal-conditioned Q-learner (`tabular.rs`, its own
 //! configuration table `[tabular-q]`) on the lever corridor (the `lever_corridor` example's env), with and
 //! without abstract demonstrations, through `Trainer::setup(task, agent)`; then with an exploration strategy
-//! Cairn does not ship either (`exploration.rs`, through `Setup::with_exploration`). Run it with
+//! Cairn does not ship either (`exploration.rs`, its own table `[last-test-epsilon]`, through
+//! `Agent::with_own_exploration`). Run it with
 //!
 //! ```text
 //! cargo run --release --example own_learner -- [OUT] [EPOCHS] [KEY=VALUE ...]
@@ -30,17 +31,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let epochs: usize = args.next().map_or(Ok(10), |e| e.parse())?;
     let extra: Vec<String> = args.collect();
     for (variant, own_exploration) in [(Variant::Vanilla, false), (Variant::Ad, false), (Variant::Ad, true)] {
-        let config = run::config(variant, 11, epochs, &extra)?;
-        let mut setup = Trainer::setup(experiment::task()?, tabular::agent());
+        let mut agent = tabular::agent();
         let mut out = out.clone();
         if own_exploration {
             // Epsilon-greedy driven by the last test (`exploration.rs`), in a folder of its own.
-            setup = setup.with_exploration(|_, subtasks| {
-                Ok(Box::new(exploration::LastTestEpsilon::new(subtasks, 0.05)) as Box<dyn cairn_train::Exploration>)
-            });
+            agent = agent.with_own_exploration(exploration::own());
             out.push("last-test-epsilon");
         }
-        let mut trainer = setup.create(config, &out)?;
+        let config = run::config(&agent, variant, 11, epochs, &extra)?;
+        let mut trainer = Trainer::setup(experiment::task()?, agent).create(config, &out)?;
         let summary = trainer.run(&mut Quiet, &AtomicBool::new(false))?;
         println!(
             "{}{}: final-goal success {:.2} after {} episodes ({:.1} s)",

@@ -24,14 +24,14 @@ use crate::agent::Agent;
 use crate::checkpoints;
 use crate::disk::Disk;
 use crate::run_dir::{RunLock, RunPaths};
-use crate::{TrainConfig, TrainError};
+use crate::{ExplorationInputs, TrainConfig, TrainError};
 
 mod checkpoint;
 mod evaluation;
 mod rollout;
 mod setup;
 
-pub use setup::{MakeExploration, Setup};
+pub use setup::Setup;
 use setup::{Parts, make_learner};
 
 /// What the trainer tells its caller as it goes (progress bars, logs).
@@ -177,7 +177,7 @@ impl Trainer {
         let lock = RunLock::acquire(&dir)?;
         let paths = RunPaths { dir };
         clear_unstarted(&disk, &paths)?;
-        let mut trainer = Self::build(task, agent, parts.exploration, config, paths, true)?;
+        let mut trainer = Self::build(task, agent, config, paths, true)?;
         trainer.disk = disk;
         trainer.lock = Some(lock);
         trainer.provenance.push(this_process("created", 0));
@@ -273,7 +273,7 @@ impl Trainer {
         if checkpoint.is_none() {
             refuse_lost_checkpoint(&paths)?;
         }
-        let mut trainer = Self::build(task, agent, parts.exploration, config, paths, with_replay)?;
+        let mut trainer = Self::build(task, agent, config, paths, with_replay)?;
         if let Some(checkpoint) = checkpoint {
             trainer.load_checkpoint(&checkpoint, &text, with_replay).map_err(|e| match e {
                 TrainError::Resume { .. } | TrainError::TaskMismatch { .. } => e,
@@ -296,7 +296,6 @@ impl Trainer {
     fn build(
         task: Task,
         agent: Agent,
-        exploration: Option<MakeExploration>,
         config: TrainConfig,
         paths: RunPaths,
         with_replay: bool,
@@ -322,8 +321,12 @@ impl Trainer {
             cairn_her::HerConfig { capacity: spec.max_episode_steps + 1, ..config.her }
         };
         let buffer = ReplayBuffer::new(Shapes::of_spec(&spec), her)?;
-        let explorer: Box<dyn Exploration> = match exploration {
-            Some(make) => make(&config, subgoal_count)?,
+        let explorer: Box<dyn Exploration> = match agent.own_exploration() {
+            Some(own) => {
+                let inputs =
+                    ExplorationInputs { spec: &spec, subtasks: subgoal_count, adaptive: config.exploration.adaptive };
+                own.exploration(&config.table(own.name()), &inputs)?
+            }
             None => Box::new(config.exploration.init(subgoal_count)?),
         };
         let header = metrics_header_with(subgoal_count, &explorer.columns());

@@ -2,12 +2,10 @@
 //! learner that agent makes for the task's env.
 
 use std::path::Path;
-use std::sync::Arc;
 
 use cairn_agents::Learner;
 use cairn_demo::Task;
 use cairn_env::EnvSpec;
-use cairn_explore::Exploration;
 
 use super::Trainer;
 use crate::agent::{Actions, Agent, LearnerInputs};
@@ -34,15 +32,10 @@ pub(super) fn make_learner(
     agent.learner(&config.agent_table(), &inputs)
 }
 
-/// A factory of a run's exploration from its configuration and its number of subtasks ([`Setup::with_exploration`]).
-pub type MakeExploration = Arc<dyn Fn(&TrainConfig, usize) -> Result<Box<dyn Exploration>, TrainError> + Send + Sync>;
-
-/// What a run is made of besides its task; `None`: the shipped agent of `run.algo`, the `[exploration]` section's
-/// explorer.
+/// What a run is made of besides its task; `None`: the shipped agent of `run.algo`.
 #[derive(Clone, Default)]
 pub(crate) struct Parts {
     pub(crate) agent: Option<Agent>,
-    pub(crate) exploration: Option<MakeExploration>,
 }
 
 /// A task and the agent that learns it, before a run is made or opened: [`Trainer::setup`]. The shorthands
@@ -52,39 +45,21 @@ pub(crate) struct Parts {
 pub struct Setup {
     task: Task,
     agent: Agent,
-    exploration: Option<MakeExploration>,
 }
 
 impl std::fmt::Debug for Setup {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Setup")
-            .field("task", &self.task.name())
-            .field("agent", &self.agent)
-            .field("own_exploration", &self.exploration.is_some())
-            .finish()
+        f.debug_struct("Setup").field("task", &self.task.name()).field("agent", &self.agent).finish()
     }
 }
 
 impl Setup {
     pub(super) fn new(task: Task, agent: Agent) -> Self {
-        Self { task, agent, exploration: None }
-    }
-
-    /// The same setup exploring with a strategy of one's own instead of the `[exploration]` section's explorer:
-    /// `make` gets the run's configuration and its number of subtasks. Its [`Exploration::columns`] name the
-    /// run's per-subtask `metrics.csv` columns, and its [`Exploration::state`] is saved in every checkpoint and
-    /// handed back on resume (resume with the same setup).
-    #[must_use]
-    pub fn with_exploration<F>(mut self, make: F) -> Self
-    where
-        F: Fn(&TrainConfig, usize) -> Result<Box<dyn Exploration>, TrainError> + Send + Sync + 'static,
-    {
-        self.exploration = Some(Arc::new(make));
-        self
+        Self { task, agent }
     }
 
     fn parts(&self) -> Parts {
-        Parts { agent: Some(self.agent.clone()), exploration: self.exploration.clone() }
+        Parts { agent: Some(self.agent.clone()) }
     }
 
     /// Sets up a new run in `out/<run name>/`, as [`Trainer::create`], with this setup's agent (the

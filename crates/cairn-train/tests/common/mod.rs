@@ -7,7 +7,8 @@ pub fn smoke_config(task: &str, algo: Algo, variant: Variant, sets: &[&str]) -> 
     cairn_agents::single_threaded();
     let run = RunConfig::new(task, algo, variant, 11, "");
     let sets: Vec<String> = sets.iter().map(|s| (*s).to_string()).collect();
-    resolve(run, &Profile::builtin("smoke").unwrap(), None, &sets, None).unwrap()
+    let smoke = Profile::builtin("smoke").unwrap().with_budget_of(&cairn_tasks::find(task).unwrap());
+    resolve(run, &smoke, None, &sets, None).unwrap()
 }
 
 /// The shipped task of a configuration (the trainer takes any task; these tests use the catalogue's).
