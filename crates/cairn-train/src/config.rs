@@ -251,8 +251,8 @@ pub struct TrainConfig {
     pub learner: LearnerSection,
     /// The agents' own tables by name (`[ddpg]`, `[sac]`, `[dqn]`, a user's `[my-learner]`, and a user's own
     /// exploration's, `[my-exploration]`): the run's algorithm reads its own, with every key at its agent's
-    /// default unless set. Configurations written before
-    /// agents were values hold the three shipped tables; the ones that are not the run's are kept and unused.
+    /// default unless set. Configurations written before agents were values hold the three shipped tables; the
+    /// ones that are not the run's are kept and unused.
     #[serde(flatten)]
     pub agents: BTreeMap<String, toml::Value>,
 }
@@ -450,6 +450,14 @@ impl TrainConfig {
                 format!("`{}`", self.exploration.strategy.name()),
                 &format!("a {} strategy for `{}`", agent.actions(), self.run.algo),
             );
+        }
+        if let Some(own) = agent.own_exploration()
+            && own.name() == agent.algo().name()
+        {
+            return Err(TrainError::InvalidTableName {
+                name: own.name().to_string(),
+                why: "it is the table of the agent that explores with it".into(),
+            });
         }
         self.check_agent_tables(agent)?;
         agent.validate(&self.agent_table())?;

@@ -260,6 +260,13 @@ fn a_users_own_exploration_has_its_own_table() {
     assert!(out_of_range.contains("`last-test-epsilon.floor` = 2"), "{out_of_range}");
     let unknown = err(&["last-test-epsilon.ceiling=0.5"]);
     assert!(unknown.contains("[last-test-epsilon]") && unknown.contains("ceiling"), "{unknown}");
+    // A strategy may not share its agent's table.
+    let clash = cairn_train::OwnExploration::new("tabular-q", |_: exploration::LastTestEpsilonConfig, inputs| {
+        Ok(Box::new(exploration::LastTestEpsilon::new(inputs.subtasks, 0.05)) as Box<dyn cairn_train::Exploration>)
+    })
+    .unwrap();
+    let err = run::config(&tabular::agent().with_own_exploration(clash), Variant::Ad, 11, 1, &[]).unwrap_err();
+    assert!(err.to_string().contains("`tabular-q` cannot name an exploration strategy's table"), "{err}");
     // Without the strategy, its table is an unknown key.
     let without = run::config(&tabular::agent(), Variant::Ad, 11, 1, &["last-test-epsilon.floor=0.1".into()])
         .unwrap_err()
