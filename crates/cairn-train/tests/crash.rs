@@ -24,15 +24,7 @@ const CHILD_EPOCHS: &str = "CAIRN_CRASH_TEST_EPOCHS";
 
 fn config(epochs: usize) -> TrainConfig {
     cairn_agents::single_threaded();
-    let run = RunConfig {
-        task: "door-key-15".into(),
-        algo: Algo::DQN,
-        variant: Variant::Adae,
-        seed: 11,
-        profile: String::new(),
-        epochs: 0,
-        decomposition: None,
-    };
+    let run = RunConfig::new("door-key-15", Algo::DQN, Variant::Adae, 11, "");
     let sets: Vec<String> = [
         "schedule.cycles_per_epoch=1",
         "schedule.test_episodes=2",

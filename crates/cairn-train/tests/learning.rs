@@ -12,15 +12,7 @@ use cairn_train::{Algo, Profile, Quiet, RunConfig, Trainer, Variant, resolve};
 
 fn chained_final_success(variant: Variant) -> (f32, Vec<f32>) {
     cairn_agents::single_threaded();
-    let run = RunConfig {
-        task: "door-key-15".into(),
-        algo: Algo::DQN,
-        variant,
-        seed: 11,
-        profile: String::new(),
-        epochs: 0,
-        decomposition: None,
-    };
+    let run = RunConfig::new("door-key-15", Algo::DQN, variant, 11, "");
     let config = resolve(run, &Profile::builtin("paper").unwrap(), None, &[], Some(3)).unwrap();
     let out = tempfile::tempdir().unwrap();
     let mut trainer = Trainer::create(cairn_tasks::find("door-key-15").unwrap(), config, out.path()).unwrap();

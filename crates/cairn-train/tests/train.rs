@@ -184,15 +184,7 @@ fn resume_refuses_a_changed_config_and_a_corrupt_checkpoint() {
 
 #[test]
 fn bad_input_is_refused_before_any_work() {
-    let run = |task: &str, algo| RunConfig {
-        task: task.into(),
-        algo,
-        variant: Variant::Ad,
-        seed: 1,
-        profile: String::new(),
-        epochs: 0,
-        decomposition: None,
-    };
+    let run = |task: &str, algo| RunConfig::new(task, algo, Variant::Ad, 1, "");
     let smoke = Profile::builtin("smoke").unwrap();
     let err = resolve(run("door-key-15", Algo::DQN), &smoke, None, &["demonstrator.eta=1.5".into()], None).unwrap_err();
     assert!(err.to_string().contains("eta"), "{err}");

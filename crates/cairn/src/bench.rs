@@ -97,15 +97,7 @@ pub fn run(args: &BenchArgs) -> Result<()> {
 /// mean milliseconds of an update (batch sampling included) and the run's wall seconds.
 fn training(task: &str, algo: &str, cycles: usize) -> Result<(f64, f64)> {
     use cairn_train::{Profile, RunConfig, Trainer, Variant, resolve};
-    let run = RunConfig {
-        task: task.into(),
-        algo: algo.parse()?,
-        variant: Variant::Ad,
-        seed: 11,
-        profile: String::new(),
-        epochs: 1,
-        decomposition: None,
-    };
+    let run = RunConfig::new(task, algo.parse()?, Variant::Ad, 11, "");
     let profile = Profile::builtin("paper")?;
     let config = resolve(run, &profile, None, &[format!("schedule.cycles_per_epoch={cycles}")], Some(1))?;
     let out = tempfile::tempdir()?;
