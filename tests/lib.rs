@@ -8,7 +8,9 @@
 //! - `readme_flow.rs`: the README's main job on the smoke profile, `ablate` then `report`;
 //! - `train_kill_resume_eval.rs`: `cairn train` killed, resumed and evaluated;
 //! - `committed_runs.rs`: every run directory under `docs/results/` reads with today's code, and every committed
-//!   `report.md` is what `cargo xtask report` writes from its runs today.
+//!   `report.md` is what `cargo xtask report` writes from its runs today;
+//! - `results_text.rs`: the tables of `docs/results.md` marked `<!-- check: ... -->` say what the committed runs'
+//!   files say (final, last-5 and best success, first epochs at a threshold, final evaluations).
 //!
 //! The Python package's tests are pytest's, in `crates/cairn-py/tests/python/` (run by
 //! `crates/cairn-py/tests/python.sh`, which `.ci/run` calls after `cargo test --workspace`).
