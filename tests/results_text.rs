@@ -9,10 +9,11 @@
 //! ```
 //!
 //! With `cells=`, the table's rows are seeds and its other columns variants (`vanilla`, `ad`, `adae`), every cell
-//! holding the same items; with `columns=`, each row is one run (its `seed` and `variant` columns name it) and each
-//! column its own items. The items of a cell are its numbers (and `never`) in order, matched to the kinds joined
+//! holding the same items; with `columns=`, each row is one run (its `seed` and `variant` columns name it, or a
+//! `cell` column such as `ChestPush, DDPG, ad` with the line's `seed=`) and each column its own items. The items of a cell are its numbers (and `never`) in order, matched to the kinds joined
 //! by `+`: `final` (the last epoch's final-goal test), `last5` (the mean of the last five), `best`, `epochs` (the
-//! epochs run), `first>=X` (the first epoch whose test reached X; `never` if none), `held>=X` (the epoch by which
+//! epochs run), `first>=X` (the first epoch whose test reached X; `never` if none), `first-episodes>=X` (the
+//! training episodes then), `held>=X` (the epoch by which
 //! three tests in a row had reached X), `eval` / `eval-chained` (the final evaluation's direct and chained
 //! success), `skip` (a number not checked, such as wall minutes). A parenthesis of words (`(about 7 of them paused)`)
 //! is commentary and not read. Success values are compared as printed to two decimals.
@@ -28,11 +29,13 @@ use cairn_tests::workspace_root;
 enum Kind {
     Seed,
     Variant,
+    Cell,
     Epochs,
     Final,
     Last5,
     Best,
     First(f64),
+    FirstEpisodes(f64),
     Held(f64),
     Eval,
     EvalChained,
@@ -44,6 +47,7 @@ fn kind(word: &str) -> Kind {
     match word {
         "seed" => Kind::Seed,
         "variant" => Kind::Variant,
+        "cell" => Kind::Cell,
         "epochs" => Kind::Epochs,
         "final" => Kind::Final,
         "last5" => Kind::Last5,
@@ -52,6 +56,7 @@ fn kind(word: &str) -> Kind {
         "eval-chained" => Kind::EvalChained,
         "skip" => Kind::Skip,
         _ if word.starts_with("first>=") => Kind::First(threshold(&word[7..])),
+        _ if word.starts_with("first-episodes>=") => Kind::FirstEpisodes(threshold(&word[16..])),
         _ if word.starts_with("held>=") => Kind::Held(threshold(&word[6..])),
         _ => panic!("unknown item `{word}` in a check line"),
     }
@@ -67,6 +72,8 @@ struct Check {
     dir: String,
     task: String,
     algo: String,
+    /// `seed=`, for a table whose rows name their cell (`ChestPush, DDPG, ad`) and not their seed.
+    seed: Option<String>,
     /// `cells=`: every variant cell's items.
     cells: Option<Vec<Kind>>,
     /// `columns=`: each column's items.
@@ -82,8 +89,9 @@ fn parse_check(line: &str) -> Check {
     let get = |key: &str| fields.get(key).map(|v| (*v).to_string());
     Check {
         dir: get("dir").expect("dir="),
-        task: get("task").expect("task="),
-        algo: get("algo").expect("algo="),
+        task: get("task").unwrap_or_default(),
+        algo: get("algo").unwrap_or_default(),
+        seed: get("seed"),
         cells: fields.get("cells").map(|spec| kinds(spec)),
         columns: fields.get("columns").map(|spec| spec.split(',').map(kinds).collect()),
     }
@@ -104,7 +112,7 @@ fn is_data(group: &str) -> bool {
 }
 
 fn tokens(cell: &str) -> Vec<Token> {
-    let mut text = cell.replace("**", "");
+    let mut text = without_thousands_commas(&cell.replace("**", ""));
     // Commentary in parentheses is dropped; data in parentheses is read like the rest.
     while let Some(open) = text.find('(') {
         let close = text[open..].find(')').map_or(text.len(), |i| open + i);
@@ -122,9 +130,20 @@ fn tokens(cell: &str) -> Vec<Token> {
         .collect()
 }
 
+/// `14,720` as `14720`: a comma between a digit and exactly three digits.
+fn without_thousands_commas(text: &str) -> String {
+    let chars: Vec<char> = text.chars().collect();
+    let digit = |i: usize| chars.get(i).is_some_and(char::is_ascii_digit);
+    (0..chars.len())
+        .filter(|&i| !(chars[i] == ',' && i > 0 && digit(i - 1) && (1..=3).all(|k| digit(i + k)) && !digit(i + 4)))
+        .map(|i| chars[i])
+        .collect()
+}
+
 /// The numbers of one committed run.
 struct Run {
-    tests: Vec<(u32, f64)>,
+    /// (epoch, episodes, final-goal success) of every test.
+    tests: Vec<(u32, f64, f64)>,
     summary: Summary,
 }
 
@@ -133,21 +152,21 @@ impl Run {
         let text =
             std::fs::read_to_string(dir.join("metrics.csv")).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
         let (metrics, _) = parse_metrics(&text).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
-        let tests = metrics.rows.iter().map(|row| (row.epoch, row.final_success)).collect();
+        let tests = metrics.rows.iter().map(|row| (row.epoch, row.episodes, row.final_success)).collect();
         Self { tests, summary: Summary::read(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) }
     }
 
-    fn first(&self, threshold: f64) -> Option<u32> {
-        self.tests.iter().find(|(_, s)| *s >= threshold - 1e-6).map(|(epoch, _)| *epoch)
+    fn first(&self, threshold: f64) -> Option<&(u32, f64, f64)> {
+        self.tests.iter().find(|(_, _, s)| *s >= threshold - 1e-6)
     }
 
     fn held(&self, threshold: f64) -> Option<u32> {
-        self.tests.windows(3).find(|w| w.iter().all(|(_, s)| *s >= threshold - 1e-6)).map(|w| w[2].0)
+        self.tests.windows(3).find(|w| w.iter().all(|(_, _, s)| *s >= threshold - 1e-6)).map(|w| w[2].0)
     }
 
     fn last5(&self) -> f64 {
         let tail = &self.tests[self.tests.len().saturating_sub(5)..];
-        tail.iter().map(|(_, s)| s).sum::<f64>() / tail.len() as f64
+        tail.iter().map(|(_, _, s)| s).sum::<f64>() / tail.len() as f64
     }
 
     /// What an item of kind `kind` should read, `None` for `never`.
@@ -155,35 +174,42 @@ impl Run {
         let eval = || self.summary.final_evaluation.as_ref().expect("the run has a final evaluation");
         match kind {
             Kind::Epochs => Some(self.tests.len() as f64),
-            Kind::Final => self.tests.last().map(|(_, s)| *s),
+            Kind::Final => self.tests.last().map(|(_, _, s)| *s),
             Kind::Last5 => Some(self.last5()),
-            Kind::Best => self.tests.iter().map(|(_, s)| *s).reduce(f64::max),
-            Kind::First(t) => self.first(t).map(f64::from),
+            Kind::Best => self.tests.iter().map(|(_, _, s)| *s).reduce(f64::max),
+            Kind::First(t) => self.first(t).map(|(epoch, _, _)| f64::from(*epoch)),
+            Kind::FirstEpisodes(t) => self.first(t).map(|(_, episodes, _)| *episodes),
             Kind::Held(t) => self.held(t).map(f64::from),
             Kind::Eval => Some(f64::from(eval().final_success)),
             Kind::EvalChained => Some(f64::from(eval().chained_success)),
-            Kind::Seed | Kind::Variant | Kind::Skip => None,
+            Kind::Seed | Kind::Variant | Kind::Cell | Kind::Skip => None,
         }
     }
 }
 
-/// Compares a cell's items with the run's; the items after a `never` may be absent (no wall time, no hold).
+/// Compares a cell's items with the run's; the items after a `never` may be absent (no wall time, no hold), and a
+/// `never` where a skipped number would be (`never` for "wall, episodes") answers the next item.
 fn check_cell(kinds: &[Kind], cell: &str, run: &Run) -> Result<(), String> {
     let read = tokens(cell);
-    let mut read = read.iter();
+    let mut read = read.iter().peekable();
     let mut saw_never = false;
     for &kind in kinds {
+        if kind == Kind::Skip {
+            if let Some(Token::Number(_)) = read.peek() {
+                read.next();
+            }
+            continue;
+        }
         let Some(&token) = read.next() else {
             return if saw_never { Ok(()) } else { Err(format!("`{cell}` has no item for {kind:?}")) };
         };
-        if kind == Kind::Skip {
-            continue;
-        }
         let expected = run.expected(kind);
         let agrees = match (token, expected) {
             (Token::Never, None) => true,
             (Token::Number(printed), Some(value)) => match kind {
-                Kind::Epochs | Kind::First(_) | Kind::Held(_) => (printed - value).abs() < 1e-9,
+                Kind::Epochs | Kind::First(_) | Kind::FirstEpisodes(_) | Kind::Held(_) => {
+                    (printed - value).abs() < 1e-9
+                }
                 _ => (printed - value).abs() <= 0.005 + 1e-6,
             },
             _ => false,
@@ -205,6 +231,20 @@ fn variant(name: &str) -> &'static str {
     }
 }
 
+/// `ChestPush, DDPG, ad` as (`chest-push`, `ddpg`, `ad`).
+fn cell_name(cell: &str) -> (String, String, &'static str) {
+    let parts: Vec<&str> = cell.split(',').map(str::trim).collect();
+    let [task, algo, name] = parts[..] else { panic!("`{cell}` is not `Task, ALGO, variant`") };
+    let mut kebab = String::new();
+    for (i, c) in task.chars().enumerate() {
+        if c.is_ascii_uppercase() && i > 0 {
+            kebab.push('-');
+        }
+        kebab.push(c.to_ascii_lowercase());
+    }
+    (kebab, algo.to_ascii_lowercase(), variant(name))
+}
+
 fn cells(line: &str) -> Vec<String> {
     let line = line.trim().trim_start_matches('|').trim_end_matches('|');
     line.split('|').map(|c| c.trim().to_string()).collect()
@@ -212,10 +252,10 @@ fn cells(line: &str) -> Vec<String> {
 
 /// Checks one table (its lines after the check line); returns what disagrees.
 fn check_table(check: &Check, table: &[&str], root: &Path) -> Vec<String> {
-    let run = |seed: &str, variant: &str| {
-        let name = format!("{}__{}__{}__{}", check.task, check.algo, variant, seed.trim());
-        Run::read(&root.join(&check.dir).join(name))
+    let read = |task: &str, algo: &str, seed: &str, variant: &str| {
+        Run::read(&root.join(&check.dir).join(format!("{task}__{algo}__{variant}__{}", seed.trim())))
     };
+    let run = |seed: &str, variant: &str| read(&check.task, &check.algo, seed, variant);
     let header = cells(table[0]);
     let mut wrong = Vec::new();
     for line in &table[2..] {
@@ -228,15 +268,23 @@ fn check_table(check: &Check, table: &[&str], root: &Path) -> Vec<String> {
             }
         } else if let Some(columns) = &check.columns {
             assert_eq!(columns.len(), row.len(), "the check line names every column of `{line}`");
-            let at =
-                |wanted: Kind| row[columns.iter().position(|c| c == &[wanted]).expect("a seed and a variant")].clone();
-            let this = run(&at(Kind::Seed), variant(&at(Kind::Variant)));
+            let at = |wanted: Kind| columns.iter().position(|c| c == &[wanted]).map(|i| row[i].clone());
+            let (this, label) = match (at(Kind::Cell), &check.seed) {
+                (Some(cell), Some(seed)) => {
+                    let (task, algo, name) = cell_name(&cell);
+                    (read(&task, &algo, seed, name), cell)
+                }
+                _ => {
+                    let (seed, name) = (at(Kind::Seed).expect("a seed column"), at(Kind::Variant).expect("a variant"));
+                    (run(&seed, variant(&name)), format!("seed {seed}, {name}"))
+                }
+            };
             for (items, cell) in columns.iter().zip(&row) {
-                if matches!(items[..], [Kind::Seed] | [Kind::Variant]) {
+                if matches!(items[..], [Kind::Seed] | [Kind::Variant] | [Kind::Cell]) {
                     continue;
                 }
                 if let Err(e) = check_cell(items, cell, &this) {
-                    wrong.push(format!("seed {}, {}: {e}", at(Kind::Seed), at(Kind::Variant)));
+                    wrong.push(format!("{label}: {e}"));
                 }
             }
         }
@@ -280,12 +328,15 @@ fn cells_are_read_as_their_items_and_commentary_is_not() {
     assert_eq!(tokens("never (best test 0.00)"), [Never]);
     assert_eq!(tokens("0.89 / 0.96"), [Number(0.89), Number(0.96)]);
     assert_eq!(tokens("not reached"), [Never]);
+    assert_eq!(tokens("6.1 min, 3,520"), [Number(6.1), Number(3520.0)]);
+    assert_eq!(tokens("7, 9, 8"), [Number(7.0), Number(9.0), Number(8.0)]);
+    assert_eq!(cell_name("BlockStack, SAC, AD+AE"), ("block-stack".into(), "sac".into(), "adae"));
 }
 
 #[test]
 fn a_cell_that_disagrees_is_named() {
     let run = Run {
-        tests: vec![(1, 0.2), (2, 0.9333), (3, 0.9), (4, 0.9667), (5, 0.8)],
+        tests: vec![(1, 10.0, 0.2), (2, 20.0, 0.9333), (3, 30.0, 0.9), (4, 40.0, 0.9667), (5, 50.0, 0.8)],
         summary: serde_json::from_value(serde_json::json!({
             "name": "t__a__ad__1", "task": "t", "algo": "a", "variant": "ad", "seed": 1, "profile": "p",
             "epochs_planned": 5, "epochs_done": 5, "finished": true, "final_success": 0.8, "best_success": 0.9667,
@@ -295,6 +346,9 @@ fn a_cell_that_disagrees_is_named() {
     };
     check_cell(&kinds("final+first>=0.9+held>=0.9"), "0.80 (epoch 2), held by 4", &run).unwrap();
     check_cell(&kinds("last5+best"), "0.76 0.97", &run).unwrap();
+    check_cell(&kinds("skip+first-episodes>=0.9"), "6.1 min, 20", &run).unwrap();
+    check_cell(&kinds("skip+first-episodes>=0.99"), "never", &run).unwrap();
+    assert!(check_cell(&kinds("skip+first-episodes>=0.9"), "never", &run).is_err());
     let err = check_cell(&kinds("final+first>=0.9"), "0.80 (epoch 3)", &run).unwrap_err();
     assert!(err.contains("First(0.9) reads Number(3.0), the files say Some(2.0)"), "{err}");
     assert!(check_cell(&kinds("first>=0.99+skip"), "never", &run).is_ok(), "nothing follows a never");
