@@ -10,7 +10,8 @@
 //!
 //! With `cells=`, the table's rows are seeds and its other columns variants (`vanilla`, `ad`, `adae`), every cell
 //! holding the same items; with `columns=`, each row is one run (its `seed` and `variant` columns name it, or a
-//! `cell` column such as `ChestPush, DDPG, ad` with the line's `seed=`) and each column its own items. The items of a cell are its numbers (and `never`) in order, matched to the kinds joined
+//! `cell` column such as `ChestPush, DDPG, ad` with the line's `seed=`) and each column its own items; with
+//! `curve=final` (and `seed=`), the columns are epochs and each row a variant's final-goal test at each. The items of a cell are its numbers (and `never`) in order, matched to the kinds joined
 //! by `+`: `final` (the last epoch's final-goal test), `last5` (the mean of the last five), `best`, `epochs` (the
 //! epochs run), `first>=X` (the first epoch whose test reached X; `never` if none), `first-episodes>=X` (the
 //! training episodes then), `held>=X` (the epoch by which
@@ -76,6 +77,8 @@ struct Check {
     seed: Option<String>,
     /// `cells=`: every variant cell's items.
     cells: Option<Vec<Kind>>,
+    /// `curve=final`: the table's columns are epochs, its rows variants' final-goal tests by epoch.
+    curve: bool,
     /// `columns=`: each column's items.
     columns: Option<Vec<Vec<Kind>>>,
 }
@@ -94,6 +97,7 @@ fn parse_check(line: &str) -> Check {
         seed: get("seed"),
         cells: fields.get("cells").map(|spec| kinds(spec)),
         columns: fields.get("columns").map(|spec| spec.split(',').map(kinds).collect()),
+        curve: fields.get("curve") == Some(&"final"),
     }
 }
 
@@ -222,6 +226,28 @@ fn check_cell(kinds: &[Kind], cell: &str, run: &Run) -> Result<(), String> {
     Ok(())
 }
 
+/// A row of a curve table: its label names a variant (`AD`, `AD: final-goal success (direct)`; other rows, such as
+/// chained tests, are not read), each column headed by an epoch its test then.
+fn check_curve_row(header: &[String], row: &[String], run: &dyn Fn(&str) -> Run) -> Vec<String> {
+    let label = row[0].replace("**", "");
+    let (name, rest) = label.split_once(':').unwrap_or((label.as_str(), ""));
+    if !(rest.is_empty() || rest.contains("final-goal success")) {
+        return Vec::new();
+    }
+    let this = run(variant(name));
+    let mut wrong = Vec::new();
+    for (epoch, cell) in header.iter().zip(row).skip(1) {
+        let Ok(epoch) = epoch.parse::<u32>() else { continue };
+        let test = this.tests.iter().find(|(e, _, _)| *e == epoch).map(|(_, _, s)| *s);
+        let printed = tokens(cell).first().copied();
+        let agrees = matches!((printed, test), (Some(Token::Number(p)), Some(s)) if (p - s).abs() <= 0.005 + 1e-6);
+        if !agrees {
+            wrong.push(format!("{name}, epoch {epoch}: `{cell}`, the files say {test:?}"));
+        }
+    }
+    wrong
+}
+
 fn variant(name: &str) -> &'static str {
     match name.trim().trim_matches('*') {
         "vanilla" => "vanilla",
@@ -260,7 +286,9 @@ fn check_table(check: &Check, table: &[&str], root: &Path) -> Vec<String> {
     let mut wrong = Vec::new();
     for line in &table[2..] {
         let row = cells(line);
-        if let Some(items) = &check.cells {
+        if check.curve {
+            wrong.extend(check_curve_row(&header, &row, &|name| run(check.seed.as_deref().expect("seed="), name)));
+        } else if let Some(items) = &check.cells {
             for (column, cell) in header.iter().zip(&row).skip(1) {
                 if let Err(e) = check_cell(items, cell, &run(&row[0], variant(column))) {
                     wrong.push(format!("seed {}, {column}: {e}", row[0]));
