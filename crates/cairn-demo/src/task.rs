@@ -50,6 +50,7 @@ pub struct Task {
     epochs: BTreeMap<String, usize>,
     solver: Option<Arc<Solver>>,
     views: Vec<(String, Arc<EnvFactory>)>,
+    action_names: Vec<String>,
 }
 
 impl fmt::Debug for Task {
@@ -80,6 +81,7 @@ impl Task {
             epochs: BTreeMap::new(),
             solver: None,
             views: Vec::new(),
+            action_names: Vec::new(),
         }
     }
 
@@ -180,6 +182,20 @@ impl Task {
         }
     }
 
+    /// The same task with names for its discrete actions, in index order (`cairn render` labels each step with
+    /// the action's name).
+    #[must_use]
+    pub fn with_action_names<S: Into<String>>(mut self, names: impl IntoIterator<Item = S>) -> Self {
+        self.action_names = names.into_iter().map(Into::into).collect();
+        self
+    }
+
+    /// The name of discrete action `index`, if the task names its actions ([`Task::with_action_names`]).
+    #[must_use]
+    pub fn action_name(&self, index: usize) -> Option<&str> {
+        self.action_names.get(index).map(String::as_str)
+    }
+
     /// The same task with another decomposition (an experiment with other subgoals).
     #[must_use]
     pub fn with_decomposition(mut self, decomposition: Decomposition) -> Self {
@@ -253,6 +269,8 @@ mod tests {
         assert_eq!(solved.scripted(2).unwrap(), [[2.0]]);
         assert_eq!(solved.scripted(0).unwrap_err().to_string(), "the scripted solver of task `flip`: no seed 0");
         assert_eq!(solved.views(), ["wide"]);
+        let named = solved.clone().with_action_names(["flip-0", "flip-1"]);
+        assert_eq!((named.action_name(1), named.action_name(2)), (Some("flip-1"), None));
         assert_eq!(solved.make_view("wide").unwrap().spec().name, "bit-flip-4");
         assert!(solved.make_view("narrow").err().unwrap().to_string().contains("(its views: wide)"));
         assert!(format!("{solved:?}").contains("scripted: true"));

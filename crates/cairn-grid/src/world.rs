@@ -87,6 +87,16 @@ impl GridAction {
     /// All actions in index order.
     pub const ALL: [Self; 3] = [Self::TurnLeft, Self::TurnRight, Self::Forward];
 
+    /// The action's name in words (`turn-left`, `turn-right`, `forward`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::TurnLeft => "turn-left",
+            Self::TurnRight => "turn-right",
+            Self::Forward => "forward",
+        }
+    }
+
     /// The action's index as the env receives it.
     #[must_use]
     pub fn index(self) -> usize {

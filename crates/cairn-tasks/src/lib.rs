@@ -54,6 +54,7 @@ fn door_key(size: usize) -> Task {
     let decomposition = cairn_grid::decomposition().expect("the shipped file parses (tested)");
     Task::new(format!("door-key-{size}"), make, decomposition)
         .with_description("DoorKey gridworld: key, locked door, goal (DQN)")
+        .with_action_names(cairn_grid::GridAction::ALL.map(cairn_grid::GridAction::name))
         .with_scripted(move |seed| {
             let mut env =
                 DoorKey::new(DoorKeyConfig::paper(size).map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;

@@ -63,7 +63,7 @@ pub fn write(episode: &Episode, out: Option<PathBuf>) -> Result<()> {
     let name = episode.task.name();
     let space = episode.task.spec().action_space;
     if drawn.iter().all(|d| matches!(d.frame, Frame::Text(_))) {
-        let text = as_text(&drawn, &space, ending);
+        let text = as_text(&drawn, &space, &episode.task, ending);
         return match out {
             Some(path) => std::fs::write(&path, text).with_context(|| format!("writing {}", path.display())),
             None => {
@@ -91,12 +91,15 @@ pub fn write(episode: &Episode, out: Option<PathBuf>) -> Result<()> {
     Ok(())
 }
 
-/// The states one after another, each headed by its step and, for discrete actions, the action's index.
-fn as_text(drawn: &[Drawn], space: &ActionSpace, ending: Option<&str>) -> String {
+/// The states one after another, each headed by its step and, for discrete actions, the action's name (or index).
+fn as_text(drawn: &[Drawn], space: &ActionSpace, task: &Task, ending: Option<&str>) -> String {
     let mut text = String::new();
     for (t, d) in drawn.iter().enumerate() {
         let label = match (&d.action, space) {
-            (Some(action), ActionSpace::Discrete { .. }) => format!(" (action {})", action[0]),
+            (Some(action), ActionSpace::Discrete { .. }) => match task.action_name(action[0] as usize) {
+                Some(name) => format!(" ({name})"),
+                None => format!(" (action {})", action[0]),
+            },
             _ => String::new(),
         };
         let picture = match &d.frame {

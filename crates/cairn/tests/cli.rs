@@ -312,7 +312,11 @@ fn render_writes_a_scripted_gif_and_doorkey_text() {
     let o = cairn(&["render", "--scripted", "--task", "door-key-15", "--seed", "3"]);
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
-    assert!(text.contains("step 0") && text.contains("step 1 (action ") && text.contains('#'));
+    assert!(
+        text.contains("step 0")
+            && (text.contains("step 1 (forward)") || text.contains("step 1 (turn-"))
+            && text.contains('#')
+    );
     assert!(text.trim_end().ends_with("reached the goal"), "{text}");
     // A task without a solver, or one that cannot draw itself, is an error naming it.
     let o = cairn(&["render", "--scripted", "--task", "point-reach"]);
