@@ -20,7 +20,8 @@ pub enum BindingError {
         /// Why.
         source: EnvError,
     },
-    /// A task's decomposition refused a call (a subgoal index out of range, a vector of the wrong length).
+    /// A task's decomposition refused a call (a subgoal index out of range, a vector of the wrong length), or the
+    /// task has no view of the name asked for.
     #[error(transparent)]
     Decomposition(#[from] DemoError),
     /// An array did not have the size the env needs.

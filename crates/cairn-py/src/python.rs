@@ -143,9 +143,10 @@ fn owned<T>(mutex: &mut Mutex<T>) -> PyResult<&mut T> {
 #[pymethods]
 impl PyEnv {
     #[new]
-    fn new(task: &str) -> PyResult<Self> {
+    #[pyo3(signature = (task, view = None))]
+    fn new(task: &str, view: Option<&str>) -> PyResult<Self> {
         let task = find_task(task)?;
-        let inner = Mutex::new(EnvHandle::new(&task).map_err(to_py)?);
+        let inner = Mutex::new(EnvHandle::with_view(&task, view).map_err(to_py)?);
         Ok(Self { inner, about: About::of(&task) })
     }
 

@@ -26,7 +26,19 @@ impl EnvHandle {
     /// # Errors
     /// [`BindingError::Decomposition`] when the task's decomposition does not fit its env.
     pub fn new(task: &Task) -> Result<Self, BindingError> {
-        let env = task.make_env();
+        Self::with_view(task, None)
+    }
+
+    /// A fresh env of `task` drawn from one of its views ([`Task::views`]; `None`: the env's own).
+    ///
+    /// # Errors
+    /// [`BindingError::Decomposition`] for a view the task does not have (naming its views) or a decomposition
+    /// that does not fit the env.
+    pub fn with_view(task: &Task, view: Option<&str>) -> Result<Self, BindingError> {
+        let env = match view {
+            Some(view) => task.make_view(view)?,
+            None => task.make_env(),
+        };
         let spec = env.spec().clone();
         let decomposition = task.decomposition().bind(&spec.goal_layout, &spec.observation_layout)?;
         Ok(Self { env, spec, decomposition, final_goal: None })

@@ -110,12 +110,18 @@ class CairnGoalEnv(gymnasium.Env):
 
     metadata = {"render_modes": ["rgb_array", "ansi"], "render_fps": 25}
 
-    def __init__(self, task: str = "chest-push", render_mode: str | None = None, blocks: int | None = None):
+    def __init__(
+        self, task: str = "chest-push", render_mode: str | None = None, blocks: int | None = None, view: str | None = None
+    ):
+        """``view`` draws ``render()`` from another of the task's views (the manipulation tasks' ``"side"`` camera;
+        ``cairn tasks --json`` lists them); the env's episodes are the same from any view."""
         self.task = task_name(task, blocks)
+        if view is not None and not isinstance(view, str):
+            raise TypeError(f"view must be a str, not {type(view).__name__}")
         try:
-            self._native = _native.Env(self.task)
+            self._native = _native.Env(self.task, view)
         except ValueError as error:
-            raise ValueError(f"unknown Cairn task {self.task!r}: {error}") from None
+            raise ValueError(f"Cairn task {self.task!r}: {error}") from None
         about = json.loads(self._native.spec_json())
         self.cairn_spec: dict = about["spec"]
         self.description: str = about["description"]

@@ -44,6 +44,22 @@ def test_the_rapier_tasks_draw_pictures_and_door_key_text():
     assert gym.make("Cairn/DoorKey-25-v0").unwrapped.metadata["render_modes"] == ["ansi"]
 
 
+def test_a_view_draws_the_same_episode_from_another_camera():
+    front = gym.make("Cairn/ChestPush-v0", render_mode="rgb_array")
+    side = gym.make("Cairn/ChestPush-v0", render_mode="rgb_array", view="side")
+    obs_f, _ = front.reset(seed=4)
+    obs_s, _ = side.reset(seed=4)
+    np.testing.assert_array_equal(obs_f["observation"], obs_s["observation"])
+    a, b = front.render(), side.render()
+    assert a.shape == b.shape == (360, 480, 3) and not np.array_equal(a, b)
+    with pytest.raises(ValueError, match=r"no view `top` \(its views: front, side\)"):
+        gym.make("Cairn/ChestPush-v0", view="top")
+    with pytest.raises(ValueError, match="its views: none"):
+        gym.make("Cairn/DoorKey-15-v0", view="side")
+    with pytest.raises(TypeError, match="view must be a str"):
+        gym.make("Cairn/ChestPush-v0", view=1)
+
+
 def rollout(env, seed: int, steps: int, action_seed: int = 0):
     """Observations, rewards and infos of `steps` random steps (resetting when an episode ends)."""
     obs, info = env.reset(seed=seed)
