@@ -44,11 +44,17 @@ impl fmt::Display for Algo {
     }
 }
 
+/// Whether `s` can name a configuration table (an algorithm's, an own exploration's): lowercase letters and digits,
+/// words joined by single dashes, at most 64 characters.
+pub(crate) fn is_table_name(s: &str) -> bool {
+    let word = |w: &str| !w.is_empty() && w.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit());
+    s.len() <= 64 && s.split('-').all(word)
+}
+
 impl std::str::FromStr for Algo {
     type Err = TrainError;
     fn from_str(s: &str) -> Result<Self, TrainError> {
-        let word = |w: &str| !w.is_empty() && w.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit());
-        if s.len() <= 64 && s.split('-').all(word) {
+        if is_table_name(s) {
             Ok(Self(Cow::Owned(s.to_string())))
         } else {
             Err(TrainError::InvalidAlgorithmName { name: s.to_string() })

@@ -119,8 +119,7 @@ impl OwnExploration {
 
 fn check_name(name: &str) -> Result<(), TrainError> {
     let invalid = |why: &str| Err(TrainError::InvalidTableName { name: name.to_string(), why: why.to_string() });
-    let word = |w: &str| !w.is_empty() && w.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit());
-    if name.len() > 64 || !name.split('-').all(word) {
+    if !crate::config::is_table_name(name) {
         return invalid("lowercase letters and digits, words joined by single dashes, at most 64 characters");
     }
     if crate::config::SECTIONS.contains(&name) {

@@ -31,13 +31,14 @@ struct Drawn {
 }
 
 /// Replays `episode` in a fresh env of its task and draws the reset state and every step's, up to the step that
-/// ends the episode.
-fn replay(episode: &Episode) -> Result<(Vec<Drawn>, Option<&'static str>)> {
+/// ends the episode; also how it ended, and the env's action space (what the text labels).
+fn replay(episode: &Episode) -> Result<(Vec<Drawn>, Option<&'static str>, ActionSpace)> {
     let mut env = match &episode.view {
         Some(view) => episode.task.make_view(view)?,
         None => episode.task.make_env(),
     };
     env.reset(episode.seed);
+    let space = env.spec().action_space.clone();
     let draw = |env: &dyn GoalEnv| {
         env.render()
             .with_context(|| format!("task `{}` cannot draw itself (its env has no render)", episode.task.name()))
@@ -47,21 +48,20 @@ fn replay(episode: &Episode) -> Result<(Vec<Drawn>, Option<&'static str>)> {
         let step = env.step(action)?;
         drawn.push(Drawn { frame: draw(env.as_ref())?, action: Some(action.clone()) });
         if step.terminated {
-            return Ok((drawn, Some("reached the goal")));
+            return Ok((drawn, Some("reached the goal"), space));
         }
         if step.truncated {
-            return Ok((drawn, Some("out of time")));
+            return Ok((drawn, Some("out of time"), space));
         }
     }
-    Ok((drawn, None))
+    Ok((drawn, None, space))
 }
 
 /// Draws `episode` and writes it to `out`: pictures as a `.gif` (every state) or a `.png` (the last), text to the
 /// file or, without `out`, to standard output.
 pub fn write(episode: &Episode, out: Option<PathBuf>) -> Result<()> {
-    let (drawn, ending) = replay(episode)?;
+    let (drawn, ending, space) = replay(episode)?;
     let name = episode.task.name();
-    let space = episode.task.spec().action_space;
     if drawn.iter().all(|d| matches!(d.frame, Frame::Text(_))) {
         let text = as_text(&drawn, &space, &episode.task, ending);
         return match out {
