@@ -4,6 +4,8 @@
     python crates/cairn-py/bench/sb3_vs_cairn.py --side sb3   --algo ddpg --seed 11 --epochs 20 --out runs/sb3-vs-cairn
     python crates/cairn-py/bench/sb3_vs_cairn.py --side cairn --algo ddpg --seed 11 --label sb3-like \
         --set her.terminal_on_success=false --set ddpg.learner.clip_target=false     # Cairn without its two departures
+    python crates/cairn-py/bench/sb3_vs_cairn.py --side sb3 --algo sac --seed 11 --task chest-pick \
+        --config docs/results/fast/chest-pick__sac__vanilla__11 --out runs/sb3-vs-cairn   # the ChestPick baseline check
 
 `--side cairn` trains Cairn's vanilla (the `fast` profile) through `cairn_rl.train` and writes its run directory;
 `--side sb3` reads that run's resolved `config.toml` and sets SB3 up from it, so both sides share every number:
@@ -18,7 +20,7 @@
 | `her.capacity` rows, `future`, k = 4 | `buffer_size`, `HerReplayBuffer(n_sampled_goal=4, "future")` |
 | epsilon-Gaussian exploration (epsilon, sigma) | Gaussian action noise `sigma`, and a uniform random action with probability `epsilon` |
 | input normalisers (clip 5, std at least 0.01): the observation's, and one for goals fed achieved goals only | `VecNormalize` of `observation` and `achieved_goal`, `clip_obs=5`, `epsilon=0.01**2`, rewards not normalised; desired goals go through the achieved goals' statistics (`GoalVecNormalize`) |
-| a test of `test_episodes` episodes after every epoch | the same: deterministic actions on the final goal, after every `16 x cycles_per_epoch` episodes |
+| a test of `test_episodes` episodes after every epoch, a success when the goal holds on `success_hold_steps` steps | the same: deterministic actions on the final goal, after every `16 x cycles_per_epoch` episodes, the same count of steps (before 2026-12-17 23:00: success at the last step, stricter) |
 
 Why `GoalVecNormalize`: ChestPush's desired goal is the same in every episode (the block in the chest), so a plain
 `VecNormalize` of `desired_goal` has zero variance, and every hindsight goal (an achieved goal) is normalised to
@@ -66,7 +68,9 @@ def sb3_side(args) -> Path:
 
     torch.set_num_threads(1)
     name = f"{args.task}__{args.algo}__vanilla__{args.seed}"
-    config = tomllib.loads((Path(args.out) / name / "config.toml").read_text())
+    run_dir = Path(args.config) if args.config else Path(args.out) / name
+    config = tomllib.loads((run_dir / "config.toml").read_text())
+    epochs = args.epochs if args.epochs is not None else config["run"]["epochs"]
     schedule, her, learner = config["schedule"], config["her"], config[args.algo]["learner"]
     exploration = config["exploration"]
     gym_id = next(t["id"] for t in cairn_rl.tasks() if t["name"] == args.task)
@@ -114,38 +118,47 @@ def sb3_side(args) -> Path:
         model = SAC("MultiInputPolicy", env, ent_coef=f"auto_{config['sac']['initial_temperature']}", **common)
 
     epoch_episodes = 16 * schedule["cycles_per_epoch"]
-    rows, start = [], time.perf_counter()
+    start = time.perf_counter()
+    # Written after every test, so a run stopped early (a session's end) keeps the tests it made; the finished file
+    # is renamed to OUT/sb3__NAME.csv, which is what marks the run done.
+    partial = Path(args.out) / f"sb3__{name}.partial.csv"
+    with partial.open("w", newline="") as file:
+        csv.writer(file).writerow(["episodes", "final_success", "wall_seconds"])
 
     class Tests(BaseCallback):
         def _on_step(self):
             episodes = self.num_timesteps // steps
             if self.num_timesteps % steps == 0 and episodes % epoch_episodes == 0:
-                rows.append((episodes, test(model, env, gym_id, schedule["test_episodes"], args.seed + episodes),
-                             time.perf_counter() - start))
-                print(f"sb3 {name}: {episodes} episodes, success {rows[-1][1]:.3f}, {rows[-1][2]:.0f} s", flush=True)
+                success = test(model, env, gym_id, schedule["test_episodes"], args.seed + episodes,
+                               schedule["success_hold_steps"])
+                wall = time.perf_counter() - start
+                with partial.open("a", newline="") as file:
+                    csv.writer(file).writerow([episodes, success, wall])
+                print(f"sb3 {name}: {episodes} episodes, success {success:.3f}, {wall:.0f} s", flush=True)
             return True
 
-    model.learn(total_timesteps=args.epochs * epoch_episodes * steps, callback=Tests())
+    model.learn(total_timesteps=epochs * epoch_episodes * steps, callback=Tests())
     out = Path(args.out) / f"sb3__{name}.csv"
-    with out.open("w", newline="") as file:
-        writer = csv.writer(file)
-        writer.writerow(["episodes", "final_success", "wall_seconds"])
-        writer.writerows(rows)
+    partial.replace(out)
     return out
 
 
-def test(model, train_env, gym_id: str, episodes: int, seed: int) -> float:
-    """Deterministic success on the final goal, observations normalised by the training env's statistics."""
+def test(model, train_env, gym_id: str, episodes: int, seed: int, hold: int) -> float:
+    """Deterministic success on the final goal, observations normalised by the training env's statistics. An
+    episode succeeds as in Cairn's tests (`schedule.success_hold_steps`): its goal held on at least `hold` steps, or
+    reached once in an env that ends on success."""
     env = gym.make(gym_id)
+    needed = 1 if env.unwrapped.terminates_on_success else hold
     successes = 0
     for i in range(episodes):
         obs, _ = env.reset(seed=seed * 1000 + i)
-        done, info = False, {}
+        done, hits = False, 0
         while not done:
             action, _ = model.predict(train_env.normalize_obs(obs), deterministic=True)
             obs, _, terminated, truncated, info = env.step(action)
+            hits += bool(info.get("is_success"))
             done = terminated or truncated
-        successes += bool(info.get("is_success"))
+        successes += hits >= needed
     return successes / episodes
 
 
@@ -155,7 +168,10 @@ def main() -> None:
     parser.add_argument("--algo", choices=["ddpg", "sac"], required=True)
     parser.add_argument("--task", default="chest-push")
     parser.add_argument("--seed", type=int, default=11)
-    parser.add_argument("--epochs", type=int, default=20)
+    parser.add_argument("--epochs", type=int, default=None,
+                        help="epochs of 320 episodes (default: the profile's budget for the task; SB3: the Cairn run's)")
+    parser.add_argument("--config", default=None, metavar="RUN_DIR",
+                        help="SB3 side: the Cairn run whose config.toml sets SB3 up (default: OUT/TASK__ALGO__vanilla__SEED)")
     parser.add_argument("--out", default="runs/sb3-vs-cairn")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="Cairn side only: a `cairn train --set` override (e.g. her.terminal_on_success=false)")
