@@ -4,6 +4,8 @@
     python crates/cairn-py/bench/sb3_vs_cairn.py --side sb3   --algo ddpg --seed 11 --epochs 20 --out runs/sb3-vs-cairn
     python crates/cairn-py/bench/sb3_vs_cairn.py --side cairn --algo ddpg --seed 11 --label sb3-like \
         --set her.terminal_on_success=false --set ddpg.learner.clip_target=false     # Cairn without its two departures
+    python crates/cairn-py/bench/sb3_vs_cairn.py --side sb3 --algo ddpg --seed 11 --reference --label sb3-reference
+                                                           # SB3 given the reference's two departures
     python crates/cairn-py/bench/sb3_vs_cairn.py --side sb3 --algo sac --seed 11 --task chest-pick \
         --config docs/results/fast/chest-pick__sac__vanilla__11 --out runs/sb3-vs-cairn   # the ChestPick baseline check
 
@@ -27,8 +29,10 @@ Why `GoalVecNormalize`: ChestPush's desired goal is the same in every episode (t
 thousands and clipped to +-5: SB3 then never learns (measured: 0.00 on all 20 epochs of seed 11). Cairn's learners
 normalise goals with the achieved goals' statistics for that reason (`cairn_agents::Learner::observe_episode`).
 
-Left as each library has it: Cairn clips its critics' targets to the reachable range and updates SAC's actor every
-second update; SB3 does neither. Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (episodes, success, wall seconds
+Left as each library has it: Cairn, as the paper's reference, treats a reached goal as terminal for bootstrapping and
+clips its critics' targets to the reachable range, and updates SAC's actor every second update; SB3 does none of
+these. `--reference` gives SB3 the first two (`ReachedIsTerminal`, `with_reference_targets`), to see whether they
+are what separates the two libraries. Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (episodes, success, wall seconds
 at each test; wall time excludes nothing, tests included, as Cairn's `metrics.csv` counts it).
 """
 
@@ -68,6 +72,8 @@ def sb3_side(args) -> Path:
 
     torch.set_num_threads(1)
     name = f"{args.task}__{args.algo}__vanilla__{args.seed}"
+    out_dir = Path(args.out) / args.label if args.reference else Path(args.out)
+    out_dir.mkdir(parents=True, exist_ok=True)
     run_dir = Path(args.config) if args.config else Path(args.out) / name
     config = tomllib.loads((run_dir / "config.toml").read_text())
     epochs = args.epochs if args.epochs is not None else config["run"]["epochs"]
@@ -90,8 +96,16 @@ def sb3_side(args) -> Path:
     )
     env.seed(args.seed)
     steps = gym.spec(gym_id).max_episode_steps
+    class ReachedIsTerminal(HerReplayBuffer):
+        """HER whose sampled transitions are terminal where their (relabelled) goal is reached (reward 0), as the
+        paper's reference bootstraps (`her.terminal_on_success`)."""
+
+        def sample(self, batch_size, env=None):
+            batch = super().sample(batch_size, env)
+            return batch._replace(dones=(batch.rewards == 0).float())
+
     common = dict(
-        replay_buffer_class=HerReplayBuffer,
+        replay_buffer_class=ReachedIsTerminal if args.reference else HerReplayBuffer,
         replay_buffer_kwargs=dict(n_sampled_goal=her["k"], goal_selection_strategy=her["strategy"]),
         policy_kwargs=dict(net_arch=list(learner["hidden"])),
         learning_rate=learner["learning_rate"], gamma=learner["gamma"], tau=learner["polyak"],
@@ -116,12 +130,14 @@ def sb3_side(args) -> Path:
                            target_noise_clip=0.0, **common)
     else:
         model = SAC("MultiInputPolicy", env, ent_coef=f"auto_{config['sac']['initial_temperature']}", **common)
+    if args.reference:
+        with_reference_targets(model, learner["gamma"])
 
     epoch_episodes = 16 * schedule["cycles_per_epoch"]
     start = time.perf_counter()
     # Written after every test, so a run stopped early (a session's end) keeps the tests it made; the finished file
     # is renamed to OUT/sb3__NAME.csv, which is what marks the run done.
-    partial = Path(args.out) / f"sb3__{name}.partial.csv"
+    partial = out_dir / f"sb3__{name}.partial.csv"
     with partial.open("w", newline="") as file:
         csv.writer(file).writerow(["episodes", "final_success", "wall_seconds"])
 
@@ -138,9 +154,18 @@ def sb3_side(args) -> Path:
             return True
 
     model.learn(total_timesteps=epochs * epoch_episodes * steps, callback=Tests())
-    out = Path(args.out) / f"sb3__{name}.csv"
+    out = out_dir / f"sb3__{name}.csv"
     partial.replace(out)
     return out
+
+
+def with_reference_targets(model, gamma: float) -> None:
+    """Clips the target critics' values to the reachable range of a -1 / 0 return, `[-1 / (1 - gamma), 0]`, as the
+    paper's reference clips its targets (`clip_target`): the bootstrapped target `r + gamma * Q'` then lies in that
+    range too (SAC's entropy term is added after the clip)."""
+    critic_target = model.critic_target
+    forward, low = critic_target.forward, -1.0 / (1.0 - gamma)
+    critic_target.forward = lambda obs, actions: tuple(q.clamp(low, 0.0) for q in forward(obs, actions))
 
 
 def test(model, train_env, gym_id: str, episodes: int, seed: int, hold: int) -> float:
@@ -175,7 +200,11 @@ def main() -> None:
     parser.add_argument("--out", default="runs/sb3-vs-cairn")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="Cairn side only: a `cairn train --set` override (e.g. her.terminal_on_success=false)")
-    parser.add_argument("--label", default="variant", help="the folder under OUT of the `--set` runs")
+    parser.add_argument("--reference", action="store_true",
+                        help="SB3 side only: add the paper reference's two departures from SB3 (a reached goal is "
+                             "terminal; critic targets clipped to the return's range); writes to OUT/LABEL")
+    parser.add_argument("--label", default="variant",
+                        help="the folder under OUT of the `--set` (Cairn) and `--reference` (SB3) runs")
     args = parser.parse_args()
     os.environ.setdefault("RAYON_NUM_THREADS", "1")
     print(cairn_side(args) if args.side == "cairn" else sb3_side(args))

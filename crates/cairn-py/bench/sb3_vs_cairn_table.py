@@ -6,7 +6,8 @@ the first test at >= 0.9, wall time per 1,000 episodes, and the success of every
 A Cairn side is looked for in the first folder, then in the others (the ChestPick baseline check's SB3 run is set up
 from the committed run in docs/results/fast). An SB3 file `sb3__NAME.partial.csv` is a run stopped before its
 budget, shown with the tests it made. A folder `OUT/LABEL/NAME` is Cairn trained with `--label LABEL --set ...`
-(some of its departures from SB3 turned off), shown as the side "Cairn, LABEL".
+(some of its departures from SB3 turned off), shown as the side "Cairn, LABEL"; a file `OUT/LABEL/sb3__NAME.csv` is
+SB3 trained with `--reference --label LABEL` (given the reference's two departures), "SB3, LABEL".
 
 Cairn's side is its run directory's `metrics.csv` (a test of 30 episodes after every epoch of 320), SB3's the CSV
 the script wrote (the same tests at the same episode counts). Only the standard library: it runs anywhere.
@@ -51,9 +52,13 @@ def main() -> None:
         task, algo, _, seed = name.split("__")
         cairn = next((d / name / "metrics.csv" for d in [out, *elsewhere] if (d / name / "metrics.csv").is_file()), None)
         # Cairn with some of its departures from SB3 turned off (`sb3_vs_cairn.py --label L --set ...`): OUT/L/NAME.
+        # SB3 given the reference's two departures (`--reference --label L`): OUT/L/sb3__NAME.csv.
         variants = [(f"Cairn, {d.name}", d / name / "metrics.csv") for d in sorted(out.iterdir())
                     if (d / name / "metrics.csv").is_file()]
-        for side, path in (("Cairn", cairn), *variants, ("SB3 (stopped)" if stopped else "SB3", sb3)):
+        variants += [(f"SB3, {d.name}{' (stopped)' if f.name.endswith('.partial.csv') else ''}", f)
+                     for d in sorted(out.iterdir()) if d.is_dir()
+                     for f in (d / f"sb3__{name}.csv", d / f"sb3__{name}.partial.csv") if f.is_file()]
+        for side, path in (("Cairn", cairn), ("SB3 (stopped)" if stopped else "SB3", sb3), *variants):
             if path is None:
                 continue
             tests = rows(path)
