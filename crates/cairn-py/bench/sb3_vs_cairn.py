@@ -33,7 +33,7 @@ Left as each library has it: Cairn, as the paper's reference, treats a reached g
 clips its critics' targets to the reachable range, and updates SAC's actor every second update; SB3 does none of
 these. `--reference` gives SB3 the first two (`ReachedIsTerminal`, `with_reference_targets`), to see whether they
 are what separates the two libraries. Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (episodes, success, wall seconds
-at each test; wall time excludes nothing, tests included, as Cairn's `metrics.csv` counts it).
+at each test, and from 2026-12-17 23:40 the success of SB3's last 100 training episodes; wall time excludes nothing, tests included, as Cairn's `metrics.csv` counts it).
 """
 
 from __future__ import annotations
@@ -90,6 +90,16 @@ def sb3_side(args) -> Path:
                 normalized["desired_goal"] = goals.astype(np.float32)
             return normalized
 
+        def unnormalize_obs(self, obs):
+            # The inverse, which SB3 applies to an episode's last observation before storing it (VecNormalize
+            # hands it over normalised); without it that row's desired goal was stored normalised (before
+            # 2026-12-17 23:40).
+            original = super().unnormalize_obs(obs)
+            if isinstance(obs, dict) and self.norm_obs:
+                goals = self._unnormalize_obs(obs["desired_goal"], self.obs_rms["achieved_goal"])
+                original["desired_goal"] = goals.astype(np.float32)
+            return original
+
     env = GoalVecNormalize(
         DummyVecEnv([lambda: gym.make(gym_id)]), norm_obs=True, norm_reward=False, clip_obs=learner["normalizer_clip"],
         norm_obs_keys=["observation", "achieved_goal"], epsilon=learner["normalizer_epsilon"] ** 2,
@@ -139,7 +149,7 @@ def sb3_side(args) -> Path:
     # is renamed to OUT/sb3__NAME.csv, which is what marks the run done.
     partial = out_dir / f"sb3__{name}.partial.csv"
     with partial.open("w", newline="") as file:
-        csv.writer(file).writerow(["episodes", "final_success", "wall_seconds"])
+        csv.writer(file).writerow(["episodes", "final_success", "wall_seconds", "train_success"])
 
     class Tests(BaseCallback):
         def _on_step(self):
@@ -148,9 +158,12 @@ def sb3_side(args) -> Path:
                 success = test(model, env, gym_id, schedule["test_episodes"], args.seed + episodes,
                                schedule["success_hold_steps"])
                 wall = time.perf_counter() - start
+                # SB3's own record of its last 100 training episodes' success (exploring): does it ever get there?
+                train = float(np.mean(model.ep_success_buffer)) if model.ep_success_buffer else 0.0
                 with partial.open("a", newline="") as file:
-                    csv.writer(file).writerow([episodes, success, wall])
-                print(f"sb3 {name}: {episodes} episodes, success {success:.3f}, {wall:.0f} s", flush=True)
+                    csv.writer(file).writerow([episodes, success, wall, train])
+                print(f"sb3 {name}: {episodes} episodes, success {success:.3f} (training {train:.2f}), {wall:.0f} s",
+                      flush=True)
             return True
 
     model.learn(total_timesteps=epochs * epoch_episodes * steps, callback=Tests())
