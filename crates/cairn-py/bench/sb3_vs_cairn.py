@@ -167,6 +167,7 @@ def sb3_side(args) -> Path:
             return True
 
     model.learn(total_timesteps=epochs * epoch_episodes * steps, callback=Tests())
+    model.save(out_dir / f"sb3__{name}.zip")  # the last policy (and critics), for a look at what it learned
     out = out_dir / f"sb3__{name}.csv"
     partial.replace(out)
     return out
