@@ -21,7 +21,7 @@
 | `schedule.updates_per_episode` (10) | `train_freq=(1, "episode")`, `gradient_steps=10` |
 | `her.capacity` rows, `future`, k = 4 | `buffer_size`, `HerReplayBuffer(n_sampled_goal=4, "future")` |
 | epsilon-Gaussian exploration (epsilon, sigma) | Gaussian action noise `sigma`, and a uniform random action with probability `epsilon` |
-| input normalisers (clip 5, std at least 0.01): the observation's, and one for goals fed achieved goals only | `VecNormalize` of `observation` and `achieved_goal`, `clip_obs=5`, `epsilon=0.01**2`, rewards not normalised; desired goals go through the achieved goals' statistics (`GoalVecNormalize`) |
+| input normalisers (clip 5, std at least 0.01): the observation's, and one for goals fed achieved goals only | `VecNormalize` of `observation` and `achieved_goal`, `clip_obs=5`, `epsilon=0.01**2`, rewards not normalised; desired goals go through the achieved goals' statistics (`cairn_rl.sb3.GoalVecNormalize`) |
 | a test of `test_episodes` episodes after every epoch, a success when the goal holds on `success_hold_steps` steps | the same: deterministic actions on the final goal, after every `16 x cycles_per_epoch` episodes, the same count of steps (before 2026-12-17 23:00: success at the last step, stricter) |
 
 Why `GoalVecNormalize`: ChestPush's desired goal is the same in every episode (the block in the chest), so a plain
@@ -31,9 +31,12 @@ normalise goals with the achieved goals' statistics for that reason (`cairn_agen
 
 Left as each library has it: Cairn, as the paper's reference, treats a reached goal as terminal for bootstrapping and
 clips its critics' targets to the reachable range, and updates SAC's actor every second update; SB3 does none of
-these. `--reference` gives SB3 the first two (`ReachedIsTerminal`, `with_reference_targets`), to see whether they
-are what separates the two libraries. Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (episodes, success, wall seconds
-at each test, and from 2026-12-17 23:40 the success of SB3's last 100 training episodes; wall time excludes nothing, tests included, as Cairn's `metrics.csv` counts it).
+these. `--reference` gives SB3 the first two (`cairn_rl.sb3.TerminalOnSuccessHerReplayBuffer` and
+`clip_targets`), to see whether they are what separates the two libraries.
+
+Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (`OUT/LABEL/...` with `--reference`): episodes, success and wall
+seconds at each test, and from 2026-12-17 23:40 the success of SB3's last 100 training episodes; wall time excludes
+nothing, tests included, as Cairn's `metrics.csv` counts it. Beside it `sb3__...zip`, SB3's last model.
 """
 
 from __future__ import annotations
@@ -68,7 +71,9 @@ def sb3_side(args) -> Path:
     from stable_baselines3 import SAC, TD3, HerReplayBuffer
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.noise import NormalActionNoise
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from cairn_rl.sb3 import GoalVecNormalize, TerminalOnSuccessHerReplayBuffer, clip_targets
 
     torch.set_num_threads(1)
     name = f"{args.task}__{args.algo}__vanilla__{args.seed}"
@@ -80,42 +85,14 @@ def sb3_side(args) -> Path:
     schedule, her, learner = config["schedule"], config["her"], config[args.algo]["learner"]
     exploration = config["exploration"]
     gym_id = next(t["id"] for t in cairn_rl.tasks() if t["name"] == args.task)
-    class GoalVecNormalize(VecNormalize):
-        """VecNormalize whose desired goals go through the achieved goals' statistics, as Cairn's goal normaliser."""
-
-        def normalize_obs(self, obs):
-            normalized = super().normalize_obs(obs)
-            if isinstance(obs, dict) and self.norm_obs:
-                goals = self._normalize_obs(obs["desired_goal"], self.obs_rms["achieved_goal"])
-                normalized["desired_goal"] = goals.astype(np.float32)
-            return normalized
-
-        def unnormalize_obs(self, obs):
-            # The inverse, which SB3 applies to an episode's last observation before storing it (VecNormalize
-            # hands it over normalised); without it that row's desired goal was stored normalised (before
-            # 2026-12-17 23:40).
-            original = super().unnormalize_obs(obs)
-            if isinstance(obs, dict) and self.norm_obs:
-                goals = self._unnormalize_obs(obs["desired_goal"], self.obs_rms["achieved_goal"])
-                original["desired_goal"] = goals.astype(np.float32)
-            return original
-
     env = GoalVecNormalize(
         DummyVecEnv([lambda: gym.make(gym_id)]), norm_obs=True, norm_reward=False, clip_obs=learner["normalizer_clip"],
         norm_obs_keys=["observation", "achieved_goal"], epsilon=learner["normalizer_epsilon"] ** 2,
     )
     env.seed(args.seed)
     steps = gym.spec(gym_id).max_episode_steps
-    class ReachedIsTerminal(HerReplayBuffer):
-        """HER whose sampled transitions are terminal where their (relabelled) goal is reached (reward 0), as the
-        paper's reference bootstraps (`her.terminal_on_success`)."""
-
-        def sample(self, batch_size, env=None):
-            batch = super().sample(batch_size, env)
-            return batch._replace(dones=(batch.rewards == 0).float())
-
     common = dict(
-        replay_buffer_class=ReachedIsTerminal if args.reference else HerReplayBuffer,
+        replay_buffer_class=TerminalOnSuccessHerReplayBuffer if args.reference else HerReplayBuffer,
         replay_buffer_kwargs=dict(n_sampled_goal=her["k"], goal_selection_strategy=her["strategy"]),
         policy_kwargs=dict(net_arch=list(learner["hidden"])),
         learning_rate=learner["learning_rate"], gamma=learner["gamma"], tau=learner["polyak"],
@@ -141,7 +118,7 @@ def sb3_side(args) -> Path:
     else:
         model = SAC("MultiInputPolicy", env, ent_coef=f"auto_{config['sac']['initial_temperature']}", **common)
     if args.reference:
-        with_reference_targets(model, learner["gamma"])
+        clip_targets(model)
 
     epoch_episodes = 16 * schedule["cycles_per_epoch"]
     start = time.perf_counter()
@@ -171,15 +148,6 @@ def sb3_side(args) -> Path:
     out = out_dir / f"sb3__{name}.csv"
     partial.replace(out)
     return out
-
-
-def with_reference_targets(model, gamma: float) -> None:
-    """Clips the target critics' values to the reachable range of a -1 / 0 return, `[-1 / (1 - gamma), 0]`, as the
-    paper's reference clips its targets (`clip_target`): the bootstrapped target `r + gamma * Q'` then lies in that
-    range too (SAC's entropy term is added after the clip)."""
-    critic_target = model.critic_target
-    forward, low = critic_target.forward, -1.0 / (1.0 - gamma)
-    critic_target.forward = lambda obs, actions: tuple(q.clamp(low, 0.0) for q in forward(obs, actions))
 
 
 def test(model, train_env, gym_id: str, episodes: int, seed: int, hold: int) -> float:

@@ -12,8 +12,9 @@ Importing the package registers a Gymnasium id for every shipped task::
 ``cairn_rl.tasks()`` lists them. Each env is a goal env (``observation`` / ``achieved_goal`` /
 ``desired_goal``, ``compute_reward`` batched as Stable-Baselines3's HER calls it) and carries its task's
 decomposition (``subgoal_names``, ``subgoal(k, obs)``, ``set_desired_goal``). ``CairnVectorEnv`` steps N envs in
-Rust; ``cairn_rl.sb3.CairnSb3VecEnv`` adapts it to Stable-Baselines3. ``cairn_rl.train`` trains a task as
-``cairn train`` does, into the same run directory.
+Rust; ``cairn_rl.sb3.CairnSb3VecEnv`` adapts it to Stable-Baselines3, and ``cairn_rl.sb3`` also has what SB3
+needs to learn these tasks as Cairn's learners do (``GoalVecNormalize``, ``TerminalOnSuccessHerReplayBuffer``,
+``clip_targets``). ``cairn_rl.train`` trains a task as ``cairn train`` does, into the same run directory.
 """
 
 from __future__ import annotations

@@ -1,13 +1,30 @@
-"""``CairnSb3VecEnv``: the native vector env as a Stable-Baselines3 ``VecEnv`` (needs ``stable-baselines3``).
+"""Stable-Baselines3 on Cairn's tasks (needs ``stable-baselines3``): ``CairnSb3VecEnv``, the native vector env as an
+SB3 ``VecEnv``, and the three pieces SB3 lacks that Cairn's learners (as the paper's reference) have, which decide
+whether HER learns these tasks in their budgets (docs/python.md, "Measured: the training loop against
+Stable-Baselines3"):
 
-    from stable_baselines3 import SAC, HerReplayBuffer
-    from cairn_rl.sb3 import CairnSb3VecEnv
+    from stable_baselines3 import TD3, HerReplayBuffer
+    from stable_baselines3.common.vec_env import DummyVecEnv
+    from cairn_rl.sb3 import CairnSb3VecEnv, GoalVecNormalize, TerminalOnSuccessHerReplayBuffer, clip_targets
 
-    env = CairnSb3VecEnv("chest-push", num_envs=1)
-    model = SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer)
+    env = GoalVecNormalize(CairnSb3VecEnv("push", num_envs=1), norm_reward=False, clip_obs=5.0)
+    model = TD3("MultiInputPolicy", env, replay_buffer_class=TerminalOnSuccessHerReplayBuffer)
+    clip_targets(model)                                  # again after every `TD3.load`
 
-Stable-Baselines3's conventions: an episode that ends is reset in the same step; ``dones`` is
-``terminated or truncated``; ``infos[i]["terminal_observation"]`` holds the last observation and
+- ``GoalVecNormalize``: ``VecNormalize`` whose desired goals go through the achieved goals' statistics. A plain one
+  fails on a task whose desired goal is the same in every episode (ChestPush): that key's variance is 0, and every
+  hindsight goal is then normalised to thousands and clipped.
+- ``TerminalOnSuccessHerReplayBuffer``: a sampled transition whose goal, relabelled or not, is reached (reward 0) is
+  terminal for bootstrapping (Cairn's ``her.terminal_on_success``).
+- ``clip_targets``: the target critics' values clamped to the return's range, ``[-1 / (1 - gamma), 0]`` for Cairn's
+  -1 / 0 rewards (Cairn's ``clip_target``).
+
+Measured on Cairn's ``push`` (a block pushed to a point) with DDPG (SB3's TD3 without delay or smoothing) and
+Cairn's ``fast`` hyperparameters: SB3 with its defaults tested 0.00 at 18 of 20 tests in 6,400 episodes; with the
+last two it tested 0.87 at 3,200.
+
+``CairnSb3VecEnv`` keeps Stable-Baselines3's conventions: an episode that ends is reset in the same step; ``dones``
+is ``terminated or truncated``; ``infos[i]["terminal_observation"]`` holds the last observation and
 ``infos[i]["TimeLimit.truncated"]`` whether the episode was cut by its time limit rather than ended.
 ``env_method("compute_reward", ...)`` is what its ``HerReplayBuffer`` calls.
 """
@@ -18,6 +35,8 @@ from typing import Any
 
 import numpy as np
 from gymnasium.vector import AutoresetMode
+from stable_baselines3 import HerReplayBuffer
+from stable_baselines3.common.vec_env import VecNormalize
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from .vector import CairnVectorEnv
@@ -90,3 +109,62 @@ class CairnSb3VecEnv(VecEnv):
 
     def get_images(self):
         return list(self.vector.render() or [])
+
+
+class GoalVecNormalize(VecNormalize):
+    """``VecNormalize`` for goal envs: ``observation`` and ``achieved_goal`` normalised by their own running
+    statistics, ``desired_goal`` by the achieved goals' (the same space: a desired goal is a state to achieve), as
+    Cairn's learners normalise goals. Keyword arguments are ``VecNormalize``'s; ``norm_obs_keys`` defaults to the
+    two keys whose statistics it keeps."""
+
+    def __init__(self, venv: VecEnv, **kwargs):
+        kwargs.setdefault("norm_obs_keys", ["observation", "achieved_goal"])
+        if "desired_goal" in kwargs["norm_obs_keys"]:
+            raise ValueError("desired_goal is normalised by the achieved goals' statistics: leave it out of norm_obs_keys")
+        super().__init__(venv, **kwargs)
+
+    def normalize_obs(self, obs):
+        normalized = super().normalize_obs(obs)
+        if isinstance(obs, dict) and self.norm_obs:
+            goals = self._normalize_obs(obs["desired_goal"], self.obs_rms["achieved_goal"])
+            normalized["desired_goal"] = goals.astype(np.float32)
+        return normalized
+
+    def unnormalize_obs(self, obs):
+        # SB3 applies it to an episode's last observation before storing it (VecNormalize hands that one over
+        # normalised), so it must invert the desired goal too.
+        original = super().unnormalize_obs(obs)
+        if isinstance(obs, dict) and self.norm_obs:
+            goals = self._unnormalize_obs(obs["desired_goal"], self.obs_rms["achieved_goal"])
+            original["desired_goal"] = goals.astype(np.float32)
+        return original
+
+
+class TerminalOnSuccessHerReplayBuffer(HerReplayBuffer):
+    """``HerReplayBuffer`` whose sampled transitions are terminal where their goal, relabelled or not, is reached:
+    reward 0, Cairn's success reward (``her.terminal_on_success``, the paper's reference). SB3 keeps the stored
+    ``done`` instead, which for a relabelled goal says nothing about that goal."""
+
+    def sample(self, batch_size: int, env: VecNormalize | None = None):
+        batch = super().sample(batch_size, env)
+        return batch._replace(dones=(batch.rewards == 0).float())
+
+
+def clip_targets(model, low: float | None = None, high: float = 0.0):
+    """Clamps the target critics' values of an SB3 actor-critic (TD3, DDPG, SAC) to ``[low, high]``, by default
+    ``[-1 / (1 - gamma), 0]``: the range of a discounted return of -1 / 0 rewards, so that the bootstrapped target
+    ``r + gamma * Q'`` lies in it too (SAC's entropy term is added after the clamp). Cairn clips the target itself
+    (``clip_target``); clamping ``Q'`` is the same wherever ``Q'`` is in range. The clamp is on this model object:
+    call it again after ``load``. Returns the model."""
+    critic_target = getattr(model, "critic_target", None)
+    if critic_target is None:
+        raise TypeError(f"{type(model).__name__} has no target critics (clip_targets is for TD3, DDPG and SAC)")
+    if getattr(critic_target, "_cairn_clipped", False):
+        raise ValueError("clip_targets was already applied to this model")
+    low = -1.0 / (1.0 - model.gamma) if low is None else float(low)
+    if not low < high:
+        raise ValueError(f"clip_targets needs low < high, got [{low}, {high}]")
+    forward = critic_target.forward
+    critic_target.forward = lambda obs, actions: tuple(q.clamp(low, high) for q in forward(obs, actions))
+    critic_target._cairn_clipped = True
+    return model

@@ -11,12 +11,13 @@ import pytest
 
 sb3 = pytest.importorskip("stable_baselines3", reason="the SB3 tests need stable-baselines3 (docs/python.md)")
 
-from stable_baselines3 import SAC, HerReplayBuffer  # noqa: E402
+import torch  # noqa: E402
+from stable_baselines3 import SAC, TD3, HerReplayBuffer  # noqa: E402
 from stable_baselines3.common.env_checker import check_env  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 
 import cairn_rl  # noqa: E402
-from cairn_rl.sb3 import CairnSb3VecEnv  # noqa: E402
+from cairn_rl.sb3 import CairnSb3VecEnv, GoalVecNormalize, TerminalOnSuccessHerReplayBuffer, clip_targets  # noqa: E402
 
 IDS = [task["id"] for task in cairn_rl.tasks()]
 
@@ -78,3 +79,64 @@ def test_sac_with_her_learns_point_reach_through_the_adapter():
             done = terminated or truncated
         successes.append(info["is_success"])
     assert np.mean(successes) >= 0.8, successes
+
+
+def test_goal_vec_normalize_puts_desired_goals_through_the_achieved_goals_statistics():
+    env = GoalVecNormalize(DummyVecEnv([lambda: gym.make("Cairn/ChestPush-v0")]), norm_reward=False, clip_obs=5.0)
+    env.seed(3)
+    env.reset()
+    env.action_space.seed(3)
+    for _ in range(60):  # past an episode's end, so the statistics have moved
+        obs, _, _, _ = env.step(np.stack([env.action_space.sample()]))
+    original = env.get_original_obs()
+    rms = env.obs_rms["achieved_goal"]
+    expected = np.clip((original["desired_goal"] - rms.mean) / np.sqrt(rms.var + env.epsilon), -5.0, 5.0)
+    np.testing.assert_allclose(obs["desired_goal"], expected, rtol=1e-5, atol=1e-5)
+    assert "desired_goal" not in env.obs_rms  # no statistics of its own: ChestPush's desired goal never varies
+    # Within the clip the inverse gives back what the env said, desired goal included (SB3 stores an episode's last
+    # observation through it).
+    inside = {key: value for key, value in original.items()}
+    back = env.unnormalize_obs(env.normalize_obs(inside))
+    for key in ("observation", "achieved_goal"):
+        within = np.abs(env.normalize_obs(inside)[key]) < 5.0
+        np.testing.assert_allclose(back[key][within], inside[key][within], rtol=1e-4, atol=1e-4)
+    achieved = dict(inside, desired_goal=inside["achieved_goal"])
+    np.testing.assert_allclose(env.unnormalize_obs(env.normalize_obs(achieved))["desired_goal"],
+                               achieved["desired_goal"], rtol=1e-4, atol=1e-4)
+    with pytest.raises(ValueError, match="desired_goal"):
+        GoalVecNormalize(DummyVecEnv([lambda: gym.make("Cairn/PointReach-v0")]),
+                         norm_obs_keys=["observation", "desired_goal"])
+
+
+def test_a_sampled_transition_is_terminal_exactly_where_its_goal_is_reached():
+    env = DummyVecEnv([lambda: gym.make("Cairn/PointReach-v0")])
+    model = TD3("MultiInputPolicy", env, replay_buffer_class=TerminalOnSuccessHerReplayBuffer, learning_starts=10_000,
+                seed=1, device="cpu", policy_kwargs={"net_arch": [16]})
+    model.learn(600)  # random actions only: episodes in the buffer, no update
+    batch = model.replay_buffer.sample(512, env=None)
+    rewards, dones = batch.rewards.numpy().ravel(), batch.dones.numpy().ravel()
+    assert 0 < (rewards == 0).sum() < len(rewards), "the batch should hold reached and missed goals"
+    np.testing.assert_array_equal(dones, (rewards == 0).astype(np.float32))
+
+
+def test_clip_targets_clamps_the_target_critics_only():
+    env = DummyVecEnv([lambda: gym.make("Cairn/PointReach-v0")])
+    model = SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer, gamma=0.98, seed=2, device="cpu",
+                policy_kwargs={"net_arch": [16]})
+    for parameter in model.critic.parameters():  # large weights, so that unclamped values leave [-50, 0]
+        parameter.data.normal_(0.0, 3.0)
+    model.critic_target.load_state_dict(model.critic.state_dict())
+    assert clip_targets(model) is model
+    obs = {key: torch.as_tensor(np.stack([space.sample() for _ in range(256)]))
+           for key, space in env.observation_space.spaces.items()}
+    actions = torch.as_tensor(np.stack([env.action_space.sample() for _ in range(256)]))
+    with torch.no_grad():
+        raw = torch.cat(model.critic(obs, actions), dim=1)
+        clipped = torch.cat(model.critic_target(obs, actions), dim=1)
+    assert raw.max() > 0 and raw.min() < -50, "the test needs values outside the range"
+    assert clipped.min() >= -50.0 - 1e-4 and clipped.max() <= 0.0
+    torch.testing.assert_close(clipped, raw.clamp(-1 / (1 - 0.98), 0.0))
+    with pytest.raises(ValueError, match="already"):
+        clip_targets(model)
+    with pytest.raises(TypeError, match="no target critics"):
+        clip_targets(object())
