@@ -35,7 +35,7 @@ these. `--reference` gives SB3 the first two (`cairn_rl.sb3.TerminalOnSuccessHer
 `clip_targets`), to see whether they are what separates the two libraries.
 
 Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (`OUT/LABEL/...` with `--reference`): episodes, success and wall
-seconds at each test, and from 2026-12-17 23:40 the success of SB3's last 100 training episodes; wall time excludes
+seconds at each test, and from 2026-12-17 23:35 the success of SB3's last 100 training episodes; wall time excludes
 nothing, tests included, as Cairn's `metrics.csv` counts it. Beside it `sb3__...zip`, SB3's last model.
 """
 
