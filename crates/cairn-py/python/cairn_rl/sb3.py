@@ -20,8 +20,8 @@ Stable-Baselines3"):
   -1 / 0 rewards (Cairn's ``clip_target``).
 
 Measured on Cairn's ``push`` (a block pushed to a point) with DDPG (SB3's TD3 without delay or smoothing) and
-Cairn's ``fast`` hyperparameters: SB3 with its defaults tested 0.00 at 18 of 20 tests in 6,400 episodes; with the
-last two it tested 0.87 at 3,200.
+Cairn's ``fast`` hyperparameters, seed 11: SB3 with its defaults tested 0.00 at 18 of 20 tests in 6,400 episodes;
+with the last two it first tested 0.9 at 3,840 episodes (Cairn's own vanilla: 4,160).
 
 ``CairnSb3VecEnv`` keeps Stable-Baselines3's conventions: an episode that ends is reset in the same step; ``dones``
 is ``terminated or truncated``; ``infos[i]["terminal_observation"]`` holds the last observation and
