@@ -1,6 +1,7 @@
-"""docs/python.md's side-by-side table against Stable-Baselines3 is what `bench/sb3_vs_cairn_table.py` makes of the
-committed runs (docs/results/sb3-vs-cairn, and the Cairn side of the ChestPick check in docs/results/fast): a run
-committed without its row, or a row edited by hand, fails here."""
+"""docs/python.md's side-by-side table against Stable-Baselines3, and the ChestPick baseline check's rows in
+docs/results.md, are what `bench/sb3_vs_cairn_table.py` makes of the committed runs (docs/results/sb3-vs-cairn, and
+the Cairn side of the ChestPick check in docs/results/fast): a run committed without its row, or a row edited by
+hand, fails here."""
 
 from __future__ import annotations
 
@@ -25,6 +26,11 @@ def test_the_docs_table_is_what_the_script_makes_of_the_committed_runs():
     missing = [line for line in lines if line not in docs]
     assert not missing, "docs/python.md lacks these rows of `sb3_vs_cairn_table.py " + "docs/results/sb3-vs-cairn " \
         "docs/results/fast` (rerun it and paste its table):\n" + "\n".join(missing)
+    results = (REPO / "docs" / "results.md").read_text().splitlines()
+    pick = [line for line in lines if line.startswith("| chest-pick |")]
+    assert pick, "the ChestPick baseline check's rows are not committed"
+    missing = [line for line in pick if line not in results]
+    assert not missing, "docs/results.md's baseline check lacks these rows:\n" + "\n".join(missing)
 
 
 def test_the_table_reads_every_kind_of_side(tmp_path):
