@@ -124,20 +124,19 @@ class GoalVecNormalize(VecNormalize):
         super().__init__(venv, **kwargs)
 
     def normalize_obs(self, obs):
-        normalized = super().normalize_obs(obs)
-        if isinstance(obs, dict) and self.norm_obs:
-            goals = self._normalize_obs(obs["desired_goal"], self.obs_rms["achieved_goal"])
-            normalized["desired_goal"] = goals.astype(np.float32)
-        return normalized
+        return self._desired_goals(obs, super().normalize_obs(obs), self._normalize_obs)
 
     def unnormalize_obs(self, obs):
         # SB3 applies it to an episode's last observation before storing it (VecNormalize hands that one over
         # normalised), so it must invert the desired goal too.
-        original = super().unnormalize_obs(obs)
+        return self._desired_goals(obs, super().unnormalize_obs(obs), self._unnormalize_obs)
+
+    def _desired_goals(self, obs, result, transform):
+        """``result`` with ``obs``'s desired goal put through ``transform`` with the achieved goals' statistics."""
         if isinstance(obs, dict) and self.norm_obs:
-            goals = self._unnormalize_obs(obs["desired_goal"], self.obs_rms["achieved_goal"])
-            original["desired_goal"] = goals.astype(np.float32)
-        return original
+            goals = transform(obs["desired_goal"], self.obs_rms["achieved_goal"])
+            result["desired_goal"] = goals.astype(np.float32)
+        return result
 
 
 class TerminalOnSuccessHerReplayBuffer(HerReplayBuffer):
