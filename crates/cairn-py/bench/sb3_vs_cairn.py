@@ -54,9 +54,15 @@ import numpy as np
 import cairn_rl
 
 
+def out_dir(args) -> Path:
+    """Where a side's files go: OUT, or OUT/LABEL for a variant (Cairn with `--set`, SB3 with `--reference`: set up
+    closer to the other library, to explain a gap)."""
+    variant = args.set if args.side == "cairn" else args.reference
+    return Path(args.out) / args.label if variant else Path(args.out)
+
+
 def cairn_side(args) -> Path:
-    # `--set` runs (Cairn set up closer to SB3, to explain a gap) go to a folder of their own, OUT/LABEL.
-    out = Path(args.out) / args.label if args.set else Path(args.out)
+    out = out_dir(args)
     existing = out / f"{args.task}__{args.algo}__vanilla__{args.seed}"
     if (existing / "config.toml").is_file():  # killed or stopped before: continue it (same metrics as uninterrupted)
         return cairn_rl.resume(existing, args.epochs, quiet=False).dir
@@ -77,8 +83,8 @@ def sb3_side(args) -> Path:
 
     torch.set_num_threads(1)
     name = f"{args.task}__{args.algo}__vanilla__{args.seed}"
-    out_dir = Path(args.out) / args.label if args.reference else Path(args.out)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out = out_dir(args)
+    out.mkdir(parents=True, exist_ok=True)
     run_dir = Path(args.config) if args.config else Path(args.out) / name
     config = tomllib.loads((run_dir / "config.toml").read_text())
     epochs = args.epochs if args.epochs is not None else config["run"]["epochs"]
@@ -124,7 +130,7 @@ def sb3_side(args) -> Path:
     start = time.perf_counter()
     # Written after every test, so a run stopped early (a session's end) keeps the tests it made; the finished file
     # is renamed to OUT/sb3__NAME.csv, which is what marks the run done.
-    partial = out_dir / f"sb3__{name}.partial.csv"
+    partial = out / f"sb3__{name}.partial.csv"
     with partial.open("w", newline="") as file:
         csv.writer(file).writerow(["episodes", "final_success", "wall_seconds", "train_success"])
 
@@ -144,10 +150,10 @@ def sb3_side(args) -> Path:
             return True
 
     model.learn(total_timesteps=epochs * epoch_episodes * steps, callback=Tests())
-    model.save(out_dir / f"sb3__{name}.zip")  # the last policy (and critics), for a look at what it learned
-    out = out_dir / f"sb3__{name}.csv"
-    partial.replace(out)
-    return out
+    model.save(out / f"sb3__{name}.zip")  # the last policy (and critics), for a look at what it learned
+    done = out / f"sb3__{name}.csv"
+    partial.replace(done)
+    return done
 
 
 def test(model, train_env, gym_id: str, episodes: int, seed: int, hold: int) -> float:

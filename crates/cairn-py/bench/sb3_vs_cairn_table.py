@@ -45,6 +45,7 @@ def main() -> None:
     elsewhere = [Path(a) for a in args[1:]]
     print("| task | algo | seed | side | episodes to 0.9 | wall to 0.9 | wall / 1,000 episodes | tests (every 320 episodes) |")
     print("|---|---|---|---|---|---|---|---|")
+    labels = sorted(d for d in out.iterdir() if d.is_dir())  # run directories and LABEL folders
     for sb3 in sorted(out.glob("sb3__*.csv")):
         name = sb3.name.removeprefix("sb3__").removesuffix(".csv")
         stopped = name.endswith(".partial")  # a run stopped before its budget: its tests so far
@@ -53,10 +54,10 @@ def main() -> None:
         cairn = next((d / name / "metrics.csv" for d in [out, *elsewhere] if (d / name / "metrics.csv").is_file()), None)
         # Cairn with some of its departures from SB3 turned off (`sb3_vs_cairn.py --label L --set ...`): OUT/L/NAME.
         # SB3 given the reference's two departures (`--reference --label L`): OUT/L/sb3__NAME.csv.
-        variants = [(f"Cairn, {d.name}", d / name / "metrics.csv") for d in sorted(out.iterdir())
+        variants = [(f"Cairn, {d.name}", d / name / "metrics.csv") for d in labels
                     if (d / name / "metrics.csv").is_file()]
         variants += [(f"SB3, {d.name}{' (stopped)' if f.name.endswith('.partial.csv') else ''}", f)
-                     for d in sorted(out.iterdir()) if d.is_dir()
+                     for d in labels
                      for f in (d / f"sb3__{name}.csv", d / f"sb3__{name}.partial.csv") if f.is_file()]
         for side, path in (("Cairn", cairn), ("SB3 (stopped)" if stopped else "SB3", sb3), *variants):
             if path is None:

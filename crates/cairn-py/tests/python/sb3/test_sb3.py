@@ -95,10 +95,11 @@ def test_goal_vec_normalize_puts_desired_goals_through_the_achieved_goals_statis
     assert "desired_goal" not in env.obs_rms  # no statistics of its own: ChestPush's desired goal never varies
     # Within the clip the inverse gives back what the env said, desired goal included (SB3 stores an episode's last
     # observation through it).
-    inside = {key: value for key, value in original.items()}
-    back = env.unnormalize_obs(env.normalize_obs(inside))
+    inside = dict(original)
+    normalized = env.normalize_obs(inside)
+    back = env.unnormalize_obs(normalized)
     for key in ("observation", "achieved_goal"):
-        within = np.abs(env.normalize_obs(inside)[key]) < 5.0
+        within = np.abs(normalized[key]) < 5.0
         np.testing.assert_allclose(back[key][within], inside[key][within], rtol=1e-4, atol=1e-4)
     achieved = dict(inside, desired_goal=inside["achieved_goal"])
     np.testing.assert_allclose(env.unnormalize_obs(env.normalize_obs(achieved))["desired_goal"],
