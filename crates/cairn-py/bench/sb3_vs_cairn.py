@@ -19,6 +19,7 @@
 | `hidden`, `learning_rate`, `gamma`, `polyak` | `net_arch` (actor and critics), `learning_rate`, `gamma`, `tau` |
 | `schedule.batch_size`, `warmup_transitions` | `batch_size`, `learning_starts` |
 | `schedule.updates_per_episode` (10) | `train_freq=(1, "episode")`, `gradient_steps=10` |
+| `schedule.lockstep` (16 episodes collected together, then 160 updates) | not mapped by default: SB3 collects one episode, then makes its 10 updates; `--lockstep 16` steps 16 envs together for an episode, then makes 160 (`train_freq=(steps, "step")`, `gradient_steps=160`) |
 | `her.capacity` rows, `future`, k = 4 | `buffer_size`, `HerReplayBuffer(n_sampled_goal=4, "future")` |
 | epsilon-Gaussian exploration (epsilon, sigma) | Gaussian action noise `sigma`, and a uniform random action with probability `epsilon` |
 | input normalisers (clip 5, std at least 0.01): the observation's, and one for goals fed achieved goals only | `VecNormalize` of `observation` and `achieved_goal`, `clip_obs=5`, `epsilon=0.01**2`, rewards not normalised; desired goals go through the achieved goals' statistics (`cairn_rl.sb3.GoalVecNormalize`) |
@@ -34,9 +35,10 @@ clips its critics' targets to the reachable range, and updates SAC's actor every
 these. `--reference` gives SB3 the first two (`cairn_rl.sb3.TerminalOnSuccessHerReplayBuffer` and
 `clip_targets`), to see whether they are what separates the two libraries.
 
-Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (`OUT/LABEL/...` with `--reference`): episodes, success and wall
-seconds at each test, and from 2026-12-17 23:35 the success of SB3's last 100 training episodes; wall time excludes
-nothing, tests included, as Cairn's `metrics.csv` counts it. Beside it `sb3__...zip`, SB3's last model.
+Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (`OUT/LABEL/...` with `--reference` or `--lockstep`): episodes,
+success and wall seconds at each test, and from 2026-12-17 23:35 the success of SB3's last 100 training episodes;
+wall time excludes nothing, tests included, as Cairn's `metrics.csv` counts it. Beside it `sb3__...zip`, SB3's last model, and
+`sb3__...normalize.pkl`, its input normaliser (`GoalVecNormalize.load(path, venv)`).
 """
 
 from __future__ import annotations
@@ -55,9 +57,9 @@ import cairn_rl
 
 
 def out_dir(args) -> Path:
-    """Where a side's files go: OUT, or OUT/LABEL for a variant (Cairn with `--set`, SB3 with `--reference`: set up
-    closer to the other library, to explain a gap)."""
-    variant = args.set if args.side == "cairn" else args.reference
+    """Where a side's files go: OUT, or OUT/LABEL for a variant (Cairn with `--set`, SB3 with `--reference` or
+    `--lockstep`: set up closer to the other library, to explain a gap)."""
+    variant = args.set if args.side == "cairn" else (args.reference or args.lockstep != 1)
     return Path(args.out) / args.label if variant else Path(args.out)
 
 
@@ -91,8 +93,10 @@ def sb3_side(args) -> Path:
     schedule, her, learner = config["schedule"], config["her"], config[args.algo]["learner"]
     exploration = config["exploration"]
     gym_id = next(t["id"] for t in cairn_rl.tasks() if t["name"] == args.task)
+    lockstep = args.lockstep
     env = GoalVecNormalize(
-        DummyVecEnv([lambda: gym.make(gym_id)]), norm_obs=True, norm_reward=False, clip_obs=learner["normalizer_clip"],
+        DummyVecEnv([lambda: gym.make(gym_id)] * lockstep), norm_obs=True, norm_reward=False,
+        clip_obs=learner["normalizer_clip"],
         norm_obs_keys=["observation", "achieved_goal"], epsilon=learner["normalizer_epsilon"] ** 2,
     )
     env.seed(args.seed)
@@ -103,7 +107,7 @@ def sb3_side(args) -> Path:
         policy_kwargs=dict(net_arch=list(learner["hidden"])),
         learning_rate=learner["learning_rate"], gamma=learner["gamma"], tau=learner["polyak"],
         batch_size=schedule["batch_size"], learning_starts=schedule["warmup_transitions"],
-        buffer_size=her["capacity"], train_freq=(1, "episode"), gradient_steps=schedule["updates_per_episode"],
+        buffer_size=her["capacity"], **collection(lockstep, steps, schedule["updates_per_episode"]),
         seed=args.seed, device="cpu", verbose=0,
     )
     actions = env.action_space.shape[0]
@@ -113,9 +117,13 @@ def sb3_side(args) -> Path:
 
             def _sample_action(self, learning_starts, action_noise=None, n_envs=1):
                 action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
-                if self.num_timesteps >= learning_starts and np.random.random() < exploration["epsilon"]:
-                    buffer_action = np.random.uniform(-1, 1, size=buffer_action.shape).astype(np.float32)
-                    action = self.policy.unscale_action(buffer_action)
+                if self.num_timesteps >= learning_starts:
+                    # One draw per env (with one env, the same random stream as a single draw).
+                    uniform = np.random.random(n_envs) < exploration["epsilon"]
+                    if uniform.any():
+                        buffer_action = buffer_action.copy()
+                        buffer_action[uniform] = np.random.uniform(-1, 1, size=(uniform.sum(), actions))
+                        action = self.policy.unscale_action(buffer_action)
                 return action, buffer_action
 
         noise = NormalActionNoise(np.zeros(actions), exploration["sigma"] * np.ones(actions))
@@ -151,9 +159,19 @@ def sb3_side(args) -> Path:
 
     model.learn(total_timesteps=epochs * epoch_episodes * steps, callback=Tests())
     model.save(out / f"sb3__{name}.zip")  # the last policy (and critics), for a look at what it learned
+    env.save(out / f"sb3__{name}.normalize.pkl")  # and its input normaliser's statistics, without which it cannot act
     done = out / f"sb3__{name}.csv"
     partial.replace(done)
     return done
+
+
+def collection(lockstep: int, steps: int, updates_per_episode: int) -> dict:
+    """SB3's rollout schedule: one episode then `updates_per_episode` updates (SB3's usual), or with `lockstep` N,
+    N envs stepped together for one episode each, then N x `updates_per_episode` updates (Cairn's
+    `schedule.lockstep`)."""
+    if lockstep == 1:
+        return dict(train_freq=(1, "episode"), gradient_steps=updates_per_episode)
+    return dict(train_freq=(steps, "step"), gradient_steps=lockstep * updates_per_episode)
 
 
 def test(model, train_env, gym_id: str, episodes: int, seed: int, hold: int) -> float:
@@ -191,9 +209,16 @@ def main() -> None:
     parser.add_argument("--reference", action="store_true",
                         help="SB3 side only: add the paper reference's two departures from SB3 (a reached goal is "
                              "terminal; critic targets clipped to the return's range); writes to OUT/LABEL")
+    parser.add_argument("--lockstep", type=int, default=1, metavar="N",
+                        help="SB3 side only: step N envs together for an episode, then make N x updates_per_episode "
+                             "updates, as Cairn's `schedule.lockstep` (default 1: SB3's one episode at a time)")
     parser.add_argument("--label", default="variant",
                         help="the folder under OUT of the `--set` (Cairn) and `--reference` (SB3) runs")
     args = parser.parse_args()
+    if args.lockstep < 1:
+        parser.error(f"--lockstep must be at least 1, got {args.lockstep}")
+    if args.side == "cairn" and args.lockstep != 1:
+        parser.error("--lockstep is for the SB3 side; Cairn's is `--set schedule.lockstep=N`")
     os.environ.setdefault("RAYON_NUM_THREADS", "1")
     print(cairn_side(args) if args.side == "cairn" else sb3_side(args))
 

@@ -1,10 +1,10 @@
 """What threads buy the native vector env: 16 envs of a task stepped `STEPS` times through `CairnVectorEnv.step`.
 
-    python crates/cairn-py/bench/vec_threads.py TASK THREADS STEPS            # the loop alone (for farm-bench)
+    python crates/cairn-py/bench/vec_threads.py TASK THREADS STEPS            # the loop alone (for paired.py)
     python crates/cairn-py/bench/vec_threads.py TASK THREADS STEPS --report   # also prints ms per vector step
 
-`farm-bench --vs "$PY vec_threads.py chest-push 1 1000" -- $PY vec_threads.py chest-push 2 1000` gives the whole
-process's wall ratio (docs/python.md); `--report` times the native step alone and the full Gymnasium step.
+`python paired.py --a "$PY vec_threads.py chest-push 2 1000" --b "$PY vec_threads.py chest-push 1 1000"` gives the
+whole process's wall ratio (docs/python.md); `--report` times the native step alone and the full Gymnasium step.
 """
 
 import sys
