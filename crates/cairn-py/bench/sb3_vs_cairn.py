@@ -36,9 +36,10 @@ these. `--reference` gives SB3 the first two (`cairn_rl.sb3.TerminalOnSuccessHer
 `clip_targets`), to see whether they are what separates the two libraries.
 
 Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (`OUT/LABEL/...` with `--reference` or `--lockstep`): episodes,
-success and wall seconds at each test, and from 2026-12-17 23:35 the success of SB3's last 100 training episodes;
-wall time excludes nothing, tests included, as Cairn's `metrics.csv` counts it. Beside it `sb3__...zip`, SB3's last model, and
-`sb3__...normalize.pkl`, its input normaliser (`GoalVecNormalize.load(path, venv)`).
+success and wall seconds at each test, from 2026-12-17 23:35 the success of SB3's last 100 training episodes, and
+from 2026-12-18 02:40 `reached_SUBGOAL`: the fraction of the test's episodes that reached each subgoal of the task's
+decomposition at some step (does SB3 open ChestPush's door?); wall time excludes nothing, tests included, as
+Cairn's `metrics.csv` counts it. Beside it `sb3__...zip`, SB3's last model, and `sb3__...normalize.pkl`, its input normaliser (`GoalVecNormalize.load(path, venv)`).
 """
 
 from __future__ import annotations
@@ -140,21 +141,22 @@ def sb3_side(args) -> Path:
     # is renamed to OUT/sb3__NAME.csv, which is what marks the run done.
     partial = out / f"sb3__{name}.partial.csv"
     with partial.open("w", newline="") as file:
-        csv.writer(file).writerow(["episodes", "final_success", "wall_seconds", "train_success"])
+        csv.writer(file).writerow(["episodes", "final_success", "wall_seconds", "train_success",
+                                   *(f"reached_{name}" for name in gym.make(gym_id).unwrapped.subgoal_names)])
 
     class Tests(BaseCallback):
         def _on_step(self):
             episodes = self.num_timesteps // steps
             if self.num_timesteps % steps == 0 and episodes % epoch_episodes == 0:
-                success = test(model, env, gym_id, schedule["test_episodes"], args.seed + episodes,
+                success, reached = test(model, env, gym_id, schedule["test_episodes"], args.seed + episodes,
                                schedule["success_hold_steps"])
                 wall = time.perf_counter() - start
                 # SB3's own record of its last 100 training episodes' success (exploring): does it ever get there?
                 train = float(np.mean(model.ep_success_buffer)) if model.ep_success_buffer else 0.0
                 with partial.open("a", newline="") as file:
-                    csv.writer(file).writerow([episodes, success, wall, train])
-                print(f"sb3 {name}: {episodes} episodes, success {success:.3f} (training {train:.2f}), {wall:.0f} s",
-                      flush=True)
+                    csv.writer(file).writerow([episodes, success, wall, train, *reached])
+                print(f"sb3 {name}: {episodes} episodes, success {success:.3f} (training {train:.2f}), reached "
+                      f"{' '.join(f'{r:.2f}' for r in reached)}, {wall:.0f} s", flush=True)
             return True
 
     model.learn(total_timesteps=epochs * epoch_episodes * steps, callback=Tests())
@@ -174,23 +176,28 @@ def collection(lockstep: int, steps: int, updates_per_episode: int) -> dict:
     return dict(train_freq=(steps, "step"), gradient_steps=lockstep * updates_per_episode)
 
 
-def test(model, train_env, gym_id: str, episodes: int, seed: int, hold: int) -> float:
+def test(model, train_env, gym_id: str, episodes: int, seed: int, hold: int) -> tuple[float, list[float]]:
     """Deterministic success on the final goal, observations normalised by the training env's statistics. An
     episode succeeds as in Cairn's tests (`schedule.success_hold_steps`): its goal held on at least `hold` steps, or
-    reached once in an env that ends on success."""
+    reached once in an env that ends on success. Also, for each subgoal of the task's decomposition, the fraction of
+    these episodes in which that subgoal's goal was reached at some step (how far the policy gets: ChestPush's door)."""
     env = gym.make(gym_id)
-    needed = 1 if env.unwrapped.terminates_on_success else hold
-    successes = 0
+    task = env.unwrapped
+    needed = 1 if task.terminates_on_success else hold
+    successes, reached = 0, np.zeros(len(task.subgoal_names))
     for i in range(episodes):
         obs, _ = env.reset(seed=seed * 1000 + i)
-        done, hits = False, 0
+        done, hits, seen = False, 0, np.zeros(len(reached), dtype=bool)
         while not done:
             action, _ = model.predict(train_env.normalize_obs(obs), deterministic=True)
             obs, _, terminated, truncated, info = env.step(action)
             hits += bool(info.get("is_success"))
+            seen |= [task.compute_reward(obs["achieved_goal"], task.subgoal(k, obs), None) == 0
+                     for k in range(len(seen))]
             done = terminated or truncated
         successes += hits >= needed
-    return successes / episodes
+        reached += seen
+    return successes / episodes, list(reached / episodes)
 
 
 def main() -> None:
