@@ -37,8 +37,8 @@ these. `--reference` gives SB3 the first two (`cairn_rl.sb3.TerminalOnSuccessHer
 
 Output: `OUT/sb3__TASK__ALGO__vanilla__SEED.csv` (`OUT/LABEL/...` with `--reference` or `--lockstep`): episodes,
 success and wall seconds at each test, from 2026-12-17 23:35 the success of SB3's last 100 training episodes, and
-from 2026-12-18 02:40 `reached_SUBGOAL`: the fraction of the test's episodes that reached each subgoal of the task's
-decomposition at some step (does SB3 open ChestPush's door?); wall time excludes nothing, tests included, as
+with `--subgoal-tests` Cairn's chained test of each subgoal, `chained_success_K` as in `metrics.csv` (how far the
+policy gets: does SB3 open ChestPush's door?; they add that many tests of `test_episodes`); wall time excludes nothing, tests included, as
 Cairn's `metrics.csv` counts it. Beside it `sb3__...zip`, SB3's last model, and `sb3__...normalize.pkl`, its input normaliser (`GoalVecNormalize.load(path, venv)`).
 """
 
@@ -141,22 +141,25 @@ def sb3_side(args) -> Path:
     # is renamed to OUT/sb3__NAME.csv, which is what marks the run done.
     partial = out / f"sb3__{name}.partial.csv"
     with partial.open("w", newline="") as file:
+        subgoals = len(gym.make(gym_id).unwrapped.subgoal_names) if args.subgoal_tests else 0
         csv.writer(file).writerow(["episodes", "final_success", "wall_seconds", "train_success",
-                                   *(f"reached_{name}" for name in gym.make(gym_id).unwrapped.subgoal_names)])
+                                   *(f"chained_success_{k}" for k in range(subgoals))])
 
     class Tests(BaseCallback):
         def _on_step(self):
             episodes = self.num_timesteps // steps
             if self.num_timesteps % steps == 0 and episodes % epoch_episodes == 0:
-                success, reached = test(model, env, gym_id, schedule["test_episodes"], args.seed + episodes,
-                               schedule["success_hold_steps"])
+                test_seed, hold = args.seed + episodes, schedule["success_hold_steps"]
+                success = test(model, env, gym_id, schedule["test_episodes"], test_seed, hold)
+                chained = [chained_test(model, env, gym_id, k, schedule["test_episodes"], test_seed, hold)
+                           for k in range(subgoals)]
                 wall = time.perf_counter() - start
                 # SB3's own record of its last 100 training episodes' success (exploring): does it ever get there?
                 train = float(np.mean(model.ep_success_buffer)) if model.ep_success_buffer else 0.0
                 with partial.open("a", newline="") as file:
-                    csv.writer(file).writerow([episodes, success, wall, train, *reached])
-                print(f"sb3 {name}: {episodes} episodes, success {success:.3f} (training {train:.2f}), reached "
-                      f"{' '.join(f'{r:.2f}' for r in reached)}, {wall:.0f} s", flush=True)
+                    csv.writer(file).writerow([episodes, success, wall, train, *chained])
+                print(f"sb3 {name}: {episodes} episodes, success {success:.3f} (training {train:.2f}), chained "
+                      f"{' '.join(f'{c:.2f}' for c in chained)}, {wall:.0f} s", flush=True)
             return True
 
     model.learn(total_timesteps=epochs * epoch_episodes * steps, callback=Tests())
@@ -176,28 +179,51 @@ def collection(lockstep: int, steps: int, updates_per_episode: int) -> dict:
     return dict(train_freq=(steps, "step"), gradient_steps=lockstep * updates_per_episode)
 
 
-def test(model, train_env, gym_id: str, episodes: int, seed: int, hold: int) -> tuple[float, list[float]]:
+def test(model, train_env, gym_id: str, episodes: int, seed: int, hold: int) -> float:
     """Deterministic success on the final goal, observations normalised by the training env's statistics. An
     episode succeeds as in Cairn's tests (`schedule.success_hold_steps`): its goal held on at least `hold` steps, or
-    reached once in an env that ends on success. Also, for each subgoal of the task's decomposition, the fraction of
-    these episodes in which that subgoal's goal was reached at some step (how far the policy gets: ChestPush's door)."""
+    reached once in an env that ends on success."""
     env = gym.make(gym_id)
-    task = env.unwrapped
-    needed = 1 if task.terminates_on_success else hold
-    successes, reached = 0, np.zeros(len(task.subgoal_names))
+    needed = 1 if env.unwrapped.terminates_on_success else hold
+    successes = 0
     for i in range(episodes):
         obs, _ = env.reset(seed=seed * 1000 + i)
-        done, hits, seen = False, 0, np.zeros(len(reached), dtype=bool)
+        done, hits = False, 0
         while not done:
             action, _ = model.predict(train_env.normalize_obs(obs), deterministic=True)
             obs, _, terminated, truncated, info = env.step(action)
             hits += bool(info.get("is_success"))
-            seen |= [task.compute_reward(obs["achieved_goal"], task.subgoal(k, obs), None) == 0
-                     for k in range(len(seen))]
             done = terminated or truncated
         successes += hits >= needed
-        reached += seen
-    return successes / episodes, list(reached / episodes)
+    return successes / episodes
+
+
+def chained_test(model, train_env, gym_id: str, up_to: int, episodes: int, seed: int, hold: int) -> float:
+    """Cairn's chained test of subgoal `up_to` (`chained_success_K` in its `metrics.csv`): from the reset state the
+    policy is given subgoals 0, 1, ... of the task's decomposition in order, each recomputed in every state and
+    handed over when reached (at most one switch a step), never past `up_to`; an episode succeeds when subgoal
+    `up_to` holds on `hold` steps while it is pursued. Says how far a vanilla policy gets (ChestPush's door)."""
+    env = gym.make(gym_id)
+    task = env.unwrapped
+    needed = 1 if task.terminates_on_success else hold
+    reached = lambda obs, goal: task.compute_reward(obs["achieved_goal"], goal, None) == 0  # noqa: E731
+    successes = 0
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed * 1000 + i)
+        current, done, hits = 0, False, 0
+        goal = task.subgoal(0, obs)
+        while not done:
+            action, _ = model.predict(train_env.normalize_obs(dict(obs, desired_goal=goal)), deterministic=True)
+            obs, _, terminated, truncated, _ = env.step(action)
+            goal = task.subgoal(current, obs)
+            if current < up_to and reached(obs, goal):
+                current += 1
+                goal = task.subgoal(current, obs)
+            if current == up_to:
+                hits += bool(reached(obs, goal))
+            done = terminated or truncated
+        successes += hits >= needed
+    return successes / episodes
 
 
 def main() -> None:
@@ -219,6 +245,8 @@ def main() -> None:
     parser.add_argument("--lockstep", type=int, default=1, metavar="N",
                         help="SB3 side only: step N envs together for an episode, then make N x updates_per_episode "
                              "updates, as Cairn's `schedule.lockstep` (default 1: SB3's one episode at a time)")
+    parser.add_argument("--subgoal-tests", action="store_true",
+                        help="SB3 side only: also run Cairn's chained test of each subgoal after every epoch")
     parser.add_argument("--label", default="variant",
                         help="the folder under OUT of the `--set` (Cairn) and `--reference` (SB3) runs")
     args = parser.parse_args()
