@@ -58,9 +58,9 @@ import cairn_rl
 
 
 def out_dir(args) -> Path:
-    """Where a side's files go: OUT, or OUT/LABEL for a variant (Cairn with `--set`, SB3 with `--reference` or
-    `--lockstep`: set up closer to the other library, to explain a gap)."""
-    variant = args.set if args.side == "cairn" else (args.reference or args.lockstep != 1)
+    """Where a side's files go: OUT, or OUT/LABEL for a variant (Cairn with `--set`, SB3 with `--reference`,
+    `--lockstep` or `--cairn-init`: set up closer to the other library, to explain a gap)."""
+    variant = args.set if args.side == "cairn" else (args.reference or args.lockstep != 1 or args.cairn_init)
     return Path(args.out) / args.label if variant else Path(args.out)
 
 
@@ -132,6 +132,8 @@ def sb3_side(args) -> Path:
                            target_noise_clip=0.0, **common)
     else:
         model = SAC("MultiInputPolicy", env, ent_coef=f"auto_{config['sac']['initial_temperature']}", **common)
+    if args.cairn_init:
+        cairn_init(model)
     if args.reference:
         clip_targets(model)
 
@@ -168,6 +170,34 @@ def sb3_side(args) -> Path:
     done = out / f"sb3__{name}.csv"
     partial.replace(done)
     return done
+
+
+def cairn_init(model) -> None:
+    """Initialises an SB3 TD3 / SAC model's networks as Cairn's `Mlp` does (`cairn_agents::MlpConfig::init`):
+    orthogonal weights with gain sqrt(2) on the hidden layers and 1 on the output layer, zero biases (PyTorch's
+    default, which SB3 keeps for off-policy models, draws weights and biases uniformly in +-1 / sqrt(fan_in)); the
+    target networks are then copied from the online ones. SAC's actor has two output layers (mean and log-std), one
+    output layer of twice the width in Cairn: each gets gain 1."""
+    import torch
+
+    def init(layers: list) -> None:
+        linears = [layer for layer in layers if isinstance(layer, torch.nn.Linear)]
+        for i, linear in enumerate(linears):
+            torch.nn.init.orthogonal_(linear.weight, gain=1.0 if i == len(linears) - 1 else np.sqrt(2.0))
+            torch.nn.init.zeros_(linear.bias)
+
+    with torch.no_grad():
+        actor = model.actor
+        if hasattr(actor, "latent_pi"):  # SAC: a trunk, then the mean and log-std heads
+            init([*actor.latent_pi, actor.mu])
+            init([actor.log_std])  # an output layer: gain 1
+        else:
+            init(list(actor.mu))
+        for q in model.critic.q_networks:
+            init(list(q))
+    if hasattr(model, "actor_target"):
+        model.actor_target.load_state_dict(model.actor.state_dict())
+    model.critic_target.load_state_dict(model.critic.state_dict())
 
 
 def collection(lockstep: int, steps: int, updates_per_episode: int) -> dict:
@@ -245,6 +275,9 @@ def main() -> None:
     parser.add_argument("--lockstep", type=int, default=1, metavar="N",
                         help="SB3 side only: step N envs together for an episode, then make N x updates_per_episode "
                              "updates, as Cairn's `schedule.lockstep` (default 1: SB3's one episode at a time)")
+    parser.add_argument("--cairn-init", action="store_true",
+                        help="SB3 side only: initialise the networks as Cairn does (orthogonal, gain sqrt 2; zero "
+                             "biases) instead of PyTorch's default")
     parser.add_argument("--subgoal-tests", action="store_true",
                         help="SB3 side only: also run Cairn's chained test of each subgoal after every epoch")
     parser.add_argument("--label", default="variant",
