@@ -58,9 +58,12 @@ import cairn_rl
 
 
 def out_dir(args) -> Path:
-    """Where a side's files go: OUT, or OUT/LABEL for a variant (Cairn with `--set`, SB3 with `--reference`,
-    `--lockstep` or `--cairn-init`: set up closer to the other library, to explain a gap)."""
-    variant = args.set if args.side == "cairn" else (args.reference or args.lockstep != 1 or args.cairn_init)
+    """Where a side's files go: OUT, or OUT/LABEL for a variant (Cairn with `--set`, SB3 with any of `--reference`,
+    `--lockstep`, `--cairn-init`, `--adam-epsilon`, `--goal-inputs`: set up closer to the other library, to explain
+    a gap)."""
+    variant = args.set if args.side == "cairn" else (
+        args.reference or args.lockstep != 1 or args.cairn_init or args.adam_epsilon is not None or args.goal_inputs
+    )
     return Path(args.out) / args.label if variant else Path(args.out)
 
 
@@ -105,7 +108,7 @@ def sb3_side(args) -> Path:
     common = dict(
         replay_buffer_class=TerminalOnSuccessHerReplayBuffer if args.reference else HerReplayBuffer,
         replay_buffer_kwargs=dict(n_sampled_goal=her["k"], goal_selection_strategy=her["strategy"]),
-        policy_kwargs=dict(net_arch=list(learner["hidden"])),
+        policy_kwargs=policy_options(args, learner["hidden"]),
         learning_rate=learner["learning_rate"], gamma=learner["gamma"], tau=learner["polyak"],
         batch_size=schedule["batch_size"], learning_starts=schedule["warmup_transitions"],
         buffer_size=her["capacity"], **collection(lockstep, steps, schedule["updates_per_episode"]),
@@ -170,6 +173,37 @@ def sb3_side(args) -> Path:
     done = out / f"sb3__{name}.csv"
     partial.replace(done)
     return done
+
+
+def policy_options(args, hidden) -> dict:
+    """SB3's `policy_kwargs`: Cairn's layer sizes; with `--adam-epsilon`, Adam's epsilon; with `--goal-inputs`, the
+    networks see the observation and the desired goal only, as Cairn's do (SB3's `MultiInputPolicy` also feeds
+    them the achieved goal)."""
+    options = dict(net_arch=list(hidden))
+    if args.adam_epsilon is not None:
+        options["optimizer_kwargs"] = dict(eps=args.adam_epsilon)
+    if args.goal_inputs:
+        options["features_extractor_class"] = observation_and_goal()
+    return options
+
+
+def observation_and_goal():
+    """An SB3 features extractor class (made here, so that `--side cairn` never imports torch)."""
+    import torch
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+    class ObservationAndGoal(BaseFeaturesExtractor):
+        """The observation and the desired goal, concatenated in that order (Cairn's learner input), without the
+        achieved goal."""
+
+        def __init__(self, observation_space):
+            dims = [int(np.prod(observation_space[key].shape)) for key in ("observation", "desired_goal")]
+            super().__init__(observation_space, features_dim=sum(dims))
+
+        def forward(self, observations):
+            return torch.cat([observations["observation"].flatten(1), observations["desired_goal"].flatten(1)], 1)
+
+    return ObservationAndGoal
 
 
 def cairn_init(model) -> None:
@@ -278,6 +312,11 @@ def main() -> None:
     parser.add_argument("--cairn-init", action="store_true",
                         help="SB3 side only: initialise the networks as Cairn does (orthogonal, gain sqrt 2; zero "
                              "biases) instead of PyTorch's default")
+    parser.add_argument("--adam-epsilon", type=float, default=None, metavar="EPS",
+                        help="SB3 side only: Adam's epsilon (PyTorch's default 1e-8; Cairn's, burn's, 1e-5)")
+    parser.add_argument("--goal-inputs", action="store_true",
+                        help="SB3 side only: the networks see the observation and the desired goal, not the achieved "
+                             "goal (as Cairn's)")
     parser.add_argument("--subgoal-tests", action="store_true",
                         help="SB3 side only: also run Cairn's chained test of each subgoal after every epoch")
     parser.add_argument("--label", default="variant",
