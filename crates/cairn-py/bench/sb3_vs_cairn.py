@@ -14,7 +14,7 @@
 
 | Cairn (`config.toml`) | SB3 |
 |---|---|
-| DDPG, 2 critics, min of the two | TD3 with `policy_delay=1`, `target_policy_noise=0` (no smoothing): DDPG with twin critics |
+| DDPG, 2 critics, min of the two | TD3 with `policy_delay=1`, `target_policy_noise=0` (no smoothing): DDPG with twin critics (the actor follows the smaller of the two in Cairn, the first in TD3) |
 | SAC, learned temperature from 1.0 | SAC, `ent_coef="auto_1.0"` |
 | `hidden`, `learning_rate`, `gamma`, `polyak` | `net_arch` (actor and critics), `learning_rate`, `gamma`, `tau` |
 | `schedule.batch_size`, `warmup_transitions` | `batch_size`, `learning_starts` |
@@ -59,10 +59,11 @@ import cairn_rl
 
 def out_dir(args) -> Path:
     """Where a side's files go: OUT, or OUT/LABEL for a variant (Cairn with `--set`, SB3 with any of `--reference`,
-    `--lockstep`, `--cairn-init`, `--adam-epsilon`, `--goal-inputs`: set up closer to the other library, to explain
-    a gap)."""
+    `--lockstep`, `--cairn-init`, `--critics`, `--adam-epsilon`, `--goal-inputs`: set up closer to the other
+    library, to explain a gap)."""
     variant = args.set if args.side == "cairn" else (
         args.reference or args.lockstep != 1 or args.cairn_init or args.adam_epsilon is not None or args.goal_inputs
+        or args.critics is not None
     )
     return Path(args.out) / args.label if variant else Path(args.out)
 
@@ -176,10 +177,13 @@ def sb3_side(args) -> Path:
 
 
 def policy_options(args, hidden) -> dict:
-    """SB3's `policy_kwargs`: Cairn's layer sizes; with `--adam-epsilon`, Adam's epsilon; with `--goal-inputs`, the
+    """SB3's `policy_kwargs`: Cairn's layer sizes; with `--critics`, the number of critics (SB3's default 2, the
+    target the smallest, the actor on the first); with `--adam-epsilon`, Adam's epsilon; with `--goal-inputs`, the
     networks see the observation and the desired goal only, as Cairn's do (SB3's `MultiInputPolicy` also feeds
     them the achieved goal)."""
     options = dict(net_arch=list(hidden))
+    if args.critics is not None:
+        options["n_critics"] = args.critics
     if args.adam_epsilon is not None:
         options["optimizer_kwargs"] = dict(eps=args.adam_epsilon)
     if args.goal_inputs:
@@ -312,6 +316,9 @@ def main() -> None:
     parser.add_argument("--cairn-init", action="store_true",
                         help="SB3 side only: initialise the networks as Cairn does (orthogonal, gain sqrt 2; zero "
                              "biases) instead of PyTorch's default")
+    parser.add_argument("--critics", type=int, default=None, metavar="N",
+                        help="SB3 side only: critics (SB3's default 2); 1 with Cairn's `--set ddpg.critics=1` gives "
+                             "both sides one critic, so that neither takes a smallest of two")
     parser.add_argument("--adam-epsilon", type=float, default=None, metavar="EPS",
                         help="SB3 side only: Adam's epsilon (PyTorch's default 1e-8; Cairn's, burn's, 1e-5)")
     parser.add_argument("--goal-inputs", action="store_true",
