@@ -59,11 +59,11 @@ import cairn_rl
 
 def out_dir(args) -> Path:
     """Where a side's files go: OUT, or OUT/LABEL for a variant (Cairn with `--set`, SB3 with any of `--reference`,
-    `--lockstep`, `--cairn-init`, `--critics`, `--adam-epsilon`, `--goal-inputs`: set up closer to the other
-    library, to explain a gap)."""
+    `--lockstep`, `--cairn-init`, `--critics`, `--actor-on-min`, `--adam-epsilon`, `--goal-inputs`: set up closer
+    to the other library, to explain a gap)."""
     variant = args.set if args.side == "cairn" else (
         args.reference or args.lockstep != 1 or args.cairn_init or args.adam_epsilon is not None or args.goal_inputs
-        or args.critics is not None
+        or args.critics is not None or args.actor_on_min
     )
     return Path(args.out) / args.label if variant else Path(args.out)
 
@@ -138,6 +138,8 @@ def sb3_side(args) -> Path:
         model = SAC("MultiInputPolicy", env, ent_coef=f"auto_{config['sac']['initial_temperature']}", **common)
     if args.cairn_init:
         cairn_init(model)
+    if args.actor_on_min:
+        actor_on_smallest_critic(model)
     if args.reference:
         clip_targets(model)
 
@@ -208,6 +210,15 @@ def observation_and_goal():
             return torch.cat([observations["observation"].flatten(1), observations["desired_goal"].flatten(1)], 1)
 
     return ObservationAndGoal
+
+
+def actor_on_smallest_critic(model) -> None:
+    """Makes a TD3 model's actor follow the smallest of its critics, as Cairn's DDPG does, instead of the first
+    (TD3's `q1_forward`, which its `train` calls for the actor's loss and nothing else)."""
+    import torch
+
+    critic = model.critic
+    critic.q1_forward = lambda obs, actions: torch.min(torch.cat(critic(obs, actions), dim=1), dim=1, keepdim=True)[0]
 
 
 def cairn_init(model) -> None:
@@ -319,6 +330,9 @@ def main() -> None:
     parser.add_argument("--critics", type=int, default=None, metavar="N",
                         help="SB3 side only: critics (SB3's default 2); 1 with Cairn's `--set ddpg.critics=1` gives "
                              "both sides one critic, so that neither takes a smallest of two")
+    parser.add_argument("--actor-on-min", action="store_true",
+                        help="SB3 side only (DDPG): the actor follows the smallest of the critics, as Cairn's, not "
+                             "the first, as TD3's")
     parser.add_argument("--adam-epsilon", type=float, default=None, metavar="EPS",
                         help="SB3 side only: Adam's epsilon (PyTorch's default 1e-8; Cairn's, burn's, 1e-5)")
     parser.add_argument("--goal-inputs", action="store_true",
