@@ -94,3 +94,17 @@ def test_the_policy_options_reach_sb3():
 def test_lockstep_collects_n_episodes_then_makes_n_times_the_updates():
     assert script.collection(1, 50, 10) == dict(train_freq=(1, "episode"), gradient_steps=10)
     assert script.collection(16, 50, 10) == dict(train_freq=(50, "step"), gradient_steps=160)
+
+
+def test_the_actor_can_follow_the_smallest_critic():
+    env = gym.make("Cairn/ChestPush-v0")
+    model = TD3("MultiInputPolicy", env, buffer_size=100, device="cpu", seed=2, policy_kwargs=dict(net_arch=[16]))
+    one = model.policy.obs_to_tensor(env.reset(seed=0)[0])[0]
+    obs = {key: value.repeat(64, 1) for key, value in one.items()}
+    actions = torch.rand(64, 3, generator=torch.Generator().manual_seed(0)) * 2 - 1
+    first = model.critic.q1_forward(obs, actions)
+    script.actor_on_smallest_critic(model)
+    both = torch.cat(model.critic(obs, actions), dim=1)
+    assert torch.equal(first, both[:, :1])
+    assert (both[:, 1] < both[:, 0]).any(), "a batch where the second critic is sometimes the smaller"
+    assert torch.equal(model.critic.q1_forward(obs, actions), both.min(dim=1, keepdim=True)[0])
