@@ -58,13 +58,9 @@ import cairn_rl
 
 
 def out_dir(args) -> Path:
-    """Where a side's files go: OUT, or OUT/LABEL for a variant (Cairn with `--set`, SB3 with any of `--reference`,
-    `--lockstep`, `--cairn-init`, `--critics`, `--actor-on-min`, `--adam-epsilon`, `--goal-inputs`: set up closer
-    to the other library, to explain a gap)."""
-    variant = args.set if args.side == "cairn" else (
-        args.reference or args.lockstep != 1 or args.cairn_init or args.adam_epsilon is not None or args.goal_inputs
-        or args.critics is not None or args.actor_on_min
-    )
+    """Where a side's files go: OUT, or OUT/LABEL for a variant (Cairn with `--set`, SB3 with any option of the
+    group "SB3 set up closer to Cairn": set up closer to the other library, to explain a gap)."""
+    variant = args.set if args.side == "cairn" else args.sb3_variant
     return Path(args.out) / args.label if variant else Path(args.out)
 
 
@@ -318,35 +314,44 @@ def main() -> None:
     parser.add_argument("--out", default="runs/sb3-vs-cairn")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="Cairn side only: a `cairn train --set` override (e.g. her.terminal_on_success=false)")
-    parser.add_argument("--reference", action="store_true",
-                        help="SB3 side only: add the paper reference's two departures from SB3 (a reached goal is "
-                             "terminal; critic targets clipped to the return's range); writes to OUT/LABEL")
-    parser.add_argument("--lockstep", type=int, default=1, metavar="N",
-                        help="SB3 side only: step N envs together for an episode, then make N x updates_per_episode "
+    group = parser.add_argument_group("SB3 set up closer to Cairn", "SB3 side only; a run with any of these goes to "
+                                      "OUT/LABEL")
+    closer = []  # the group's options, to tell a variant run
+
+    def closer_option(*names, **options):
+        closer.append(group.add_argument(*names, **options))
+
+    closer_option("--reference", action="store_true",
+                        help="add the paper reference's two departures from SB3 (a reached goal is "
+                             "terminal; critic targets clipped to the return's range)")
+    closer_option("--lockstep", type=int, default=1, metavar="N",
+                        help="step N envs together for an episode, then make N x updates_per_episode "
                              "updates, as Cairn's `schedule.lockstep` (default 1: SB3's one episode at a time)")
-    parser.add_argument("--cairn-init", action="store_true",
-                        help="SB3 side only: initialise the networks as Cairn does (orthogonal, gain sqrt 2; zero "
+    closer_option("--cairn-init", action="store_true",
+                        help="initialise the networks as Cairn does (orthogonal, gain sqrt 2; zero "
                              "biases) instead of PyTorch's default")
-    parser.add_argument("--critics", type=int, default=None, metavar="N",
-                        help="SB3 side only: critics (SB3's default 2); 1 with Cairn's `--set ddpg.critics=1` gives "
+    closer_option("--critics", type=int, default=None, metavar="N",
+                        help="critics (SB3's default 2); 1 with Cairn's `--set ddpg.critics=1` gives "
                              "both sides one critic, so that neither takes a smallest of two")
-    parser.add_argument("--actor-on-min", action="store_true",
-                        help="SB3 side only (DDPG): the actor follows the smallest of the critics, as Cairn's, not "
+    closer_option("--actor-on-min", action="store_true",
+                        help="DDPG: the actor follows the smallest of the critics, as Cairn's, not "
                              "the first, as TD3's")
-    parser.add_argument("--adam-epsilon", type=float, default=None, metavar="EPS",
-                        help="SB3 side only: Adam's epsilon (PyTorch's default 1e-8; Cairn's, burn's, 1e-5)")
-    parser.add_argument("--goal-inputs", action="store_true",
-                        help="SB3 side only: the networks see the observation and the desired goal, not the achieved "
+    closer_option("--adam-epsilon", type=float, default=None, metavar="EPS",
+                        help="Adam's epsilon (PyTorch's default 1e-8; Cairn's, burn's, 1e-5)")
+    closer_option("--goal-inputs", action="store_true",
+                        help="the networks see the observation and the desired goal, not the achieved "
                              "goal (as Cairn's)")
     parser.add_argument("--subgoal-tests", action="store_true",
                         help="SB3 side only: also run Cairn's chained test of each subgoal after every epoch")
     parser.add_argument("--label", default="variant",
-                        help="the folder under OUT of the `--set` (Cairn) and `--reference` (SB3) runs")
+                        help="the folder under OUT of a variant run (`--set` on Cairn's side, the group above on SB3's)")
     args = parser.parse_args()
+    args.sb3_variant = any(getattr(args, option.dest) != option.default for option in closer)
     if args.lockstep < 1:
         parser.error(f"--lockstep must be at least 1, got {args.lockstep}")
-    if args.side == "cairn" and args.lockstep != 1:
-        parser.error("--lockstep is for the SB3 side; Cairn's is `--set schedule.lockstep=N`")
+    if args.side == "cairn" and args.sb3_variant:
+        parser.error("the options of \"SB3 set up closer to Cairn\" are for the SB3 side; Cairn's side takes "
+                     "`--set KEY=VALUE` (e.g. `--set schedule.lockstep=1`)")
     os.environ.setdefault("RAYON_NUM_THREADS", "1")
     print(cairn_side(args) if args.side == "cairn" else sb3_side(args))
 
