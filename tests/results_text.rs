@@ -81,6 +81,8 @@ struct Check {
     curve: bool,
     /// `columns=`: each column's items.
     columns: Option<Vec<Vec<Kind>>>,
+    /// `quotes=`: the file under `dir` whose intervals and score lists the table's cells quote.
+    quotes: Option<String>,
 }
 
 fn parse_check(line: &str) -> Check {
@@ -98,7 +100,69 @@ fn parse_check(line: &str) -> Check {
         cells: fields.get("cells").map(|spec| kinds(spec)),
         columns: fields.get("columns").map(|spec| spec.split(',').map(kinds).collect()),
         curve: fields.get("curve") == Some(&"final"),
+        quotes: get("quotes"),
     }
+}
+
+/// A number as printed with a decimal point (`0.93`), after the punctuation around it is trimmed.
+fn decimal(word: &str) -> Option<&str> {
+    let word = word.trim_matches(|c: char| "(),;:.".contains(c));
+    (word.contains('.') && word.parse::<f64>().is_ok()).then_some(word)
+}
+
+/// What a cell quotes: its intervals (`0.93 [0.92, 0.93]`) and its lists of two or more decimals joined by ` / `
+/// (`0.00 / 0.00 / 0.95`), each as the report would print it.
+fn quotes(cell: &str) -> Vec<String> {
+    let text = cell.replace("**", "");
+    let mut found = Vec::new();
+    let mut rest = text.as_str();
+    while let Some(open) = rest.find('[') {
+        let Some(close) = rest[open..].find(']').map(|i| open + i) else { break };
+        let point = rest[..open].split_whitespace().last().and_then(decimal);
+        let bounds: Vec<&str> = rest[open + 1..close].split(',').map(str::trim).collect();
+        if let (Some(point), [low, high]) = (point, &bounds[..])
+            && decimal(low).is_some()
+            && decimal(high).is_some()
+        {
+            found.push(format!("{point} [{low}, {high}]"));
+        }
+        rest = &rest[close + 1..];
+    }
+    let words: Vec<&str> = text.split_whitespace().collect();
+    let mut i = 0;
+    while i < words.len() {
+        let mut list = Vec::new();
+        if let Some(first) = decimal(words[i]) {
+            list.push(first);
+            let mut j = i + 1;
+            while j + 1 < words.len() && words[j] == "/" && !words[j - 1].ends_with([')', ',', ';']) {
+                let Some(next) = decimal(words[j + 1]) else { break };
+                list.push(next);
+                j += 2;
+            }
+            if list.len() >= 2 {
+                found.push(list.join(" / "));
+                i = j;
+                continue;
+            }
+        }
+        i += 1;
+    }
+    found
+}
+
+/// The quotes of a `quotes=` table that its report does not print.
+fn check_quotes(table: &[&str], report: &str) -> Vec<String> {
+    let mut wrong = Vec::new();
+    for line in &table[2..] {
+        let row = cells(line);
+        for quote in row.iter().flat_map(|cell| quotes(cell)) {
+            if !report.contains(&quote) {
+                wrong.push(format!("row `{}`: `{quote}` is not in the report", row[0]));
+            }
+        }
+    }
+    wrong
 }
 
 /// One item read from a cell.
@@ -334,7 +398,15 @@ fn the_checked_tables_of_results_md_say_what_the_committed_runs_say() {
         let check = parse_check(line);
         let start = (i + 1..lines.len()).find(|&j| lines[j].starts_with('|')).expect("a table after the check line");
         let end = (start..lines.len()).find(|&j| !lines[j].starts_with('|')).unwrap_or(lines.len());
-        for problem in check_table(&check, &lines[start..end], &root) {
+        let problems = match &check.quotes {
+            Some(file) => {
+                let path = root.join(&check.dir).join(file);
+                let report = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                check_quotes(&lines[start..end], &report)
+            }
+            None => check_table(&check, &lines[start..end], &root),
+        };
+        for problem in problems {
             wrong.push(format!("docs/results.md, the table at line {}: {problem}", start + 1));
         }
         checked += end - start - 2;
@@ -359,6 +431,28 @@ fn cells_are_read_as_their_items_and_commentary_is_not() {
     assert_eq!(tokens("6.1 min, 3,520"), [Number(6.1), Number(3520.0)]);
     assert_eq!(tokens("7, 9, 8"), [Number(7.0), Number(9.0), Number(8.0)]);
     assert_eq!(cell_name("BlockStack, SAC, AD+AE"), ("block-stack".into(), "sac".into(), "adae"));
+}
+
+#[test]
+fn intervals_and_score_lists_are_read_as_quotes() {
+    assert_eq!(
+        quotes("ChestPick: P = 1.00 [1.00, 1.00] with DDPG; mean AD **0.93 [0.92, 0.93]** (DDPG)"),
+        ["1.00 [1.00, 1.00]", "0.93 [0.92, 0.93]"]
+    );
+    assert_eq!(
+        quotes("vanilla is 0.32 [0.00, 0.95] (0.00 / 0.00 / 0.95)."),
+        ["0.32 [0.00, 0.95]", "0.00 / 0.00 / 0.95"]
+    );
+    assert_eq!(quotes("AD+AE 0.90 / 0.84 against AD 0.92 / 0.89 / 0.89"), ["0.90 / 0.84", "0.92 / 0.89 / 0.89"]);
+    assert!(
+        quotes("AD 2,880 (median of 2,560 / 3,200 / 2,880) [a note]").is_empty(),
+        "integers and words are not quotes"
+    );
+    assert_eq!(quotes("0.93 (DDPG), 0.94 / 0.95"), ["0.94 / 0.95"], "a list does not run across a comma");
+    let table = ["| claim | measured |", "|---|---|", "| 1 | AD 0.93 [0.92, 0.93], seeds 0.93 / 0.92 |"];
+    assert!(check_quotes(&table, "0.93 [0.92, 0.93] ... 0.93 / 0.93 / 0.92").is_empty());
+    let wrong = check_quotes(&table, "0.93 [0.92, 0.94] ... 0.93 / 0.92");
+    assert_eq!(wrong, ["row `1`: `0.93 [0.92, 0.93]` is not in the report"]);
 }
 
 #[test]
