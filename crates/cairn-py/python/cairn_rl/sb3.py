@@ -22,6 +22,10 @@ Stable-Baselines3"):
 Measured on Cairn's ``push`` (a block pushed to a point) with DDPG (SB3's TD3 without delay or smoothing) and
 Cairn's ``fast`` hyperparameters, seed 11: SB3 with its defaults tested 0.00 at 18 of 20 tests in 6,400 episodes;
 with the last two it first tested 0.9 at 3,840 episodes (Cairn's own vanilla: 4,160).
+On the whole of ChestPush (open the chest, then push) with DDPG, seed 11, SB3 given the last two and Cairn's other
+settings (initialisation, 16 envs in lockstep, Adam's epsilon, the networks' input) learned only with one critic,
+``policy_kwargs=dict(n_critics=1)``: first 0.9 at 5,440 episodes, as Cairn's vanilla; with TD3's two critics it
+never did in 6,400 episodes. One seed: a finding, not yet a rule (docs/python.md, "Looking for it").
 
 ``CairnSb3VecEnv`` keeps Stable-Baselines3's conventions: an episode that ends is reset in the same step; ``dones``
 is ``terminated or truncated``; ``infos[i]["terminal_observation"]`` holds the last observation and
