@@ -14,7 +14,8 @@
 //! `curve=final` (and `seed=`), the columns are epochs and each row a variant's final-goal test at each. The items of a cell are its numbers (and `never`) in order, matched to the kinds joined
 //! by `+`: `final` (the last epoch's final-goal test), `last5` (the mean of the last five), `best`, `epochs` (the
 //! epochs run), `first>=X` (the first epoch whose test reached X; `never` if none), `first-episodes>=X` (the
-//! training episodes then), `held>=X` (the epoch by which
+//! training episodes then), `first-minutes>=X` (the run's wall clock then, in minutes), `minutes` (the run's wall
+//! clock at its end, `summary.json`'s, its final evaluation included), `held>=X` (the epoch by which
 //! three tests in a row had reached X), `eval` / `eval-chained` (the final evaluation's direct and chained
 //! success), `skip` (a number not checked, such as wall minutes). A parenthesis of words (`(about 7 of them paused)`)
 //! is commentary and not read. Success values are compared as printed to two decimals.
@@ -37,6 +38,8 @@ enum Kind {
     Best,
     First(f64),
     FirstEpisodes(f64),
+    FirstMinutes(f64),
+    Minutes,
     Held(f64),
     Eval,
     EvalChained,
@@ -56,8 +59,10 @@ fn kind(word: &str) -> Kind {
         "eval" => Kind::Eval,
         "eval-chained" => Kind::EvalChained,
         "skip" => Kind::Skip,
+        "minutes" => Kind::Minutes,
         _ if word.starts_with("first>=") => Kind::First(threshold(&word[7..])),
         _ if word.starts_with("first-episodes>=") => Kind::FirstEpisodes(threshold(&word[16..])),
+        _ if word.starts_with("first-minutes>=") => Kind::FirstMinutes(threshold(&word[15..])),
         _ if word.starts_with("held>=") => Kind::Held(threshold(&word[6..])),
         _ => panic!("unknown item `{word}` in a check line"),
     }
@@ -212,6 +217,8 @@ fn without_thousands_commas(text: &str) -> String {
 struct Run {
     /// (epoch, episodes, final-goal success) of every test.
     tests: Vec<(u32, f64, f64)>,
+    /// The wall clock at every test, in seconds.
+    wall: Vec<f64>,
     summary: Summary,
 }
 
@@ -221,7 +228,8 @@ impl Run {
             std::fs::read_to_string(dir.join("metrics.csv")).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
         let (metrics, _) = parse_metrics(&text).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
         let tests = metrics.rows.iter().map(|row| (row.epoch, row.episodes, row.final_success)).collect();
-        Self { tests, summary: Summary::read(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) }
+        let wall = metrics.rows.iter().map(|row| row.wall_seconds).collect();
+        Self { tests, wall, summary: Summary::read(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) }
     }
 
     fn first(&self, threshold: f64) -> Option<&(u32, f64, f64)> {
@@ -247,6 +255,11 @@ impl Run {
             Kind::Best => self.tests.iter().map(|(_, _, s)| *s).reduce(f64::max),
             Kind::First(t) => self.first(t).map(|(epoch, _, _)| f64::from(*epoch)),
             Kind::FirstEpisodes(t) => self.first(t).map(|(_, episodes, _)| *episodes),
+            Kind::FirstMinutes(t) => {
+                let at = self.tests.iter().position(|(_, _, s)| *s >= t - 1e-6);
+                at.map(|i| self.wall[i] / 60.0)
+            }
+            Kind::Minutes => Some(self.summary.wall_seconds / 60.0),
             Kind::Held(t) => self.held(t).map(f64::from),
             Kind::Eval => Some(f64::from(eval().final_success)),
             Kind::EvalChained => Some(f64::from(eval().chained_success)),
@@ -278,6 +291,7 @@ fn check_cell(kinds: &[Kind], cell: &str, run: &Run) -> Result<(), String> {
                 Kind::Epochs | Kind::First(_) | Kind::FirstEpisodes(_) | Kind::Held(_) => {
                     (printed - value).abs() < 1e-9
                 }
+                Kind::FirstMinutes(_) | Kind::Minutes => (printed - value).abs() <= 0.05 + 1e-6,
                 _ => (printed - value).abs() <= 0.005 + 1e-6,
             },
             _ => false,
@@ -459,10 +473,11 @@ fn intervals_and_score_lists_are_read_as_quotes() {
 fn a_cell_that_disagrees_is_named() {
     let run = Run {
         tests: vec![(1, 10.0, 0.2), (2, 20.0, 0.9333), (3, 30.0, 0.9), (4, 40.0, 0.9667), (5, 50.0, 0.8)],
+        wall: vec![60.0, 120.0, 180.0, 240.0, 300.0],
         summary: serde_json::from_value(serde_json::json!({
             "name": "t__a__ad__1", "task": "t", "algo": "a", "variant": "ad", "seed": 1, "profile": "p",
             "epochs_planned": 5, "epochs_done": 5, "finished": true, "final_success": 0.8, "best_success": 0.9667,
-            "episodes": 5, "env_steps": 5, "updates": 5, "wall_seconds": 1.0, "subgoals": ["goal"]
+            "episodes": 5, "env_steps": 5, "updates": 5, "wall_seconds": 300.0, "subgoals": ["goal"]
         }))
         .unwrap(),
     };
@@ -470,6 +485,10 @@ fn a_cell_that_disagrees_is_named() {
     check_cell(&kinds("last5+best"), "0.76 0.97", &run).unwrap();
     check_cell(&kinds("skip+first-episodes>=0.9"), "6.1 min, 20", &run).unwrap();
     check_cell(&kinds("skip+first-episodes>=0.99"), "never", &run).unwrap();
+    check_cell(&kinds("first-minutes>=0.9+first-episodes>=0.9"), "2.0 min, 20", &run).unwrap();
+    check_cell(&kinds("minutes"), "5.0 min (2 of them paused)", &run).unwrap();
+    assert!(check_cell(&kinds("minutes"), "5.1 min", &run).is_err());
+    assert!(check_cell(&kinds("first>=0.9+first-minutes>=0.9"), "epoch 2 (3.0 min)", &run).is_err());
     assert!(check_cell(&kinds("skip+first-episodes>=0.9"), "never", &run).is_err());
     let err = check_cell(&kinds("final+first>=0.9"), "0.80 (epoch 3)", &run).unwrap_err();
     assert!(err.contains("First(0.9) reads Number(3.0), the files say Some(2.0)"), "{err}");
