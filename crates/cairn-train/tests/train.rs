@@ -163,6 +163,26 @@ fn a_finished_run_extended_has_the_metrics_of_one_planned_longer() {
 }
 
 #[test]
+fn a_finished_run_resumed_is_left_as_it_is() {
+    let out = tempfile::tempdir().unwrap();
+    let dir = train(config("door-key-15", Algo::DQN, Variant::Ad, &["run.epochs=1"]), out.path()).dir().to_path_buf();
+    let files = ["summary.json", "metrics.csv", "config.toml"];
+    let read = || files.map(|f| std::fs::read(dir.join(f)).unwrap());
+    let before = read();
+    let mut resumed = resume(&dir).unwrap();
+    assert!(resumed.is_finished());
+    let summary = resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert_eq!(summary, cairn_run_dir::Summary::read(&dir).unwrap());
+    drop(resumed);
+    assert!(read() == before, "a finished run's files changed when it was resumed and run");
+    // Given a larger budget it is no longer finished, and trains.
+    let mut resumed = resume(&dir).unwrap();
+    resumed.set_epochs(2).unwrap();
+    assert!(!resumed.is_finished());
+    assert_eq!(resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap().epochs_done, 2);
+}
+
+#[test]
 fn resume_refuses_a_changed_config_and_a_corrupt_checkpoint() {
     let out = tempfile::tempdir().unwrap();
     let trainer = train(config("door-key-15", Algo::DQN, Variant::Ad, &[]), out.path());

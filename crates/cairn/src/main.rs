@@ -255,6 +255,17 @@ fn train(args: TrainArgs) -> Result<()> {
             Trainer::create(task, config, &args.out)?
         }
     };
+    if trainer.is_finished() {
+        // Left as it is: a queue that resumes every run it lists, or a requeued job, changes no finished run.
+        if !args.quiet {
+            println!(
+                "{}: already finished its {} epochs; nothing to train (give --epochs N to train it further)",
+                trainer.config().run_name(),
+                trainer.config().run.epochs
+            );
+        }
+        return Ok(());
+    }
     let mut console = Console::new(&trainer, args.quiet);
     let result = trainer.run(&mut console, &stop);
     if let Some(bar) = &console.bar {

@@ -109,6 +109,12 @@ fn train_writes_a_finished_run_directory() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!((summary["finished"].as_bool(), summary["epochs_done"].as_u64()), (Some(true), Some(5)));
+    // Resumed again at that budget it trains nothing and writes nothing, saying so.
+    let before = std::fs::read(dir.join("summary.json")).unwrap();
+    let again = cairn(&["train", "--resume", dir.to_str().unwrap()]);
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(String::from_utf8_lossy(&again.stdout).contains("already finished its 5 epochs"), "{again:?}");
+    assert_eq!(std::fs::read(dir.join("summary.json")).unwrap(), before);
     let refused = cairn(&["train", "--resume", dir.to_str().unwrap(), "--seed", "22"]);
     assert!(String::from_utf8_lossy(&refused.stderr).contains("cannot be used with"), "{refused:?}");
 }

@@ -423,14 +423,39 @@ impl Trainer {
         self.progress.wall_seconds + self.started.elapsed().as_secs_f64()
     }
 
+    /// Whether the run finished at its present budget: every planned epoch done, its final evaluation (if the
+    /// schedule asks for one) made and `summary.json` written saying so. [`run`](Self::run) then trains nothing and
+    /// writes nothing; [`set_epochs`](Self::set_epochs) to a larger budget trains it further.
+    #[must_use]
+    pub fn is_finished(&self) -> bool {
+        self.finished_summary().is_some()
+    }
+
+    /// `summary.json` of a run that finished at its present budget and position, if it did.
+    fn finished_summary(&self) -> Option<Summary> {
+        let (progress, run) = (&self.progress, &self.config.run);
+        if progress.epoch < run.epochs || progress.cycle > 0 {
+            return None;
+        }
+        let summary = Summary::read(&self.paths.dir).ok()?;
+        let evaluated = summary.final_evaluation.is_some() || self.config.schedule.final_test_episodes == 0;
+        (summary.finished && evaluated && summary.epochs_done == progress.epoch && summary.epochs_planned == run.epochs)
+            .then_some(summary)
+    }
+
     /// Trains until every planned epoch is done, or `stop` is raised (checked after every cycle: a checkpoint is
-    /// written and [`TrainError::Interrupted`] returned).
+    /// written and [`TrainError::Interrupted`] returned). A run that [`is_finished`](Self::is_finished) is left as
+    /// it is and its `summary.json` returned: a queue or a requeued job that resumes every run it lists changes
+    /// no finished one.
     ///
     /// # Errors
     /// Any failure of the parts; I/O errors writing the run directory.
     pub fn run(&mut self, observer: &mut dyn Observer, stop: &AtomicBool) -> Result<Summary, TrainError> {
         if self.lock.is_none() {
             return Err(TrainError::ReadOnly { path: self.paths.dir.clone(), action: "train it" });
+        }
+        if let Some(summary) = self.finished_summary() {
+            return Ok(summary);
         }
         // Subnormal floats in Adam's moments slow updates 1.5x; see `cairn_agents::flush_denormals`.
         cairn_agents::flush_denormals();
