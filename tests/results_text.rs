@@ -17,7 +17,7 @@
 //! training episodes then), `first-minutes>=X` (the run's wall clock then, in minutes), `minutes` (the run's wall
 //! clock at its end, `summary.json`'s, its final evaluation included), `held>=X` (the epoch by which
 //! three tests in a row had reached X), `eval` / `eval-chained` (the final evaluation's direct and chained
-//! success), `skip` (a number not checked, such as wall minutes). A parenthesis of words (`(about 7 of them paused)`)
+//! success), `skip` (a number not checked, such as wall minutes where `first-minutes` is not used). A parenthesis of words (`(about 7 of them paused)`)
 //! is commentary and not read. Success values are compared as printed to two decimals.
 
 use std::collections::BTreeMap;
@@ -232,8 +232,13 @@ impl Run {
         Self { tests, wall, summary: Summary::read(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display())) }
     }
 
+    /// The index of the first test that reached `threshold`.
+    fn first_index(&self, threshold: f64) -> Option<usize> {
+        self.tests.iter().position(|(_, _, s)| *s >= threshold - 1e-6)
+    }
+
     fn first(&self, threshold: f64) -> Option<&(u32, f64, f64)> {
-        self.tests.iter().find(|(_, _, s)| *s >= threshold - 1e-6)
+        self.first_index(threshold).map(|i| &self.tests[i])
     }
 
     fn held(&self, threshold: f64) -> Option<u32> {
@@ -255,10 +260,7 @@ impl Run {
             Kind::Best => self.tests.iter().map(|(_, _, s)| *s).reduce(f64::max),
             Kind::First(t) => self.first(t).map(|(epoch, _, _)| f64::from(*epoch)),
             Kind::FirstEpisodes(t) => self.first(t).map(|(_, episodes, _)| *episodes),
-            Kind::FirstMinutes(t) => {
-                let at = self.tests.iter().position(|(_, _, s)| *s >= t - 1e-6);
-                at.map(|i| self.wall[i] / 60.0)
-            }
+            Kind::FirstMinutes(t) => self.first_index(t).map(|i| self.wall[i] / 60.0),
             Kind::Minutes => Some(self.summary.wall_seconds / 60.0),
             Kind::Held(t) => self.held(t).map(f64::from),
             Kind::Eval => Some(f64::from(eval().final_success)),
