@@ -17,7 +17,8 @@
 //! training episodes then), `first-minutes>=X` (the run's wall clock then, in minutes), `minutes` (the run's wall
 //! clock at its end, `summary.json`'s, its final evaluation included), `held>=X` (the epoch by which
 //! three tests in a row had reached X), `eval` / `eval-chained` (the final evaluation's direct and chained
-//! success), `skip` (a number not checked, such as wall minutes where `first-minutes` is not used). A parenthesis of words (`(about 7 of them paused)`)
+//! success), `skip` (a number not checked, such as wall minutes where `first-minutes` is not used). A
+//! parenthesis of words (`(about 7 of them paused)`)
 //! is commentary and not read. Success values are compared as printed to two decimals.
 
 use std::collections::BTreeMap;
