@@ -9,17 +9,17 @@
 //! ```
 //!
 //! With `cells=`, the table's rows are seeds and its other columns variants (`vanilla`, `ad`, `adae`), every cell
-//! holding the same items; with `columns=`, each row is one run (its `seed` and `variant` columns name it, or a
-//! `cell` column such as `ChestPush, DDPG, ad` with the line's `seed=`) and each column its own items; with
-//! `curve=final` (and `seed=`), the columns are epochs and each row a variant's final-goal test at each. The items of a cell are its numbers (and `never`) in order, matched to the kinds joined
-//! by `+`: `final` (the last epoch's final-goal test), `last5` (the mean of the last five), `best`, `epochs` (the
-//! epochs run), `first>=X` (the first epoch whose test reached X; `never` if none), `first-episodes>=X` (the
-//! training episodes then), `first-minutes>=X` (the run's wall clock then, in minutes), `minutes` (the run's wall
-//! clock at its end, `summary.json`'s, its final evaluation included), `held>=X` (the epoch by which
-//! three tests in a row had reached X), `eval` / `eval-chained` (the final evaluation's direct and chained
-//! success), `skip` (a number not checked, such as wall minutes where `first-minutes` is not used). A
-//! parenthesis of words (`(about 7 of them paused)`)
-//! is commentary and not read. Success values are compared as printed to two decimals.
+//! holding the same items; with `columns=`, each row is one run (its `seed` and `variant` columns name it, or a `cell`
+//! column such as `ChestPush, DDPG, ad` with a `seed` column or the line's `seed=`) and each column its own items; with
+//! `curve=final` (and `seed=`), the columns are epochs and each row a variant's final-goal test at each. The items of a
+//! cell are its numbers (and `never`) in order, matched to the kinds joined by `+`: `final` (the last epoch's
+//! final-goal test), `last5` (the mean of the last five), `best`, `epochs` (the epochs run), `first>=X` (the first
+//! epoch whose test reached X; `never` if none), `first-episodes>=X` (the training episodes then), `first-minutes>=X`
+//! (the run's wall clock then, in minutes), `minutes` (the run's wall clock at its end, `summary.json`'s, its final
+//! evaluation included), `held>=X` (the epoch by which three tests in a row had reached X), `eval` / `eval-chained`
+//! (the final evaluation's direct and chained success), `skip` (a number not checked, such as wall minutes where
+//! `first-minutes` is not used). A parenthesis of words (`(about 7 of them paused)`) is commentary and not read.
+//! Success values are compared as printed to two decimals.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -378,10 +378,10 @@ fn check_table(check: &Check, table: &[&str], root: &Path) -> Vec<String> {
         } else if let Some(columns) = &check.columns {
             assert_eq!(columns.len(), row.len(), "the check line names every column of `{line}`");
             let at = |wanted: Kind| columns.iter().position(|c| c == &[wanted]).map(|i| row[i].clone());
-            let (this, label) = match (at(Kind::Cell), &check.seed) {
+            let (this, label) = match (at(Kind::Cell), check.seed.clone().or_else(|| at(Kind::Seed))) {
                 (Some(cell), Some(seed)) => {
                     let (task, algo, name) = cell_name(&cell);
-                    (read(&task, &algo, seed, name), cell)
+                    (read(&task, &algo, &seed, name), format!("{cell}, seed {seed}"))
                 }
                 _ => {
                     let (seed, name) = (at(Kind::Seed).expect("a seed column"), at(Kind::Variant).expect("a variant"));
