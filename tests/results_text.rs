@@ -13,13 +13,13 @@
 //! column such as `ChestPush, DDPG, ad` with a `seed` column or the line's `seed=`) and each column its own items; with
 //! `curve=final` (and `seed=`), the columns are epochs and each row a variant's final-goal test at each. The items of a
 //! cell are its numbers (and `never`) in order, matched to the kinds joined by `+`: `final` (the last epoch's
-//! final-goal test), `last5` (the mean of the last five), `best`, `epochs` (the epochs run), `first>=X` (the first
-//! epoch whose test reached X; `never` if none), `first-episodes>=X` (the training episodes then), `first-minutes>=X`
-//! (the run's wall clock then, in minutes), `minutes` (the run's wall clock at its end, `summary.json`'s, its final
-//! evaluation included), `held>=X` (the epoch by which three tests in a row had reached X), `eval` / `eval-chained`
-//! (the final evaluation's direct and chained success), `skip` (a number not checked, such as wall minutes where
-//! `first-minutes` is not used). A parenthesis of words (`(about 7 of them paused)`) is commentary and not read.
-//! Success values are compared as printed to two decimals.
+//! final-goal test), `last5` (the mean of the last five), `best`, `epochs` (the epochs run), `episodes` (the training
+//! episodes by the last epoch), `first>=X` (the first epoch whose test reached X; `never` if none), `first-episodes>=X`
+//! (the training episodes then), `first-minutes>=X` (the run's wall clock then, in minutes), `minutes` (the run's wall
+//! clock at its end, `summary.json`'s, its final evaluation included), `held>=X` (the epoch by which three tests in a
+//! row had reached X), `eval` / `eval-chained` (the final evaluation's direct and chained success), `skip` (a number
+//! not checked, such as wall minutes where `first-minutes` is not used). A parenthesis of words (`(about 7 of them
+//! paused)`) is commentary and not read. Success values are compared as printed to two decimals.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -34,6 +34,7 @@ enum Kind {
     Variant,
     Cell,
     Epochs,
+    Episodes,
     Final,
     Last5,
     Best,
@@ -54,6 +55,7 @@ fn kind(word: &str) -> Kind {
         "variant" => Kind::Variant,
         "cell" => Kind::Cell,
         "epochs" => Kind::Epochs,
+        "episodes" => Kind::Episodes,
         "final" => Kind::Final,
         "last5" => Kind::Last5,
         "best" => Kind::Best,
@@ -182,7 +184,7 @@ enum Token {
 fn is_data(group: &str) -> bool {
     group
         .split(|c: char| c.is_whitespace() || c == ',')
-        .all(|word| word.is_empty() || word.parse::<f64>().is_ok() || ["epoch", "never", "min", "s"].contains(&word))
+        .all(|word| word.is_empty() || word.parse::<f64>().is_ok() || ["epoch", "episodes", "never", "min", "s"].contains(&word))
 }
 
 fn tokens(cell: &str) -> Vec<Token> {
@@ -256,6 +258,7 @@ impl Run {
         let eval = || self.summary.final_evaluation.as_ref().expect("the run has a final evaluation");
         match kind {
             Kind::Epochs => Some(self.tests.len() as f64),
+            Kind::Episodes => self.tests.last().map(|(_, episodes, _)| *episodes),
             Kind::Final => self.tests.last().map(|(_, _, s)| *s),
             Kind::Last5 => Some(self.last5()),
             Kind::Best => self.tests.iter().map(|(_, _, s)| *s).reduce(f64::max),
@@ -291,7 +294,7 @@ fn check_cell(kinds: &[Kind], cell: &str, run: &Run) -> Result<(), String> {
         let agrees = match (token, expected) {
             (Token::Never, None) => true,
             (Token::Number(printed), Some(value)) => match kind {
-                Kind::Epochs | Kind::First(_) | Kind::FirstEpisodes(_) | Kind::Held(_) => {
+                Kind::Epochs | Kind::Episodes | Kind::First(_) | Kind::FirstEpisodes(_) | Kind::Held(_) => {
                     (printed - value).abs() < 1e-9
                 }
                 Kind::FirstMinutes(_) | Kind::Minutes => (printed - value).abs() <= 0.05 + 1e-6,
@@ -490,6 +493,8 @@ fn a_cell_that_disagrees_is_named() {
     check_cell(&kinds("skip+first-episodes>=0.99"), "never", &run).unwrap();
     check_cell(&kinds("first-minutes>=0.9+first-episodes>=0.9"), "2.0 min, 20", &run).unwrap();
     check_cell(&kinds("minutes"), "5.0 min (2 of them paused)", &run).unwrap();
+    check_cell(&kinds("epochs+episodes"), "5 (50 episodes)", &run).unwrap();
+    assert!(check_cell(&kinds("epochs+episodes"), "5 (40 episodes)", &run).is_err());
     assert!(check_cell(&kinds("minutes"), "5.1 min", &run).is_err());
     assert!(check_cell(&kinds("first>=0.9+first-minutes>=0.9"), "epoch 2 (3.0 min)", &run).is_err());
     assert!(check_cell(&kinds("skip+first-episodes>=0.9"), "never", &run).is_err());
