@@ -180,11 +180,11 @@ enum Token {
     Never,
 }
 
-/// Whether a parenthesis is data (numbers, `epoch`, `never`, units) rather than commentary.
+/// Whether a parenthesis is data (numbers, `epoch`, `episodes`, `never`, units) rather than commentary.
 fn is_data(group: &str) -> bool {
-    group
-        .split(|c: char| c.is_whitespace() || c == ',')
-        .all(|word| word.is_empty() || word.parse::<f64>().is_ok() || ["epoch", "episodes", "never", "min", "s"].contains(&word))
+    group.split(|c: char| c.is_whitespace() || c == ',').all(|word| {
+        word.is_empty() || word.parse::<f64>().is_ok() || ["epoch", "episodes", "never", "min", "s"].contains(&word)
+    })
 }
 
 fn tokens(cell: &str) -> Vec<Token> {
