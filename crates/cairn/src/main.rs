@@ -450,7 +450,7 @@ fn list_tasks(json: bool) -> Result<()> {
     Ok(())
 }
 
-/// Gives the matrix products `$RAYON_NUM_THREADS` threads (what `cargo xtask ablate --slurm` exports from
+/// Gives the matrix products `$RAYON_NUM_THREADS` threads (what `cargo xtask ablate --emit slurm` exports from
 /// `--cpus-per-task`), 1 when unset; anything but a whole number of at least 1 is an error naming the variable.
 pub(crate) fn set_threads() -> Result<()> {
     const VAR: &str = "RAYON_NUM_THREADS";
