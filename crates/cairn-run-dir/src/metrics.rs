@@ -458,37 +458,4 @@ mod tests {
         assert_eq!(without_wall_clock(a), without_wall_clock(b));
         assert!(without_wall_clock("").is_empty());
     }
-
-    #[test]
-    fn what_the_trainer_writes_reads_back() {
-        let row = |epoch: usize, success: f32| EpochMetrics {
-            epoch,
-            episodes: 320 * epoch as u64,
-            env_steps: 16_000 * epoch as u64,
-            updates: 3_200 * epoch as u64,
-            wall_seconds: 30.25 * epoch as f64,
-            final_success: success,
-            mean_return: -40.0,
-            critic_loss: Some(0.5),
-            actor_loss: Some(3.0),
-            q_mean: None,
-            temperature: None,
-            chained: vec![1.0, success],
-            direct: vec![1.0, success],
-            exploration: ExplorationColumns {
-                names: ExplorationColumns::shipped_names(),
-                values: vec![vec![0.2, 0.05, 1.0]; 2],
-            },
-            update_ms: Some(7.0),
-            training: TrainingEpisodes::default(),
-        };
-        let text = format!("{}\n{}\n{}\n", metrics_header(2), row(1, 0.25).to_csv(), row(2, 0.5).to_csv());
-        let (metrics, notes) = parse_metrics(&text).unwrap();
-        assert!(notes.is_empty(), "{notes:?}");
-        assert_eq!(metrics.subgoals, 2);
-        let read: Vec<(u32, f64, f64, Option<f64>)> =
-            metrics.rows.iter().map(|r| (r.epoch, r.episodes, r.final_success, r.chained[1])).collect();
-        assert_eq!(read, [(1, 320.0, 0.25, Some(0.25)), (2, 640.0, 0.5, Some(0.5))]);
-        assert_eq!(metrics.rows[1].wall_seconds, 60.5);
-    }
 }

@@ -93,8 +93,10 @@ fn a_written_run_directory_reads_back_as_written() {
     assert!(notes.is_empty(), "{notes:?}");
     assert_eq!(metrics.subgoals, SUBGOALS);
     assert_eq!(metrics.columns.join(","), metrics_header(SUBGOALS));
-    let finals: Vec<f64> = metrics.rows.iter().map(|row| row.final_success).collect();
-    assert_eq!(finals, [0.0, 0.5, 0.75]);
+    let read: Vec<(u32, f64, f64, Option<f64>)> =
+        metrics.rows.iter().map(|r| (r.epoch, r.episodes, r.final_success, r.chained[1])).collect();
+    assert_eq!(read, [(1, 320.0, 0.0, Some(0.0)), (2, 640.0, 0.5, Some(0.5)), (3, 960.0, 0.75, Some(0.75))]);
+    assert_eq!(metrics.rows[1].wall_seconds, 60.5);
     let last = metrics.rows.last().unwrap();
     assert_eq!((last.epoch, last.episodes, last.wall_seconds), (3, 960.0, 90.75));
     assert_eq!(last.chained, [Some(1.0), Some(0.75)]);
