@@ -327,7 +327,7 @@ fn partial_results_are_reported_not_fatal() {
     for section in SECTIONS {
         assert!(text.contains(section), "report.md lacks `{section}`:\n{text}");
     }
-    assert!(text.contains("- Missing: `chest-push` / `sac` / `ad`, seeds 2, 3 (no run directory)."), "{text}");
+    assert!(text.contains("- Missing: `chest-push` / `sac` / `ad`, seeds 2 (no run directory)."), "{text}");
     assert!(text.contains("- Unfinished (interrupted): `chest-push__ddpg__ad__2`, 7 of 12 epochs."), "{text}");
     assert!(
         text.contains(
@@ -338,8 +338,9 @@ fn partial_results_are_reported_not_fatal() {
     assert!(text.contains("- No data yet: `door-key-15__dqn__vanilla__3`."), "{text}");
     assert!(text.contains("is incomplete"), "{text}");
     assert!(text.contains("scratch"), "{text}");
-    // Seeds 3 of the other cells are expected too, since seed 3 was seen.
-    assert!(text.contains("- Missing: `chest-push` / `ddpg` / `vanilla`, seeds 3"), "{text}");
+    // A seed is expected in every cell of the task it was seen on (DoorKey's seed 3), not on the other tasks.
+    assert!(text.contains("- Missing: `door-key-15` / `dqn` / `ad`, seeds 3 (no run directory)."), "{text}");
+    assert!(!text.contains("- Missing: `chest-push` / `ddpg` / `vanilla`"), "{text}");
     assert!(text.contains("are partial"), "{text}");
     assert!(text.contains("smoothed over the last 3 epochs"), "{text}");
     assert!(text.contains("No ceilings given"), "{text}");

@@ -195,7 +195,8 @@ pub struct Matrix {
     /// Seeds seen in any run.
     pub seeds: Vec<u64>,
     /// Runs expected but without a directory, by cell: every (task, algorithm) pair seen, crossed with every
-    /// variant and every seed seen.
+    /// variant seen and every seed seen on that task (a design may give its tasks different seeds: five on one,
+    /// three on another).
     pub missing: Vec<(CellKey, Vec<u64>)>,
 }
 
@@ -218,9 +219,14 @@ impl Matrix {
         let seeds: Vec<u64> = runs.iter().map(|run| run.id.seed).collect::<BTreeSet<_>>().into_iter().collect();
         let pairs: BTreeSet<(String, String)> =
             runs.iter().map(|run| (run.id.task.clone(), run.id.algo.clone())).collect();
+        let mut task_seeds: BTreeMap<&str, BTreeSet<u64>> = BTreeMap::new();
+        for run in runs {
+            task_seeds.entry(run.id.task.as_str()).or_default().insert(run.id.seed);
+        }
 
         let mut missing = Vec::new();
         for task in &tasks {
+            let expected = &task_seeds[task.as_str()];
             for algo in &algos {
                 if !pairs.contains(&(task.clone(), algo.clone())) {
                     continue;
@@ -229,7 +235,7 @@ impl Matrix {
                     let key = CellKey { task: task.clone(), algo: algo.clone(), variant: variant.clone() };
                     let present: BTreeSet<u64> =
                         by_cell.get(&key).map(|runs| runs.iter().map(|run| run.id.seed).collect()).unwrap_or_default();
-                    let absent: Vec<u64> = seeds.iter().copied().filter(|seed| !present.contains(seed)).collect();
+                    let absent: Vec<u64> = expected.difference(&present).copied().collect();
                     if !absent.is_empty() {
                         missing.push((key, absent));
                     }

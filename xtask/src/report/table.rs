@@ -216,7 +216,8 @@ fn status_section(out: &mut String, matrix: &Matrix, discovery: &Discovery, page
     } else {
         writeln!(
             out,
-            "Expected runs: every (task, algorithm) pair seen, crossed with every variant and every seed seen. \
+            "Expected runs: every (task, algorithm) pair seen, crossed with every variant seen and every seed seen \
+             on that task. \
              Statistics below use the epochs each run has done, so unfinished cells can still change.\n"
         )
         .unwrap();
