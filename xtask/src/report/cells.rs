@@ -49,6 +49,9 @@ pub struct CellStats {
     pub epochs_planned: Option<u32>,
     /// Epochs done: spread over seeds.
     pub epochs_done: Spread,
+    /// The smoothing window its curves used: the report's, never more than a tenth of the cell's run
+    /// ([`effective_window`]).
+    pub window: usize,
     /// The smoothed curves aggregated over seeds, epoch by epoch.
     pub band: Vec<BandPoint>,
     /// Each seed's smoothed curve, in seed order.
@@ -116,6 +119,7 @@ impl CellStats {
             seeds_without_data,
             epochs_planned: runs.iter().filter_map(|run| run.epochs_planned()).max(),
             epochs_done: Spread::of(&epochs)?,
+            window,
             final_success: Spread::of(&finals)?,
             // Epochs strictly increase (`parse_metrics` sees to it), so every run with data has an area.
             area: Spread::of(&areas)?,

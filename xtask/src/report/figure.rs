@@ -15,7 +15,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use super::cells::{CellStats, Matrix};
 use super::runs::{ALGO_ORDER, Run, TASK_ORDER, compare_names};
-use super::stats::smooth;
+use super::stats::{effective_window, smooth};
 
 /// The embedded font (DejaVu Sans, Bitstream Vera licence; see `xtask/assets/DejaVuSans-LICENSE.txt`).
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans-subset.ttf");
@@ -149,11 +149,11 @@ pub enum Scale<'a> {
 }
 
 /// Writes Fig. 3 as `<stem>.png` and `<stem>.svg` under `dir`; returns the size in pixels.
-pub fn write_fig3(dir: &Path, stem: &str, matrix: &Matrix, window: usize, scale: Scale<'_>) -> Result<(u32, u32)> {
+pub fn write_fig3(dir: &Path, stem: &str, matrix: &Matrix, scale: Scale<'_>) -> Result<(u32, u32)> {
     let layout = Layout::of(matrix);
-    let size = layout.size(&fig3_title(window, scale));
-    let draw = |root: DrawingArea<BitMapBackend<'_>, Shift>| draw_fig3(&root, &layout, matrix, window, scale);
-    let draw_svg = |root: DrawingArea<SVGBackend<'_>, Shift>| draw_fig3(&root, &layout, matrix, window, scale);
+    let size = layout.size(&fig3_title(smoothing_range(matrix), scale));
+    let draw = |root: DrawingArea<BitMapBackend<'_>, Shift>| draw_fig3(&root, &layout, matrix, scale);
+    let draw_svg = |root: DrawingArea<SVGBackend<'_>, Shift>| draw_fig3(&root, &layout, matrix, scale);
     write_both(dir, stem, size, draw, draw_svg)?;
     Ok(size)
 }
@@ -219,13 +219,24 @@ pub(crate) fn font(size: u32) -> TextStyle<'static> {
     (FAMILY, size).into_font().color(&BLACK)
 }
 
-/// Fig. 3's title line.
-fn fig3_title(window: usize, scale: Scale<'_>) -> String {
+/// The fewest and the most epochs the cells' curves were smoothed over (`(1, 1)` for none).
+fn smoothing_range(matrix: &Matrix) -> (usize, usize) {
+    let windows = matrix.cells.iter().map(|cell| cell.window);
+    (windows.clone().min().unwrap_or(1), windows.max().unwrap_or(1))
+}
+
+/// Fig. 3's title line, with the smoothing its panels used: a cell's curves are smoothed over the report's window
+/// but never over more than a tenth of its run, so short panels may be smoothed less than the others.
+fn fig3_title((fewest, most): (usize, usize), scale: Scale<'_>) -> String {
     let what = match scale {
         Scale::Absolute => "Final-goal test success",
         Scale::Relative(_) => "Final-goal test success relative to the task's ceiling",
     };
-    let smoothing = if window > 1 { format!("smoothed over {window} epochs") } else { "not smoothed".to_string() };
+    let smoothing = match (fewest, most) {
+        (_, 1) => "not smoothed".to_string(),
+        (fewest, most) if fewest == most => format!("smoothed over {most} epochs"),
+        (fewest, most) => format!("smoothed over {fewest} to {most} epochs (a tenth of a short run)"),
+    };
     format!("{what}: mean over seeds, 95 % CI band, {smoothing}")
 }
 
@@ -233,14 +244,13 @@ fn draw_fig3<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     layout: &Layout,
     matrix: &Matrix,
-    window: usize,
     scale: Scale<'_>,
 ) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
     let (header, body) = root.split_vertically(HEADER);
-    header.draw_text(&fig3_title(window, scale), &font(17), (12, 8))?;
+    header.draw_text(&fig3_title(smoothing_range(matrix), scale), &font(17), (12, 8))?;
     let mut x = 12;
     for variant in &matrix.variants {
         let colour = variant_colour(&matrix.variants, variant);
@@ -370,6 +380,8 @@ where
     let rows = run.rows();
     let names = run.subgoal_names();
     let last_epoch = rows.last().map_or(1, |row| row.epoch).max(run.epochs_planned().unwrap_or(1)).max(2);
+    // The same rule as the cells' curves: never smoothed over more than a tenth of the run.
+    let window = effective_window(window, last_epoch as usize);
     let smoothing = if window > 1 { format!(", smoothed over {window} epochs") } else { String::new() };
     let mut chart = ChartBuilder::on(root)
         .caption(format!("{}: success per subgoal{smoothing}", run.name), font(16))
@@ -441,6 +453,7 @@ mod tests {
             seeds_without_data: vec![],
             epochs_planned: Some(3),
             epochs_done: spread,
+            window: 1,
             band: vec![],
             curves: vec![],
             final_success: spread,
@@ -478,10 +491,24 @@ mod tests {
         assert_eq!(layout.columns, 2);
         assert_eq!(layout.size("short"), (2 * PANEL.0, HEADER + 3 * PANEL.1));
         // One panel is narrower than the title: the figure widens to hold it.
-        let title = fig3_title(3, Scale::Absolute);
+        let title = fig3_title((3, 3), Scale::Absolute);
         let one = Layout::of(&Matrix { cells: vec![cell("chest-push", "ddpg")], ..Matrix::default() });
         let (width, _) = one.size(&title);
         assert!(width > PANEL.0 && width >= 10 * title.chars().count() as u32, "{width} for {title:?}");
+    }
+
+    #[test]
+    fn the_title_says_how_its_panels_were_smoothed() {
+        assert!(fig3_title((5, 5), Scale::Absolute).ends_with(", smoothed over 5 epochs"));
+        let title = fig3_title((2, 5), Scale::Absolute);
+        assert!(title.ends_with(", smoothed over 2 to 5 epochs (a tenth of a short run)"), "{title}");
+        assert!(fig3_title((1, 1), Scale::Absolute).ends_with(", not smoothed"));
+        let mut short = cell("chest-push", "ddpg");
+        short.window = 2;
+        let mut long = cell("chest-pick", "ddpg");
+        long.window = 5;
+        assert_eq!(smoothing_range(&Matrix { cells: vec![short, long], ..Matrix::default() }), (2, 5));
+        assert_eq!(smoothing_range(&Matrix::default()), (1, 1));
     }
 
     #[test]

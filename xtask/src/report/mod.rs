@@ -74,12 +74,12 @@ pub fn run(args: &ReportArgs) -> Result<()> {
     let mut subgoal_figures = Vec::new();
     let mut figure_errors = Vec::new();
     if !matrix.cells.is_empty() {
-        match figure::write_fig3(&out, "fig3", &matrix, window, Scale::Absolute) {
+        match figure::write_fig3(&out, "fig3", &matrix, Scale::Absolute) {
             Ok(size) => figures.push(("fig3.png".to_string(), size)),
             Err(error) => figure_errors.push(format!("fig3: {error:#}")),
         }
         if let Some(ceilings) = &ceilings {
-            match figure::write_fig3(&out, "fig3-relative", &matrix, window, Scale::Relative(ceilings)) {
+            match figure::write_fig3(&out, "fig3-relative", &matrix, Scale::Relative(ceilings)) {
                 Ok(size) => figures.push(("fig3-relative.png".to_string(), size)),
                 Err(error) => figure_errors.push(format!("fig3-relative: {error:#}")),
             }

@@ -574,6 +574,7 @@ mod tests {
             seeds_without_data: vec![],
             epochs_planned: Some(10),
             epochs_done: Spread::of(&[10.0]).unwrap(),
+            window: 1,
             band: vec![],
             curves: vec![],
             final_success: spread,
