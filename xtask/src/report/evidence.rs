@@ -1,6 +1,7 @@
 //! The report's interval estimates (`intervals`): each run's final score, each cell's mean and IQM with 95 %
-//! bootstrap intervals, the probability that AD beats vanilla and that AD+AE beats AD, episodes to 0.9 with runs
-//! that never got there censored at their budget, and the scores as JSON for the `rliable` cross-check.
+//! bootstrap intervals, the probability that AD beats vanilla and that AD+AE beats AD, the ratio of AD+AE's spread
+//! across seeds to AD's (the paper's claim that AE lowers the variance), episodes to 0.9 with runs that never got
+//! there censored at their budget, and the scores as JSON for the `rliable` cross-check.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -128,7 +129,23 @@ pub struct Improvement {
     pub estimate: Estimate,
 }
 
-/// Every estimate of the section: each cell's, and P(AD > vanilla) and P(AD+AE > AD) for each task and algorithm.
+/// The spread across seeds of AD+AE's final scores against AD's, for one task and algorithm.
+#[derive(Debug, Clone, Serialize)]
+pub struct Spread {
+    /// The task.
+    pub task: String,
+    /// The algorithm.
+    pub algo: String,
+    /// AD+AE's sample standard deviation over seeds.
+    pub std_adae: f64,
+    /// AD's.
+    pub std_ad: f64,
+    /// std(AD+AE) / std(AD) with its interval (infinite where AD's replicates can have no spread).
+    pub ratio: Estimate,
+}
+
+/// Every estimate of the section: each cell's, P(AD > vanilla) and P(AD+AE > AD), and the spread ratio of AD+AE to
+/// AD, for each task and algorithm.
 #[derive(Debug, Clone, Serialize)]
 pub struct Estimates {
     /// Bootstrap replicates of every interval.
@@ -137,6 +154,8 @@ pub struct Estimates {
     pub cells: Vec<CellEstimates>,
     /// The comparisons.
     pub improvements: Vec<Improvement>,
+    /// The spread ratios.
+    pub spreads: Vec<Spread>,
 }
 
 /// The estimates of `cells`.
@@ -155,7 +174,18 @@ pub fn estimate(cells: &[Cell]) -> Estimates {
     let mut pairs: Vec<(&str, &str)> = cells.iter().map(|c| (c.task.as_str(), c.algo.as_str())).collect();
     pairs.dedup();
     let mut improvements = Vec::new();
+    let mut spreads = Vec::new();
     for (task, algo) in pairs {
+        if let (Some(adae), Some(ad)) = (find(cells, task, algo, "adae"), find(cells, task, algo, "ad")) {
+            let (x, y) = (scores(adae), scores(ad));
+            spreads.push(Spread {
+                task: task.into(),
+                algo: algo.into(),
+                std_adae: intervals::std(&x),
+                std_ad: intervals::std(&y),
+                ratio: intervals::spread(&x, &y, REPLICATES, SEED),
+            });
+        }
         for (x, y) in [("ad", "vanilla"), ("adae", "ad")] {
             if let (Some(a), Some(b)) = (find(cells, task, algo, x), find(cells, task, algo, y)) {
                 improvements.push(Improvement {
@@ -168,7 +198,7 @@ pub fn estimate(cells: &[Cell]) -> Estimates {
             }
         }
     }
-    Estimates { replicates: REPLICATES, cells: with_estimates, improvements }
+    Estimates { replicates: REPLICATES, cells: with_estimates, improvements, spreads }
 }
 
 fn scores(cell: &Cell) -> Vec<f64> {
@@ -176,7 +206,8 @@ fn scores(cell: &Cell) -> Vec<f64> {
 }
 
 fn estimate_text(e: &Estimate) -> String {
-    format!("{:.2} [{:.2}, {:.2}]", e.point, e.low, e.high)
+    let number = |v: f64| if v.is_finite() { format!("{v:.2}") } else { "inf".into() };
+    format!("{} [{}, {}]", number(e.point), number(e.low), number(e.high))
 }
 
 fn find<'a>(cells: &'a [Cell], task: &str, algo: &str, variant: &str) -> Option<&'a Cell> {
@@ -267,6 +298,9 @@ pub fn render(estimates: &Estimates) -> String {
             seeds(&i.y)
         );
     }
+    if !estimates.spreads.is_empty() {
+        render_spreads(&mut s, estimates);
+    }
     let cells: Vec<Cell> = estimates.cells.iter().map(|c| c.cell.clone()).collect();
     let mixed = mixed_commits(&cells);
     if !mixed.is_empty() {
@@ -278,6 +312,42 @@ pub fn render(estimates: &Estimates) -> String {
         );
     }
     s
+}
+
+/// The subsection of the spread ratios.
+fn render_spreads(s: &mut String, estimates: &Estimates) {
+    let _ = writeln!(s, "\n### Spread across seeds: AD+AE against AD\n");
+    let _ = writeln!(
+        s,
+        "The paper's claim that adaptive exploration lowers the variance, read across seeds: the sample standard \
+         deviation (n − 1) of AD+AE's final scores over its seeds divided by AD's, with its 95 % interval (each \
+         variant's seeds resampled independently; a replicate in which AD's seeds are one seed drawn every time has \
+         no spread, so its ratio is infinite, and the interval's high end is `inf` when more than 2.5 % of them do: \
+         with three seeds 1 in 9). Below 1 is a narrower spread with AD+AE; an interval holding 1 is no evidence \
+         either way.\n"
+    );
+    let _ = writeln!(s, "| task | algo | std AD+AE | std AD | std ratio AD+AE / AD [95 % CI] | seeds (AD+AE / AD) |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for spread in &estimates.spreads {
+        let seeds = |v: &str| {
+            estimates
+                .cells
+                .iter()
+                .find(|c| c.cell.task == spread.task && c.cell.algo == spread.algo && c.cell.variant == v)
+                .map_or(0, |c| c.cell.runs.len())
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.3} | {:.3} | {} | {} / {} |",
+            spread.task,
+            spread.algo,
+            spread.std_adae,
+            spread.std_ad,
+            estimate_text(&spread.ratio),
+            seeds("adae"),
+            seeds("ad")
+        );
+    }
 }
 
 /// The cells whose runs come from more than one commit.
@@ -328,6 +398,11 @@ mod tests {
         );
         assert!(text.contains("| chest-pick | ddpg | ad > vanilla | 1.00 [1.00, 1.00] | 3 / 3 |"), "{text}");
         assert!(text.contains(">27200 (>27200, >27200, >27200)"), "{text}");
+        // Two AD+AE seeds against three of AD: a spread ratio whose high end is unbounded.
+        assert!(text.contains("### Spread across seeds: AD+AE against AD"), "{text}");
+        let row = text.lines().find(|l| l.starts_with("| chest-pick | ddpg | 0.")).expect("a spread row");
+        assert!(row.starts_with("| chest-pick | ddpg | 0.071 | 0.023 | 3.06 ["), "{row}");
+        assert!(row.ends_with(", inf] | 2 / 3 |"), "{row}");
         assert!(mixed_commits(&cells).is_empty());
     }
 }

@@ -1,7 +1,8 @@
 //! Interval estimates across seeds, as Agarwal et al. (NeurIPS 2021, "Deep RL at the edge of the statistical
 //! precipice") recommend and their `rliable` library computes: the interquartile mean (IQM) and the mean of final
 //! scores with 95 % stratified-bootstrap percentile intervals, the probability of improvement with its interval,
-//! and performance profiles. Scores come in strata, one per task, each a list of runs (seeds).
+//! and performance profiles; and, beyond `rliable`, the ratio of two variants' spreads across seeds with its
+//! interval. Scores come in strata, one per task, each a list of runs (seeds).
 //!
 //! Definitions, matching `rliable` 1.2 (checked by `docs/stats/check_rliable.py`, output in `docs/statistics.md`):
 //! - IQM: `scipy.stats.trim_mean(all scores, 0.25)`: sort, drop `floor(0.25 n)` scores at each end, take the mean;
@@ -86,6 +87,10 @@ fn resample(strata: &[Vec<f64>], rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
 fn quantile(sorted: &[f64], q: f64) -> f64 {
     let at = q * (sorted.len() - 1) as f64;
     let (below, above) = (at.floor() as usize, at.ceil() as usize);
+    if sorted[above] == sorted[below] || sorted[above].is_infinite() {
+        // Equal ends, or an infinite one (a spread ratio), where interpolating would give NaN.
+        return if at > below as f64 { sorted[above] } else { sorted[below] };
+    }
     sorted[below] + (sorted[above] - sorted[below]) * (at - below as f64)
 }
 
@@ -108,6 +113,42 @@ pub fn improvement(x: &[Vec<f64>], y: &[Vec<f64>], replicates: usize, seed: u64)
     let values =
         (0..replicates).map(|_| probability_of_improvement(&resample(x, &mut rng), &resample(y, &mut rng))).collect();
     estimate(probability_of_improvement(x, y), values)
+}
+
+/// The sample standard deviation (divisor n - 1) of `scores`; 0 for fewer than two.
+#[must_use]
+pub fn std(scores: &[f64]) -> f64 {
+    if scores.len() < 2 {
+        return 0.0;
+    }
+    let mean = scores.iter().sum::<f64>() / scores.len() as f64;
+    (scores.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / (scores.len() - 1) as f64).sqrt()
+}
+
+/// Below this a standard deviation is no spread (rounding of equal scores).
+const NO_SPREAD: f64 = 1e-9;
+
+/// `std(x) / std(y)`: infinite where `y` has no spread and `x` has, 1 where neither has.
+#[must_use]
+pub fn spread_ratio(x: &[f64], y: &[f64]) -> f64 {
+    let (sx, sy) = (std(x), std(y));
+    match (sx > NO_SPREAD, sy > NO_SPREAD) {
+        (_, true) => sx / sy,
+        (true, false) => f64::INFINITY,
+        (false, false) => 1.0,
+    }
+}
+
+/// [`spread_ratio`] across seeds with its 95 % interval, X's and Y's runs resampled independently. A replicate that
+/// draws one of Y's runs every time has no spread in Y, so its ratio is infinite: the interval's high end is infinite
+/// when that happens in more than 2.5 % of the replicates (with three runs, 1 in 9; with five, 1 in 625).
+pub fn spread(x: &[f64], y: &[f64], replicates: usize, seed: u64) -> Estimate {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let (xs, ys) = ([x.to_vec()], [y.to_vec()]);
+    let values = (0..replicates)
+        .map(|_| spread_ratio(&resample(&xs, &mut rng)[0], &resample(&ys, &mut rng)[0]))
+        .collect();
+    estimate(spread_ratio(x, y), values)
 }
 
 /// A performance profile: for each `tau`, the share of runs above it with its 95 % interval.
@@ -188,6 +229,25 @@ mod tests {
         assert_eq!(interval(&[vec![0.0, 0.2, 0.5, 0.8, 1.0]], mean, 5000, 1), spread);
         let all_better = improvement(&[vec![0.9, 1.0]], &[vec![0.0, 0.1]], 1000, 3);
         assert_eq!((all_better.low, all_better.point, all_better.high), (1.0, 1.0, 1.0));
+    }
+
+    #[test]
+    fn the_spread_ratio_is_a_ratio_of_sample_deviations_and_unbounded_on_three_seeds() {
+        assert!((std(&[0.0, 1.0]) - 0.5f64.sqrt()).abs() < 1e-12);
+        assert_eq!(std(&[0.7]), 0.0);
+        assert!((spread_ratio(&[0.0, 2.0], &[0.0, 1.0]) - 2.0).abs() < 1e-12);
+        assert_eq!(spread_ratio(&[0.1, 0.2], &[0.5, 0.5]), f64::INFINITY);
+        assert_eq!(spread_ratio(&[0.1, 0.2], &[0.93, 0.93, 0.93]), f64::INFINITY, "rounding is no spread");
+        assert_eq!(spread_ratio(&[0.5, 0.5], &[0.5, 0.5]), 1.0);
+        // Three runs of Y: 1 replicate in 9 draws one of them three times, so the high end is infinite.
+        let three = spread(&[0.89, 0.92, 0.84], &[0.93, 0.93, 0.92], 4000, 5);
+        assert_eq!(three.high, f64::INFINITY, "{three:?}");
+        // Five runs each: 1 in 625, so the interval is finite, and holds the point.
+        let five = spread(&[0.89, 0.92, 0.84, 0.96, 0.76], &[0.93, 0.93, 0.92, 0.79, 0.96], 4000, 5);
+        assert!(five.high.is_finite() && five.low < five.point && five.point < five.high, "{five:?}");
+        // A clearly wider X: the whole interval above 1.
+        let wider = spread(&[0.0, 0.5, 1.0, 0.2, 0.8], &[0.90, 0.91, 0.92, 0.93, 0.94], 4000, 5);
+        assert!(wider.low > 1.0, "{wider:?}");
     }
 
     #[test]
