@@ -176,7 +176,11 @@ pub fn estimate(cells: &[Cell]) -> Estimates {
     let mut improvements = Vec::new();
     let mut spreads = Vec::new();
     for (task, algo) in pairs {
-        if let (Some(adae), Some(ad)) = (find(cells, task, algo, "adae"), find(cells, task, algo, "ad")) {
+        // A spread needs two seeds a variant: with one, both deviations are 0 and the ratio says nothing.
+        if let (Some(adae), Some(ad)) = (find(cells, task, algo, "adae"), find(cells, task, algo, "ad"))
+            && adae.runs.len() >= 2
+            && ad.runs.len() >= 2
+        {
             let (x, y) = (scores(adae), scores(ad));
             spreads.push(Spread {
                 task: task.into(),
@@ -403,6 +407,8 @@ mod tests {
         let row = text.lines().find(|l| l.starts_with("| chest-pick | ddpg | 0.")).expect("a spread row");
         assert!(row.starts_with("| chest-pick | ddpg | 0.071 | 0.023 | 3.06 ["), "{row}");
         assert!(row.ends_with(", inf] | 2 / 3 |"), "{row}");
+        let one_seed = vec![cell("ad", &[0.97]), cell("adae", &[0.9])];
+        assert!(estimate(&one_seed).spreads.is_empty(), "one seed a variant has no spread to compare");
         assert!(mixed_commits(&cells).is_empty());
     }
 }
