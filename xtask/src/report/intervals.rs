@@ -145,9 +145,8 @@ pub fn spread_ratio(x: &[f64], y: &[f64]) -> f64 {
 pub fn spread(x: &[f64], y: &[f64], replicates: usize, seed: u64) -> Estimate {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (xs, ys) = ([x.to_vec()], [y.to_vec()]);
-    let values = (0..replicates)
-        .map(|_| spread_ratio(&resample(&xs, &mut rng)[0], &resample(&ys, &mut rng)[0]))
-        .collect();
+    let values =
+        (0..replicates).map(|_| spread_ratio(&resample(&xs, &mut rng)[0], &resample(&ys, &mut rng)[0])).collect();
     estimate(spread_ratio(x, y), values)
 }
 
