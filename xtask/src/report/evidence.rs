@@ -283,13 +283,7 @@ pub fn render(estimates: &Estimates) -> String {
     let _ = writeln!(s, "| task | algo | comparison | P(X > Y) [95 % CI] | seeds (X / Y) |");
     let _ = writeln!(s, "|---|---|---|---|---|");
     for i in &estimates.improvements {
-        let seeds = |v: &str| {
-            estimates
-                .cells
-                .iter()
-                .find(|c| c.cell.task == i.task && c.cell.algo == i.algo && c.cell.variant == v)
-                .map_or(0, |c| c.cell.runs.len())
-        };
+        let seeds = |v: &str| seed_count(estimates, &i.task, &i.algo, v);
         let _ = writeln!(
             s,
             "| {} | {} | {} > {} | {} | {} / {} |",
@@ -318,6 +312,15 @@ pub fn render(estimates: &Estimates) -> String {
     s
 }
 
+/// The finished seeds of one cell (0 where it has none).
+fn seed_count(estimates: &Estimates, task: &str, algo: &str, variant: &str) -> usize {
+    estimates
+        .cells
+        .iter()
+        .find(|c| c.cell.task == task && c.cell.algo == algo && c.cell.variant == variant)
+        .map_or(0, |c| c.cell.runs.len())
+}
+
 /// The subsection of the spread ratios.
 fn render_spreads(s: &mut String, estimates: &Estimates) {
     let _ = writeln!(s, "\n### Spread across seeds: AD+AE against AD\n");
@@ -333,13 +336,7 @@ fn render_spreads(s: &mut String, estimates: &Estimates) {
     let _ = writeln!(s, "| task | algo | std AD+AE | std AD | std ratio AD+AE / AD [95 % CI] | seeds (AD+AE / AD) |");
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     for spread in &estimates.spreads {
-        let seeds = |v: &str| {
-            estimates
-                .cells
-                .iter()
-                .find(|c| c.cell.task == spread.task && c.cell.algo == spread.algo && c.cell.variant == v)
-                .map_or(0, |c| c.cell.runs.len())
-        };
+        let seeds = |v: &str| seed_count(estimates, &spread.task, &spread.algo, v);
         let _ = writeln!(
             s,
             "| {} | {} | {:.3} | {:.3} | {} | {} / {} |",
