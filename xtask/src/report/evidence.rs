@@ -131,7 +131,7 @@ pub struct Improvement {
 
 /// The spread across seeds of AD+AE's final scores against AD's, for one task and algorithm.
 #[derive(Debug, Clone, Serialize)]
-pub struct Spread {
+pub struct SpreadRatio {
     /// The task.
     pub task: String,
     /// The algorithm.
@@ -155,7 +155,7 @@ pub struct Estimates {
     /// The comparisons.
     pub improvements: Vec<Improvement>,
     /// The spread ratios.
-    pub spreads: Vec<Spread>,
+    pub spreads: Vec<SpreadRatio>,
 }
 
 /// The estimates of `cells`.
@@ -182,11 +182,11 @@ pub fn estimate(cells: &[Cell]) -> Estimates {
             && ad.runs.len() >= 2
         {
             let (x, y) = (scores(adae), scores(ad));
-            spreads.push(Spread {
+            spreads.push(SpreadRatio {
                 task: task.into(),
                 algo: algo.into(),
-                std_adae: intervals::std(&x),
-                std_ad: intervals::std(&y),
+                std_adae: intervals::deviation(&x),
+                std_ad: intervals::deviation(&y),
                 ratio: intervals::spread(&x, &y, REPLICATES, SEED),
             });
         }

@@ -15,6 +15,8 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use super::stats::Spread;
+
 /// Bootstrap replicates by default (`rliable`'s default is 50,000; 10,000 keeps a report to seconds and moves
 /// an interval's end by about 0.005 on these scores).
 pub const REPLICATES: usize = 10_000;
@@ -115,14 +117,10 @@ pub fn improvement(x: &[Vec<f64>], y: &[Vec<f64>], replicates: usize, seed: u64)
     estimate(probability_of_improvement(x, y), values)
 }
 
-/// The sample standard deviation (divisor n - 1) of `scores`; 0 for fewer than two.
+/// The sample standard deviation (divisor n - 1) of `scores`, as the report's tables give it; 0 for fewer than two.
 #[must_use]
-pub fn std(scores: &[f64]) -> f64 {
-    if scores.len() < 2 {
-        return 0.0;
-    }
-    let mean = scores.iter().sum::<f64>() / scores.len() as f64;
-    (scores.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / (scores.len() - 1) as f64).sqrt()
+pub fn deviation(scores: &[f64]) -> f64 {
+    Spread::of(scores).and_then(|spread| spread.std).unwrap_or(0.0)
 }
 
 /// Below this a standard deviation is no spread (rounding of equal scores).
@@ -131,7 +129,7 @@ const NO_SPREAD: f64 = 1e-9;
 /// `std(x) / std(y)`: infinite where `y` has no spread and `x` has, 1 where neither has.
 #[must_use]
 pub fn spread_ratio(x: &[f64], y: &[f64]) -> f64 {
-    let (sx, sy) = (std(x), std(y));
+    let (sx, sy) = (deviation(x), deviation(y));
     match (sx > NO_SPREAD, sy > NO_SPREAD) {
         (_, true) => sx / sy,
         (true, false) => f64::INFINITY,
@@ -232,8 +230,8 @@ mod tests {
 
     #[test]
     fn the_spread_ratio_is_a_ratio_of_sample_deviations_and_unbounded_on_three_seeds() {
-        assert!((std(&[0.0, 1.0]) - 0.5f64.sqrt()).abs() < 1e-12);
-        assert_eq!(std(&[0.7]), 0.0);
+        assert!((deviation(&[0.0, 1.0]) - 0.5f64.sqrt()).abs() < 1e-12);
+        assert_eq!(deviation(&[0.7]), 0.0);
         assert!((spread_ratio(&[0.0, 2.0], &[0.0, 1.0]) - 2.0).abs() < 1e-12);
         assert_eq!(spread_ratio(&[0.1, 0.2], &[0.5, 0.5]), f64::INFINITY);
         assert_eq!(spread_ratio(&[0.1, 0.2], &[0.93, 0.93, 0.93]), f64::INFINITY, "rounding is no spread");
