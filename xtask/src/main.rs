@@ -7,6 +7,7 @@
 
 mod ablate;
 mod report;
+mod wall;
 
 use std::process::Command;
 
@@ -40,7 +41,7 @@ enum Task {
     /// directories; partial results are reported as such.
     Report(report::ReportArgs),
     /// Draw final-goal success against wall-clock minutes for labelled runs (schedule comparisons of one cell).
-    Wall(report::wall::WallArgs),
+    Wall(wall::WallArgs),
 }
 
 fn run_step(step: &[&str]) -> Result<()> {
@@ -63,7 +64,7 @@ fn main() -> Result<()> {
         }
         Task::Ablate(args) => ablate::run(*args)?,
         Task::Report(args) => report::run(&args)?,
-        Task::Wall(args) => report::wall::run(&args)?,
+        Task::Wall(args) => wall::run(&args)?,
     }
     Ok(())
 }

@@ -225,22 +225,28 @@ fn the_full_matrix_gives_every_table_the_verdicts_and_valid_figures() {
     // One row per cell in the final-success table and the subgoal table, and door-key rows in the ceiling table.
     let cells = PAIRS.len() * VARIANTS.len();
     let rows = |prefix: &str| text.lines().filter(|line| line.starts_with(prefix)).count();
-    // The final-success, subgoal and interval tables give a row per variant, the improvement table one per pair of
-    // variants compared (AD against vanilla, AD+AE against AD), the spread table one (AD+AE against AD).
-    assert_eq!(rows("| chest-push | ddpg |"), 3 * VARIANTS.len() + 2 + 1, "{text}");
+    // The final-success, subgoal, interval and other-estimator tables give a row per variant, the improvement table
+    // one per pair of variants compared (AD against vanilla, AD+AE against AD), the spread table one (AD+AE against
+    // AD).
+    assert_eq!(rows("| chest-push | ddpg |"), 4 * VARIANTS.len() + 2 + 1, "{text}");
     assert_eq!(rows("| door-key-15 | 0.980 | dqn |"), VARIANTS.len(), "{text}");
-    let interval_rows = (cells + 1) + (2 * PAIRS.len() + 1) + (PAIRS.len() + 1);
+    // Intervals, the other estimator, improvements, spreads, and the claims: four a (task, algorithm) pair.
+    let interval_rows = 2 * (cells + 1) + (2 * PAIRS.len() + 1) + (PAIRS.len() + 1) + (4 * PAIRS.len() + 1);
     let table_rows = text.lines().filter(|line| line.starts_with("| ")).count();
     assert_eq!(table_rows, 2 * (cells + 1) + 2 * 3 + 1 + interval_rows, "{text}");
     // The intervals: every cell's seeds, a mean and an IQM with their intervals, and the scores for rliable.
     assert!(text.contains("## Intervals over seeds") && text.contains("### Probability of improvement"), "{text}");
     let row = text.lines().find(|l| l.starts_with("| chest-push | ddpg | adae | 3 | last5 |")).expect("interval row");
-    assert_eq!(row.matches(" [").count(), 2, "mean and IQM with intervals: {row}");
+    assert_eq!(row.matches(" [").count(), 3, "mean, IQM and the median episodes to 0.9 with intervals: {row}");
     let scores: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.path().join("scores.json")).unwrap()).unwrap();
     assert_eq!(scores["cells"].as_array().unwrap().len(), cells);
     assert_eq!(scores["improvements"].as_array().unwrap().len(), 2 * PAIRS.len());
     assert_eq!(scores["spreads"].as_array().unwrap().len(), PAIRS.len());
+    assert_eq!(scores["claims"].as_array().unwrap().len(), 4 * PAIRS.len());
+    assert!(text.contains("### The paper's claims, a row per task and algorithm"), "{text}");
+    let claim = text.lines().find(|l| l.starts_with("| 1. AD > vanilla (final score) | chest-push | ddpg |")).unwrap();
+    assert!(claim.contains("(1/20)"), "three seeds all above: the exact p-value is 1/20: {claim}");
     assert!(text.contains("### Spread across seeds: AD+AE against AD"), "{text}");
     assert!(out.path().join("profiles.png").is_file() && out.path().join("profiles.svg").is_file());
     // The verdicts are computed: adae learns first and ends highest on every task.

@@ -1,6 +1,6 @@
 //! The figures: the paper's Fig. 3 layout and per-run per-subgoal curves, each as PNG and SVG.
 //!
-//! Text is drawn with an embedded font (DejaVu Sans, subset; `xtask/assets/`) through plotters' `ab_glyph`
+//! Text is drawn with an embedded font (DejaVu Sans, subset; `crates/cairn-report/assets/`) through plotters' `ab_glyph`
 //! feature, so no system font library is needed. PNGs are rendered into a buffer and encoded with `image`.
 
 use std::collections::BTreeMap;
@@ -8,17 +8,16 @@ use std::fs;
 use std::path::Path;
 use std::sync::OnceLock;
 
-use anyhow::{Context, Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::cells::{CellStats, Matrix};
-use super::runs::{ALGO_ORDER, Run, TASK_ORDER, compare_names};
-use super::stats::{effective_window, smooth};
+use crate::cells::{CellStats, Matrix};
+use crate::runs::{ALGO_ORDER, Run, TASK_ORDER, compare_names};
+use crate::curves::smooth;
 
-/// The embedded font (DejaVu Sans, Bitstream Vera licence; see `xtask/assets/DejaVuSans-LICENSE.txt`).
-static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans-subset.ttf");
+/// The embedded font (DejaVu Sans, Bitstream Vera licence; see `crates/cairn-report/assets/DejaVuSans-LICENSE.txt`).
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans-subset.ttf");
 /// The family name the font is registered under.
 const FAMILY: &str = "sans-serif";
 
@@ -29,11 +28,30 @@ pub const HEADER: u32 = 60;
 /// Size of a per-run subgoal figure, in pixels.
 pub const SUBGOAL_FIGURE: (u32, u32) = (720, 440);
 
+/// A figure that could not be drawn or written, in words.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrawError(pub String);
+
+impl std::fmt::Display for DrawError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for DrawError {
+    fn from(error: DrawingAreaErrorKind<E>) -> Self {
+        Self(error.to_string())
+    }
+}
+
+/// The drawing code's result.
+pub(crate) type Result<T> = std::result::Result<T, DrawError>;
+
 /// Registers the embedded font with plotters (once per process).
 fn register_font() -> Result<()> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok());
-    if ok { Ok(()) } else { Err(anyhow!("the embedded font could not be loaded")) }
+    if ok { Ok(()) } else { Err(DrawError("the embedded font could not be loaded".into())) }
 }
 
 /// Colours for variants: the paper's blue (vanilla) and green (AD), then a fixed palette.
@@ -151,7 +169,7 @@ pub enum Scale<'a> {
 /// Writes Fig. 3 as `<stem>.png` and `<stem>.svg` under `dir`; returns the size in pixels.
 pub fn write_fig3(dir: &Path, stem: &str, matrix: &Matrix, scale: Scale<'_>) -> Result<(u32, u32)> {
     let layout = Layout::of(matrix);
-    let size = layout.size(&fig3_title(smoothing_range(matrix), scale));
+    let size = layout.size(&fig3_title(matrix, scale));
     let draw = |root: DrawingArea<BitMapBackend<'_>, Shift>| draw_fig3(&root, &layout, matrix, scale);
     let draw_svg = |root: DrawingArea<SVGBackend<'_>, Shift>| draw_fig3(&root, &layout, matrix, scale);
     write_both(dir, stem, size, draw, draw_svg)?;
@@ -181,7 +199,7 @@ pub(crate) fn write_both(
     {
         let root = BitMapBackend::with_buffer(&mut pixels, (width, height)).into_drawing_area();
         root.fill(&WHITE)?;
-        draw_png(root.clone()).with_context(|| format!("drawing `{}`", png_path.display()))?;
+        draw_png(root.clone()).map_err(|e| DrawError(format!("drawing `{}`: {e}", png_path.display())))?;
         root.present()?;
     }
     image::save_buffer_with_format(
@@ -192,16 +210,16 @@ pub(crate) fn write_both(
         image::ExtendedColorType::Rgb8,
         image::ImageFormat::Png,
     )
-    .with_context(|| format!("writing `{}`", png_path.display()))?;
+    .map_err(|e| DrawError(format!("writing `{}`: {e}", png_path.display())))?;
 
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
         root.fill(&WHITE)?;
-        draw_svg(root.clone()).with_context(|| format!("drawing `{}`", svg_path.display()))?;
+        draw_svg(root.clone()).map_err(|e| DrawError(format!("drawing `{}`: {e}", svg_path.display())))?;
         root.present()?;
     }
-    fs::write(&svg_path, svg).with_context(|| format!("writing `{}`", svg_path.display()))?;
+    fs::write(&svg_path, svg).map_err(|e| DrawError(format!("writing `{}`: {e}", svg_path.display())))?;
     Ok(())
 }
 
@@ -219,25 +237,25 @@ pub(crate) fn font(size: u32) -> TextStyle<'static> {
     (FAMILY, size).into_font().color(&BLACK)
 }
 
-/// The fewest and the most epochs the cells' curves were smoothed over (`(1, 1)` for none).
-fn smoothing_range(matrix: &Matrix) -> (usize, usize) {
-    let windows = matrix.cells.iter().map(|cell| cell.window);
-    (windows.clone().min().unwrap_or(1), windows.max().unwrap_or(1))
-}
-
-/// Fig. 3's title line, with the smoothing its panels used: a cell's curves are smoothed over the report's window
-/// but never over more than a tenth of its run, so short panels may be smoothed less than the others.
-fn fig3_title((fewest, most): (usize, usize), scale: Scale<'_>) -> String {
+/// Fig. 3's title line: what a curve is (a mean with its band over seeds, a single seed, or seeds drawn one by one
+/// in a cell whose seeds split by [`SPLIT`] or more) and the smoothing, the same for every panel.
+fn fig3_title(matrix: &Matrix, scale: Scale<'_>) -> String {
     let what = match scale {
-        Scale::Absolute => "Final-goal test success",
-        Scale::Relative(_) => "Final-goal test success relative to the task's ceiling",
+        Scale::Absolute => "Final-goal success",
+        Scale::Relative(_) => "Final-goal success relative to the task's ceiling",
     };
-    let smoothing = match (fewest, most) {
-        (_, 1) => "not smoothed".to_string(),
-        (fewest, most) if fewest == most => format!("smoothed over {most} epochs"),
-        (fewest, most) => format!("smoothed over {fewest} to {most} epochs (a tenth of a short run)"),
+    let window = matrix.cells.first().map_or(1, |cell| cell.window);
+    let smoothing = if window > 1 { format!("smoothed {window} epochs") } else { "not smoothed".to_string() };
+    let most_seeds = matrix.cells.iter().map(|cell| cell.seeds.len()).max().unwrap_or(0);
+    // Kept short: a title wider than the panels widens the figure.
+    let curves = if most_seeds <= 1 {
+        "one seed a cell"
+    } else if matrix.cells.iter().any(CellStats::split) {
+        "mean, 95 % CI; split cells seed by seed"
+    } else {
+        "mean over seeds, 95 % CI band"
     };
-    format!("{what}: mean over seeds, 95 % CI band, {smoothing}")
+    format!("{what}: {curves}; {smoothing}")
 }
 
 fn draw_fig3<DB: DrawingBackend>(
@@ -250,7 +268,7 @@ where
     DB::ErrorType: 'static,
 {
     let (header, body) = root.split_vertically(HEADER);
-    header.draw_text(&fig3_title(smoothing_range(matrix), scale), &font(17), (12, 8))?;
+    header.draw_text(&fig3_title(matrix, scale), &font(17), (12, 8))?;
     let mut x = 12;
     for variant in &matrix.variants {
         let colour = variant_colour(&matrix.variants, variant);
@@ -380,8 +398,6 @@ where
     let rows = run.rows();
     let names = run.subgoal_names();
     let last_epoch = rows.last().map_or(1, |row| row.epoch).max(run.epochs_planned().unwrap_or(1)).max(2);
-    // The same rule as the cells' curves: never smoothed over more than a tenth of the run.
-    let window = effective_window(window, last_epoch as usize);
     let smoothing = if window > 1 { format!(", smoothed over {window} epochs") } else { String::new() };
     let mut chart = ChartBuilder::on(root)
         .caption(format!("{}: success per subgoal{smoothing}", run.name), font(16))
@@ -402,7 +418,7 @@ where
         .draw()?;
     for (k, name) in names.iter().enumerate() {
         let colour = SUBGOAL_COLOURS[k % SUBGOAL_COLOURS.len()];
-        let series = |pick: &dyn Fn(&super::runs::Row) -> Option<f64>| -> Vec<(f64, f64)> {
+        let series = |pick: &dyn Fn(&crate::runs::Row) -> Option<f64>| -> Vec<(f64, f64)> {
             let points: Vec<(u32, f64)> =
                 rows.iter().filter_map(|row| pick(row).map(|value| (row.epoch, value))).collect();
             let values: Vec<f64> = points.iter().map(|point| point.1).collect();
@@ -441,8 +457,8 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::cells::{CellKey, Matrix};
-    use crate::report::stats::Spread;
+    use crate::cells::CellKey;
+    use crate::describe::Spread;
 
     fn cell(task: &str, algo: &str) -> CellStats {
         let spread = Spread { n: 1, mean: 0.5, std: None, min: 0.5, max: 0.5 };
@@ -491,24 +507,26 @@ mod tests {
         assert_eq!(layout.columns, 2);
         assert_eq!(layout.size("short"), (2 * PANEL.0, HEADER + 3 * PANEL.1));
         // One panel is narrower than the title: the figure widens to hold it.
-        let title = fig3_title((3, 3), Scale::Absolute);
+        let title = fig3_title(&matrix, Scale::Absolute);
         let one = Layout::of(&Matrix { cells: vec![cell("chest-push", "ddpg")], ..Matrix::default() });
         let (width, _) = one.size(&title);
         assert!(width > PANEL.0 && width >= 10 * title.chars().count() as u32, "{width} for {title:?}");
     }
 
     #[test]
-    fn the_title_says_how_its_panels_were_smoothed() {
-        assert!(fig3_title((5, 5), Scale::Absolute).ends_with(", smoothed over 5 epochs"));
-        let title = fig3_title((2, 5), Scale::Absolute);
-        assert!(title.ends_with(", smoothed over 2 to 5 epochs (a tenth of a short run)"), "{title}");
-        assert!(fig3_title((1, 1), Scale::Absolute).ends_with(", not smoothed"));
-        let mut short = cell("chest-push", "ddpg");
-        short.window = 2;
-        let mut long = cell("chest-pick", "ddpg");
-        long.window = 5;
-        assert_eq!(smoothing_range(&Matrix { cells: vec![short, long], ..Matrix::default() }), (2, 5));
-        assert_eq!(smoothing_range(&Matrix::default()), (1, 1));
+    fn the_title_says_what_its_curves_are_and_one_smoothing() {
+        let one = Matrix { cells: vec![cell("chest-push", "ddpg")], ..Matrix::default() };
+        assert_eq!(fig3_title(&one, Scale::Absolute), "Final-goal success: one seed a cell; not smoothed");
+        let mut two = cell("chest-push", "ddpg");
+        (two.seeds, two.window) = (vec![1, 2], 3);
+        let banded = Matrix { cells: vec![two.clone()], ..Matrix::default() };
+        assert_eq!(
+            fig3_title(&banded, Scale::Absolute),
+            "Final-goal success: mean over seeds, 95 % CI band; smoothed 3 epochs"
+        );
+        two.final_success = Spread { n: 2, mean: 0.5, std: Some(0.7), min: 0.0, max: 1.0 };
+        let split = Matrix { cells: vec![two], ..Matrix::default() };
+        assert!(fig3_title(&split, Scale::Absolute).contains("split cells seed by seed"));
     }
 
     #[test]

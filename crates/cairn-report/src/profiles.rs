@@ -3,13 +3,13 @@
 
 use std::path::Path;
 
-use anyhow::Result;
+use crate::figure::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::evidence::Cell;
-use super::figure::{HEADER, PANEL, font, variant_colour, write_both};
-use super::intervals::{self, REPLICATES, SEED};
+use crate::evidence::Cell;
+use crate::figure::{HEADER, PANEL, font, variant_colour, write_both};
+use crate::bootstrap::{self, REPLICATES, SEED};
 
 /// Thresholds of a profile: 0 to 1 in steps of 0.02.
 fn taus() -> Vec<f64> {
@@ -84,7 +84,7 @@ where
         for cell in in_panel {
             let colour = variant_colour(&variants, &cell.variant);
             let scores = [cell.runs.iter().map(|r| r.score).collect::<Vec<f64>>()];
-            let profile = intervals::profile(&scores, &taus(), REPLICATES / 10, SEED);
+            let profile = bootstrap::profile(&scores, &taus(), REPLICATES / 10, SEED);
             let upper = profile.iter().map(|(t, e)| (*t, e.high));
             let lower = profile.iter().rev().map(|(t, e)| (*t, e.low));
             chart.draw_series(std::iter::once(Polygon::new(

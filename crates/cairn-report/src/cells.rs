@@ -3,8 +3,10 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use super::runs::{ALGO_ORDER, Run, Status, TASK_ORDER, VARIANT_ORDER, compare_ids, compare_names};
-use super::stats::{BandPoint, SeedCurve, Spread, band, band_reaching, effective_window, normalised_area, smooth};
+use crate::runs::{ALGO_ORDER, Run, Status, TASK_ORDER, VARIANT_ORDER, compare_ids, compare_names};
+use crate::counts::{self, Successes, Threshold};
+use crate::curves::{BandPoint, SeedCurve, band, normalised_area, smooth};
+use crate::describe::Spread;
 
 /// The success thresholds whose first crossing the report gives.
 pub const THRESHOLDS: [f64; 2] = [0.5, 0.9];
@@ -49,8 +51,7 @@ pub struct CellStats {
     pub epochs_planned: Option<u32>,
     /// Epochs done: spread over seeds.
     pub epochs_done: Spread,
-    /// The smoothing window its curves used: the report's, never more than a tenth of the cell's run
-    /// ([`effective_window`]).
+    /// The smoothing window its curves used: the report's, the same for every cell.
     pub window: usize,
     /// The smoothed curves aggregated over seeds, epoch by epoch.
     pub band: Vec<BandPoint>,
@@ -58,7 +59,8 @@ pub struct CellStats {
     pub curves: Vec<SeedCurve>,
     /// Final success (smoothed, at each seed's last epoch): spread over seeds.
     pub final_success: Spread,
-    /// Where the band's mean first reaches each of [`THRESHOLDS`]: `(epoch, episodes)`.
+    /// Where the seeds' smoothed tests, pooled as counts, first reach each of [`THRESHOLDS`]: `(epoch, mean episodes
+    /// of the seeds there)` ([`pooled_reach`]).
     pub reach: [Option<(u32, f64)>; 2],
     /// Normalised area under each seed's raw curve: spread over seeds.
     pub area: Spread,
@@ -79,9 +81,6 @@ impl CellStats {
         if with_data.is_empty() {
             return None;
         }
-        let longest = with_data.iter().map(|run| run.rows().len()).max().unwrap_or(1);
-        let planned = runs.iter().filter_map(|run| run.epochs_planned()).max().map_or(longest, |p| p as usize);
-        let window = effective_window(window, planned.max(longest));
         let seeds_without_data =
             runs.iter().filter(|run| run.rows().is_empty()).map(|run| run.id.seed).collect::<Vec<_>>();
         let curves: Vec<SeedCurve> = with_data
@@ -97,7 +96,7 @@ impl CellStats {
         let finals: Vec<f64> = with_data
             .iter()
             .zip(&curves)
-            .map(|(run, curve)| final_evaluation(run).unwrap_or(curve[curve.len() - 1].2))
+            .map(|(run, curve)| run.final_evaluation().map_or(curve[curve.len() - 1].2, Successes::rate))
             .collect();
         let areas: Vec<f64> = with_data
             .iter()
@@ -111,7 +110,7 @@ impl CellStats {
         let walls_to_target: Vec<f64> = with_data.iter().filter_map(|run| wall_to(run, THRESHOLDS[1])).collect();
         let epochs: Vec<f64> = with_data.iter().map(|run| f64::from(run.rows()[run.rows().len() - 1].epoch)).collect();
         let band = band(&curves);
-        let reach = THRESHOLDS.map(|threshold| band_reaching(&band, threshold));
+        let reach = THRESHOLDS.map(|threshold| pooled_reach(&with_data, window, Threshold::of(threshold)));
         Some(Self {
             key,
             seeds: with_data.iter().map(|run| run.id.seed).collect(),
@@ -144,20 +143,39 @@ impl CellStats {
     }
 }
 
-/// The final evaluation of a run, when it was made at its last epoch.
-pub fn final_evaluation(run: &Run) -> Option<f64> {
-    let last = run.rows().last()?;
-    let evaluation = run.summary.as_ref()?.final_evaluation.as_ref()?;
-    (evaluation.epoch == last.epoch as usize).then(|| f64::from(evaluation.final_success))
+/// Where a cell's curve first reaches `threshold`, decided in counts: at each epoch, the trailing windows of
+/// `window` tests of every seed that has the epoch are pooled (for seeds of equal test episodes, their mean
+/// smoothed share exactly); `(epoch, mean episodes over those seeds)`.
+pub fn pooled_reach(runs: &[&Run], window: usize, threshold: Threshold) -> Option<(u32, f64)> {
+    let trailing: Vec<(&Run, Vec<Successes>)> =
+        runs.iter().filter_map(|run| Some((*run, counts::trailing(run.tests.as_ref()?, window)))).collect();
+    let mut epochs: Vec<u32> = runs.iter().flat_map(|run| run.rows().iter().map(|row| row.epoch)).collect();
+    epochs.sort_unstable();
+    epochs.dedup();
+    epochs.into_iter().find_map(|epoch| {
+        let at: Vec<(f64, Successes)> = trailing
+            .iter()
+            .filter_map(|(run, tests)| {
+                let i = run.rows().iter().position(|row| row.epoch == epoch)?;
+                Some((run.rows()[i].episodes, *tests.get(i)?))
+            })
+            .collect();
+        let pooled = Successes::pooled(&at.iter().map(|a| a.1).collect::<Vec<_>>())?;
+        pooled
+            .at_least(threshold.numerator, threshold.denominator)
+            .then(|| (epoch, at.iter().map(|a| a.0).sum::<f64>() / at.len() as f64))
+    })
 }
 
-/// The `wall_seconds` of a run's first epoch whose raw final-goal test success is at or above `threshold`.
+/// The `wall_seconds` of a run's first epoch whose test reached `threshold` (in counts).
 fn wall_to(run: &Run, threshold: f64) -> Option<f64> {
-    run.rows().iter().find(|row| row.final_success >= threshold).map(|row| row.wall_seconds)
+    let threshold = Threshold::of(threshold);
+    let i = run.tests.as_ref()?.iter().position(|t| t.at_least(threshold.numerator, threshold.denominator))?;
+    Some(run.rows()[i].wall_seconds)
 }
 
 /// The last smoothed value of a subgoal's success column, or `None` when it has no values.
-fn last_smoothed(run: &Run, column: impl Fn(&super::runs::Row) -> Option<f64>, window: usize) -> Option<f64> {
+fn last_smoothed(run: &Run, column: impl Fn(&crate::runs::Row) -> Option<f64>, window: usize) -> Option<f64> {
     let values: Vec<f64> = run.rows().iter().filter_map(column).collect();
     smooth(&values, window).last().copied()
 }

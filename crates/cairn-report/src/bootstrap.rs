@@ -15,7 +15,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::stats::Spread;
+use crate::describe::deviation;
 
 /// Bootstrap replicates by default (`rliable`'s default is 50,000; 10,000 keeps a report to seconds and moves
 /// an interval's end by about 0.005 on these scores).
@@ -117,12 +117,6 @@ pub fn improvement(x: &[Vec<f64>], y: &[Vec<f64>], replicates: usize, seed: u64)
     estimate(probability_of_improvement(x, y), values)
 }
 
-/// The sample standard deviation (divisor n - 1) of `scores`, as the report's tables give it; 0 for fewer than two.
-#[must_use]
-pub fn deviation(scores: &[f64]) -> f64 {
-    Spread::of(scores).and_then(|spread| spread.std).unwrap_or(0.0)
-}
-
 /// Below this a standard deviation is no spread (rounding of equal scores).
 const NO_SPREAD: f64 = 1e-9;
 
@@ -151,44 +145,6 @@ pub fn spread(x: &[f64], y: &[f64], replicates: usize, seed: u64) -> Estimate {
 /// A performance profile: for each `tau`, the share of runs above it with its 95 % interval.
 pub fn profile(strata: &[Vec<f64>], taus: &[f64], replicates: usize, seed: u64) -> Vec<(f64, Estimate)> {
     taus.iter().map(|&tau| (tau, interval(strata, |s| above(s, tau), replicates, seed))).collect()
-}
-
-/// The episodes a run took to reach a threshold, or the budget it ran without reaching it (right-censored).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Reach {
-    /// Reached after this many training episodes.
-    At(f64),
-    /// Not reached within this many.
-    Censored(f64),
-}
-
-impl Reach {
-    /// The episodes, reached or not: a lower bound for a censored run.
-    #[must_use]
-    pub fn episodes(self) -> f64 {
-        match self {
-            Self::At(e) | Self::Censored(e) => e,
-        }
-    }
-}
-
-/// The median over runs of the episodes to a threshold, censored runs counted at their budget (so the median is
-/// itself censored, a lower bound, when half the runs or more never reached it): `(median, censored)`.
-#[must_use]
-pub fn median_reach(reaches: &[Reach]) -> Option<(f64, bool)> {
-    if reaches.is_empty() {
-        return None;
-    }
-    let mut sorted = reaches.to_vec();
-    sorted.sort_by(|a, b| a.episodes().total_cmp(&b.episodes()));
-    let middle = sorted.len() / 2;
-    let (median, censored) = if sorted.len() % 2 == 1 {
-        (sorted[middle].episodes(), matches!(sorted[middle], Reach::Censored(_)))
-    } else {
-        let (a, b) = (sorted[middle - 1], sorted[middle]);
-        ((a.episodes() + b.episodes()) / 2.0, matches!(b, Reach::Censored(_)))
-    };
-    Some((median, censored))
 }
 
 #[cfg(test)]
@@ -230,8 +186,6 @@ mod tests {
 
     #[test]
     fn the_spread_ratio_is_a_ratio_of_sample_deviations_and_unbounded_on_three_seeds() {
-        assert!((deviation(&[0.0, 1.0]) - 0.5f64.sqrt()).abs() < 1e-12);
-        assert_eq!(deviation(&[0.7]), 0.0);
         assert!((spread_ratio(&[0.0, 2.0], &[0.0, 1.0]) - 2.0).abs() < 1e-12);
         assert_eq!(spread_ratio(&[0.1, 0.2], &[0.5, 0.5]), f64::INFINITY);
         assert_eq!(spread_ratio(&[0.1, 0.2], &[0.93, 0.93, 0.93]), f64::INFINITY, "rounding is no spread");
@@ -252,14 +206,5 @@ mod tests {
         let points = profile(&[vec![0.0, 0.5, 1.0]], &[0.0, 0.25, 0.75, 1.0], 500, 2);
         let shares: Vec<f64> = points.iter().map(|(_, e)| e.point).collect();
         assert_eq!(shares, [2.0 / 3.0, 2.0 / 3.0, 1.0 / 3.0, 0.0]);
-    }
-
-    #[test]
-    fn a_median_of_runs_that_never_reached_it_is_censored() {
-        let reaches = [Reach::At(1000.0), Reach::Censored(5000.0), Reach::At(3000.0)];
-        assert_eq!(median_reach(&reaches), Some((3000.0, false)));
-        let mostly_censored = [Reach::At(1000.0), Reach::Censored(5000.0), Reach::Censored(5000.0)];
-        assert_eq!(median_reach(&mostly_censored), Some((5000.0, true)));
-        assert_eq!(median_reach(&[]), None);
     }
 }

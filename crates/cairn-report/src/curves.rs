@@ -1,13 +1,13 @@
-//! The statistics of the report, on plain curves, so they can be tested on hand-made numbers.
+//! Curves: smoothing, areas, thresholds and bands over seeds, on plain numbers so they can be tested on hand-made
+//! ones. Thresholds are not decided here but on counts (`counts`).
 //!
 //! Definitions (also printed in `report.md`):
 //! - smoothing: trailing moving average over the last `window` epochs (fewer at the start), so a smoothed value never
 //!   uses a later test; window 1 is no smoothing;
-//! - spread over seeds: mean, sample standard deviation (n - 1; none for one seed), min and max;
-//! - episodes to a threshold: the `episodes` value at the first epoch whose mean-over-seeds smoothed curve is at or
-//!   above the threshold;
 //! - area under the curve: trapezoid rule on (epoch, raw success), divided by the epoch range, so it is the mean
 //!   success over the run, in [0, 1].
+
+use crate::describe::Spread;
 
 /// Trailing moving average: `out[i]` is the mean of `values[i + 1 - window ..= i]` (from 0 near the start).
 /// A window of 0 is taken as 1.
@@ -20,14 +20,6 @@ pub fn smooth(values: &[f64], window: usize) -> Vec<f64> {
             recent.iter().sum::<f64>() / count
         })
         .collect()
-}
-
-/// The smoothing window used on a run of `epochs` epochs: `window`, but never more than a tenth of the run
-/// (rounded up), so that a short run is not smoothed into another verdict than its own tests give (a 10-epoch run
-/// is not smoothed at all).
-#[must_use]
-pub fn effective_window(window: usize, epochs: usize) -> usize {
-    window.clamp(1, epochs.div_ceil(10).max(1))
 }
 
 /// Area under the piecewise-linear curve through `(xs[i], ys[i])` (trapezoid rule), divided by the x range: the
@@ -46,41 +38,6 @@ pub fn normalised_area(xs: &[f64], ys: &[f64]) -> Option<f64> {
     Some(area / (xs[xs.len() - 1] - xs[0]))
 }
 
-/// The first index at which `ys` is at or above `threshold`.
-pub fn first_reaching(ys: &[f64], threshold: f64) -> Option<usize> {
-    ys.iter().position(|&y| y >= threshold)
-}
-
-/// Mean, spread and range of a sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Spread {
-    /// Sample size.
-    pub n: usize,
-    /// Mean.
-    pub mean: f64,
-    /// Sample standard deviation (divisor n - 1); `None` for a single value.
-    pub std: Option<f64>,
-    /// Smallest value.
-    pub min: f64,
-    /// Largest value.
-    pub max: f64,
-}
-
-impl Spread {
-    /// Describes `values`; `None` when empty.
-    pub fn of(values: &[f64]) -> Option<Self> {
-        if values.is_empty() {
-            return None;
-        }
-        let n = values.len() as f64;
-        let mean = values.iter().sum::<f64>() / n;
-        let std =
-            (values.len() > 1).then(|| (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt());
-        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Some(Self { n: values.len(), mean, std, min, max })
-    }
-}
 
 /// One epoch of a curve aggregated over seeds.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,7 +61,7 @@ pub struct BandPoint {
 }
 
 /// Bootstrap replicates of a band's interval at each epoch (a tenth of the tables', enough for a drawn band).
-pub const BAND_REPLICATES: usize = super::intervals::REPLICATES / 10;
+pub const BAND_REPLICATES: usize = crate::bootstrap::REPLICATES / 10;
 
 /// One seed's curve: `(epoch, episodes, value)` in increasing epoch order.
 pub type SeedCurve = Vec<(u32, f64, f64)>;
@@ -127,7 +84,7 @@ pub fn band(curves: &[SeedCurve]) -> Vec<BandPoint> {
             // `values` is not empty: the epoch came from one of the curves.
             let spread = Spread::of(&values).unwrap();
             let interval =
-                super::intervals::interval(&[values], super::intervals::mean, BAND_REPLICATES, super::intervals::SEED);
+                crate::bootstrap::interval(&[values], crate::bootstrap::mean, BAND_REPLICATES, crate::bootstrap::SEED);
             BandPoint {
                 epoch,
                 episodes: Spread::of(&episodes).unwrap().mean,
@@ -140,12 +97,6 @@ pub fn band(curves: &[SeedCurve]) -> Vec<BandPoint> {
             }
         })
         .collect()
-}
-
-/// Where the mean of a band first reaches `threshold`: `(epoch, episodes)`.
-pub fn band_reaching(points: &[BandPoint], threshold: f64) -> Option<(u32, f64)> {
-    let means: Vec<f64> = points.iter().map(|point| point.mean).collect();
-    first_reaching(&means, threshold).map(|i| (points[i].epoch, points[i].episodes))
 }
 
 #[cfg(test)]
@@ -170,16 +121,6 @@ mod tests {
     }
 
     #[test]
-    fn short_runs_are_smoothed_over_at_most_a_tenth_of_their_epochs() {
-        assert_eq!(effective_window(5, 10), 1);
-        assert_eq!(effective_window(5, 20), 2);
-        assert_eq!(effective_window(5, 31), 4);
-        assert_eq!(effective_window(5, 85), 5);
-        assert_eq!(effective_window(1, 120), 1);
-        assert_eq!(effective_window(0, 0), 1);
-    }
-
-    #[test]
     fn area_is_the_mean_of_the_piecewise_linear_curve() {
         // A ramp from 0 to 1 over epochs 1..=5: half the box.
         assert!(close(normalised_area(&[1.0, 2.0, 3.0, 4.0, 5.0], &[0.0, 0.25, 0.5, 0.75, 1.0]).unwrap(), 0.5));
@@ -194,26 +135,6 @@ mod tests {
     }
 
     #[test]
-    fn threshold_is_the_first_point_at_or_above() {
-        let ys = [0.1, 0.49, 0.5, 0.3, 0.95];
-        assert_eq!(first_reaching(&ys, 0.5), Some(2));
-        assert_eq!(first_reaching(&ys, 0.9), Some(4));
-        assert_eq!(first_reaching(&ys, 0.96), None);
-        assert_eq!(first_reaching(&[], 0.5), None);
-    }
-
-    #[test]
-    fn spread_uses_the_sample_standard_deviation() {
-        let spread = Spread::of(&[0.2, 0.4, 0.6]).unwrap();
-        assert!(close(spread.mean, 0.4));
-        assert!(close(spread.std.unwrap(), 0.2));
-        assert_eq!((spread.min, spread.max, spread.n), (0.2, 0.6, 3));
-        let one = Spread::of(&[0.7]).unwrap();
-        assert_eq!((one.mean, one.std), (0.7, None));
-        assert!(Spread::of(&[]).is_none());
-    }
-
-    #[test]
     fn bands_use_the_seeds_present_at_each_epoch() {
         let a: SeedCurve = vec![(1, 800.0, 0.2), (2, 1600.0, 0.6), (3, 2400.0, 1.0)];
         let b: SeedCurve = vec![(1, 800.0, 0.4), (2, 1600.0, 0.8)];
@@ -224,9 +145,6 @@ mod tests {
         assert_eq!((points[2].low, points[2].high), (1.0, 1.0), "one seed: the interval is the point");
         assert!(close(points[1].mean, 0.7));
         assert_eq!((points[2].mean, points[2].n), (1.0, 1));
-        assert_eq!(band_reaching(&points, 0.5), Some((2, 1600.0)));
-        assert_eq!(band_reaching(&points, 0.9), Some((3, 2400.0)));
-        assert_eq!(band_reaching(&points[..2], 0.9), None);
         assert!(band(&[]).is_empty());
     }
 }

@@ -7,7 +7,8 @@ use std::cmp::Ordering;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
+use crate::ReportError;
+use crate::counts::{Successes, episodes_behind};
 
 /// The run name, `summary.json` and `metrics.csv` are `cairn-run-dir`'s, the format the trainer writes.
 pub use cairn_run_dir::{Metrics, Row, RunName, Summary, parse_metrics};
@@ -44,6 +45,10 @@ pub struct Run {
     pub summary: Option<Summary>,
     /// The `event` of the last readable line of `events.jsonl` (`epoch`, `finished`, `error`, ...), if any.
     pub last_event: Option<String>,
+    /// Each epoch's final-goal test as a count of successes out of its test episodes (`schedule.test_episodes` of
+    /// `config.toml`, checked against the stored rates), or `None` when the rates are no whole count of any number
+    /// of episodes (then no threshold is decided on this run; a note says so).
+    pub tests: Option<Vec<Successes>>,
     /// What is missing or wrong, in words.
     pub notes: Vec<String>,
 }
@@ -91,7 +96,19 @@ impl Run {
             }
         };
         let last_event = fs::read_to_string(dir.join("events.jsonl")).ok().and_then(|text| last_event(&text));
-        let mut run = Self { name, id, metrics, summary, last_event, notes };
+        let tests = metrics.as_ref().and_then(|metrics| {
+            let rates: Vec<f64> = metrics.rows.iter().map(|row| row.final_success).collect();
+            let hint = test_episodes(dir);
+            let tests = episodes_behind(&rates, hint)
+                .map(|n| rates.iter().filter_map(|&rate| Successes::from_rate(rate, n)).collect::<Vec<_>>());
+            if tests.is_none() {
+                notes.push("metrics.csv's final_success is no count of test episodes; no threshold decided".into());
+            } else if hint.is_some() && tests.as_ref().and_then(|t| t.first()).map(|t| t.episodes) != hint {
+                notes.push("metrics.csv's final_success does not count config.toml's test_episodes".into());
+            }
+            tests
+        });
+        let mut run = Self { name, id, metrics, summary, last_event, tests, notes };
         run.check_consistency();
         run
     }
@@ -134,6 +151,23 @@ impl Run {
             ));
         }
         self.notes.extend(notes);
+    }
+
+    /// The final evaluation as a count, when it was made at the run's last epoch.
+    pub fn final_evaluation(&self) -> Option<Successes> {
+        let last = self.rows().last()?;
+        let evaluation = self.summary.as_ref()?.final_evaluation.as_ref()?;
+        if evaluation.epoch != last.epoch as usize {
+            return None;
+        }
+        Successes::from_rate(f64::from(evaluation.final_success), evaluation.episodes as u64)
+    }
+
+    /// The processor that created the run and its kernel path (`AMD EPYC (avx2)`), `None` for a run written before
+    /// provenance was recorded.
+    pub fn processor(&self) -> Option<String> {
+        let created = self.summary.as_ref()?.provenance.first().filter(|p| p.role == "created")?;
+        Some(format!("{} ({})", created.processor, created.kernels))
     }
 
     /// The metrics rows (empty when there are none).
@@ -181,9 +215,12 @@ const MAX_DEPTH: usize = 3;
 
 /// Finds and reads every run directory under `root` (run directories nested in plain folders, up to three levels,
 /// are found too). Errors only when `root` is not a readable directory.
-pub fn discover(root: &Path) -> Result<Discovery> {
+///
+/// # Errors
+/// [`ReportError::NoRunsDirectory`] or an unreadable directory.
+pub fn discover(root: &Path) -> Result<Discovery, ReportError> {
     if !root.is_dir() {
-        bail!("runs directory `{}` does not exist or is not a directory", root.display());
+        return Err(ReportError::NoRunsDirectory(root.display().to_string()));
     }
     let mut found = Discovery::default();
     walk(root, 0, &mut found)?;
@@ -191,9 +228,16 @@ pub fn discover(root: &Path) -> Result<Discovery> {
     Ok(found)
 }
 
-fn walk(dir: &Path, depth: usize, found: &mut Discovery) -> Result<()> {
+/// `schedule.test_episodes` of a run's `config.toml`, when it says.
+fn test_episodes(dir: &Path) -> Option<u64> {
+    let text = fs::read_to_string(dir.join(cairn_run_dir::CONFIG)).ok()?;
+    let table: toml::Table = toml::from_str(&text).ok()?;
+    table.get("schedule")?.get("test_episodes")?.as_integer().and_then(|n| u64::try_from(n).ok())
+}
+
+fn walk(dir: &Path, depth: usize, found: &mut Discovery) -> Result<(), ReportError> {
     let mut entries: Vec<PathBuf> = fs::read_dir(dir)
-        .with_context(|| format!("cannot read `{}`", dir.display()))?
+        .map_err(|e| ReportError::io("cannot read", dir, &e))?
         .filter_map(|entry| entry.ok().map(|entry| entry.path()))
         .filter(|path| path.is_dir())
         .collect();

@@ -3,9 +3,9 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use super::cells::{CellStats, Matrix, THRESHOLDS};
-use super::runs::{Discovery, Status};
-use super::stats::Spread;
+use crate::cells::{CellStats, Matrix, THRESHOLDS};
+use crate::runs::{Discovery, Status};
+use crate::describe::Spread;
 
 /// What the report's text needs besides the matrix.
 #[derive(Debug)]
@@ -329,7 +329,7 @@ fn ceiling_table(out: &mut String, matrix: &Matrix, page: &Page<'_>) {
             "No ceilings given. `--ceilings FILE` takes a TOML map `task = share`: the share of episodes any agent \
              can solve, e.g. for DoorKey the layouts solvable within the step limit (`docs/doorkey.md`: \
              `door-key-15 = 0.980`, `door-key-25 = 0.774`, `door-key-35 = 0.769`). Such a file could live at \
-             `docs/ceilings.toml`; an example ships as `xtask/assets/ceilings.example.toml`.\n"
+             `docs/ceilings.toml`; an example ships as `crates/cairn-report/assets/ceilings.example.toml`.\n"
         )
         .unwrap();
         return;
@@ -514,7 +514,7 @@ fn figures_section(out: &mut String, page: &Page<'_>) {
          more apart is drawn seed by seed; each panel's title gives its seed counts. `profiles.png`: performance \
          profiles of the final scores (section \"Intervals over seeds\"). Each PNG has an SVG beside it.\n",
         page.window,
-        super::cells::SPLIT
+        crate::cells::SPLIT
     )
     .unwrap();
     if page.figures.is_empty() {
@@ -563,7 +563,7 @@ fn definitions_section(out: &mut String, page: &Page<'_>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::report::cells::CellKey;
+    use crate::cells::CellKey;
 
     fn cell(variant: &str, finals: &[f64], reach: Option<f64>) -> CellStats {
         let spread = Spread::of(finals).unwrap();

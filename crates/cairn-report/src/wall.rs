@@ -1,29 +1,15 @@
-//! `cargo xtask wall`: final-goal test success against wall-clock minutes for labelled runs, one line each. This is
+//! The wall figure (`cargo xtask wall`): final-goal test success against wall-clock minutes for labelled runs, one line each. This is
 //! the figure for comparing schedules (updates per episode, batch sizes) of one cell, whose runs share a name and so
 //! are one cell to `report`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use anyhow::{Context, Result, bail};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::figure::{font, write_both};
-use super::runs::parse_metrics;
-
-/// Options of `cargo xtask wall`.
-#[derive(Debug, clap::Args)]
-pub struct WallArgs {
-    /// `LABEL=RUN_DIR`, one per line of the figure (a run directory holding `metrics.csv`).
-    #[arg(long = "run", value_name = "LABEL=RUN_DIR", required = true)]
-    pub runs: Vec<String>,
-    /// The figure's title.
-    #[arg(long, default_value = "Final-goal test success against wall time")]
-    pub title: String,
-    /// Where to write `<stem>.png` and `<stem>.svg` (the path without an extension).
-    #[arg(long)]
-    pub out: PathBuf,
-}
+use crate::ReportError;
+use crate::figure::{Result, font, write_both};
+use crate::runs::parse_metrics;
 
 /// One labelled curve: (minutes, success) points.
 struct Curve {
@@ -31,30 +17,33 @@ struct Curve {
     points: Vec<(f64, f64)>,
 }
 
-fn read(spec: &str) -> Result<Curve> {
-    let Some((label, dir)) = spec.split_once('=') else { bail!("--run `{spec}` is not LABEL=RUN_DIR") };
-    let path = Path::new(dir).join("metrics.csv");
-    let text = std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let (metrics, _) = parse_metrics(&text).with_context(|| format!("parsing {}", path.display()))?;
+fn read(label: &str, dir: &Path) -> std::result::Result<Curve, ReportError> {
+    let path = dir.join(cairn_run_dir::METRICS);
+    let text = std::fs::read_to_string(&path).map_err(|e| ReportError::io("cannot read", &path, &e))?;
+    let (metrics, _) = parse_metrics(&text)
+        .map_err(|e| ReportError::Metrics { path: path.display().to_string(), message: e.to_string() })?;
     let points = metrics.rows.iter().map(|r| (r.wall_seconds / 60.0, r.final_success)).collect();
     Ok(Curve { label: label.to_string(), points })
 }
 
-/// Runs `cargo xtask wall`.
+/// Draws final-goal success against wall-clock minutes, one line per `(label, run directory)`, as `<out>.png`
+/// and `<out>.svg` (`out` is the path without an extension).
 ///
 /// # Errors
-/// A malformed `--run`, an unreadable `metrics.csv`, or a figure that cannot be written.
-pub fn run(args: &WallArgs) -> Result<()> {
-    let curves = args.runs.iter().map(|spec| read(spec)).collect::<Result<Vec<_>>>()?;
-    let dir = args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    let stem = args.out.file_name().and_then(|s| s.to_str()).context("--out needs a file name")?;
+/// An unreadable `metrics.csv`, an output path without a file name, or a figure that cannot be written.
+pub fn write(runs: &[(String, &Path)], title: &str, out: &Path) -> std::result::Result<(), ReportError> {
+    let curves = runs.iter().map(|(label, dir)| read(label, dir)).collect::<std::result::Result<Vec<_>, _>>()?;
+    let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| ReportError::io("cannot create", dir, &e))?;
+    let stem = out
+        .file_name()
+        .and_then(|s| s.to_str())
+        .ok_or_else(|| ReportError::Argument(format!("`{}` has no file name", out.display())))?;
     let size = (760, 480);
-    let png = |root: DrawingArea<BitMapBackend<'_>, Shift>| draw(&root, &args.title, &curves);
-    let svg = |root: DrawingArea<SVGBackend<'_>, Shift>| draw(&root, &args.title, &curves);
-    write_both(dir, stem, size, png, svg)?;
-    println!("wrote {}.png and {}.svg", args.out.display(), args.out.display());
-    Ok(())
+    let png = |root: DrawingArea<BitMapBackend<'_>, Shift>| draw(&root, title, &curves);
+    let svg = |root: DrawingArea<SVGBackend<'_>, Shift>| draw(&root, title, &curves);
+    write_both(dir, stem, size, png, svg)
+        .map_err(|e| ReportError::Figure { path: format!("{}.png", out.display()), message: e.0 })
 }
 
 /// The palette of the lines, in order.
@@ -123,18 +112,12 @@ mod tests {
             std::fs::write(dir.join("metrics.csv"), format!("{header}\n{body}")).unwrap();
         }
         let out = runs.path().join("figs/wall");
-        let args = WallArgs {
-            runs: vec![
-                format!("four={}", runs.path().join("a").display()),
-                format!("ten={}", runs.path().join("b").display()),
-            ],
-            title: "test".into(),
-            out: out.clone(),
-        };
-        run(&args).unwrap();
+        let (a, b) = (runs.path().join("a"), runs.path().join("b"));
+        write(&[("four".into(), a.as_path()), ("ten".into(), b.as_path())], "test", &out).unwrap();
         assert_eq!(&std::fs::read(out.with_extension("png")).unwrap()[..4], b"\x89PNG");
         assert!(std::fs::read_to_string(out.with_extension("svg")).unwrap().contains("ten"));
-        let bad = WallArgs { runs: vec!["no-equals".into()], title: String::new(), out };
-        assert!(run(&bad).unwrap_err().to_string().contains("LABEL=RUN_DIR"));
+        let missing = runs.path().join("absent");
+        let error = write(&[("x".into(), missing.as_path())], "test", &out).unwrap_err();
+        assert!(matches!(error, ReportError::Io { .. }) && error.to_string().contains("metrics.csv"), "{error}");
     }
 }
