@@ -11,7 +11,7 @@ use numpy::ndarray::{Array1, Array2, ArrayD, IxDyn};
 use numpy::{
     IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods,
 };
-use pyo3::exceptions::{PyOSError, PyValueError};
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyValueError};
 use pyo3::prelude::*;
 
 use crate::training::{self, TrainOptions};
@@ -415,6 +415,23 @@ fn read_metrics<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<(Vec<String>, Bo
     Ok((metrics.columns, array.into_pyarray(py)))
 }
 
+/// The report's numbers for the runs under `dirs` (`cairn_rl.report`): `scores.json`'s JSON text, which
+/// `cairn_rl.report` parses. The same code as `cargo xtask report` (`cairn-report`), so the two agree.
+#[pyfunction]
+#[pyo3(signature = (dirs, smoothing))]
+fn report(py: Python<'_>, dirs: Vec<PathBuf>, smoothing: usize) -> PyResult<String> {
+    if smoothing == 0 {
+        return Err(PyValueError::new_err("smoothing must be at least 1 (epochs)"));
+    }
+    let options = cairn_report::Options { smoothing, ceilings: None };
+    let analysis = py.detach(|| cairn_report::analyse(&dirs, &options)).map_err(|error| match error {
+        cairn_report::ReportError::NoRunsDirectory(_) => PyFileNotFoundError::new_err(error.to_string()),
+        cairn_report::ReportError::Io { .. } => PyOSError::new_err(error.to_string()),
+        _ => PyValueError::new_err(error.to_string()),
+    })?;
+    Ok(cairn_report::evidence::to_json(&analysis.estimates))
+}
+
 /// The `cairn_rl._native` extension module.
 #[pymodule]
 #[pyo3(name = "_native")]
@@ -425,6 +442,7 @@ fn native(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(train, module)?)?;
     module.add_function(wrap_pyfunction!(resume, module)?)?;
     module.add_function(wrap_pyfunction!(read_metrics, module)?)?;
+    module.add_function(wrap_pyfunction!(report, module)?)?;
     module.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

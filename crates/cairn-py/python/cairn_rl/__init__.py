@@ -23,6 +23,7 @@ import gymnasium
 
 from . import _native
 from .envs import CairnGoalEnv, task_name
+from .report import report
 from .training import Interrupted, Run, read_metrics, resume, train
 from .vector import CairnVectorEnv
 
@@ -34,6 +35,7 @@ __all__ = [
     "Interrupted",
     "Run",
     "read_metrics",
+    "report",
     "resume",
     "task_name",
     "tasks",
