@@ -17,6 +17,7 @@ import json
 import sys
 
 import numpy as np
+from scipy import stats
 from rliable import library as rly
 from rliable import metrics
 
@@ -76,8 +77,23 @@ def main(path):
         ours = cairn(comparison["estimate"])
         check(name, ours, theirs, failures, worst)
         print(f"| {key[0]} {key[1]} | P({comparison['x']} > {comparison['y']}) | {fmt(ours)} | {fmt(theirs)} |")
+        # The exact one-sided p-value: scipy's permutation test over every split of the pooled runs, on the
+        # Mann-Whitney statistic (ties one half), against cairn's.
+        def u(a, b, axis=-1):
+            a, b = np.asarray(a)[..., :, None], np.asarray(b)[..., None, :]
+            return ((a > b) + 0.5 * (a == b)).sum(axis=(-1, -2))
+        exact = stats.permutation_test(
+            (x[:, 0], y[:, 0]), u, permutation_type="independent", alternative="greater", n_resamples=np.inf,
+            vectorized=True,
+        ).pvalue
+        p = comparison["p"]["p"]
+        if abs(p - exact) > 1e-9:
+            failures.append(f"{name} exact p: cairn {p}, scipy {exact}")
+        worst["p"] = max(worst.get("p", 0.0), abs(p - exact))
+        print(f"| {key[0]} {key[1]} | p({comparison['x']} > {comparison['y']}), exact | {p:.4f} | {exact:.4f} |")
     print(
-        f"\nlargest difference: point estimates {worst['point']:.2e}, interval ends {worst['interval']:.3f}; "
+        f"\nlargest difference: point estimates {worst['point']:.2e}, interval ends {worst['interval']:.3f}, "
+        f"exact p-values {worst.get('p', 0.0):.1e}; "
         f"{len(failures)} check(s) failed"
     )
     for failure in failures:

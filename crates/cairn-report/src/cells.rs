@@ -3,10 +3,10 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use crate::runs::{ALGO_ORDER, Run, Status, TASK_ORDER, VARIANT_ORDER, compare_ids, compare_names};
 use crate::counts::{self, Successes, Threshold};
 use crate::curves::{BandPoint, SeedCurve, band, normalised_area, smooth};
 use crate::describe::Spread;
+use crate::runs::{ALGO_ORDER, Run, Status, TASK_ORDER, VARIANT_ORDER, compare_ids, compare_names};
 
 /// The success thresholds whose first crossing the report gives.
 pub const THRESHOLDS: [f64; 2] = [0.5, 0.9];

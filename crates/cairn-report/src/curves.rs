@@ -38,7 +38,6 @@ pub fn normalised_area(xs: &[f64], ys: &[f64]) -> Option<f64> {
     Some(area / (xs[xs.len() - 1] - xs[0]))
 }
 
-
 /// One epoch of a curve aggregated over seeds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BandPoint {

@@ -385,19 +385,42 @@ pub fn median_text(m: &Median) -> String {
     }
 }
 
-fn claim_row(claim: Claim, x: &Cell, y: &Cell, spreads: &[SpreadRatio], improvements: &[Improvement]) -> Option<ClaimRow> {
+fn claim_row(
+    claim: Claim,
+    x: &Cell,
+    y: &Cell,
+    spreads: &[SpreadRatio],
+    improvements: &[Improvement],
+) -> Option<ClaimRow> {
     let (xs, ys) = (x.scores(), y.scores());
     let (measured, p) = match claim {
         Claim::AdAboveVanilla => {
             let i = improvements.iter().find(|i| i.task == x.task && i.algo == x.algo && i.x == x.variant)?;
             let mean = |c: &Cell| estimate_text(&bootstrap::interval(&[c.scores()], bootstrap::mean, REPLICATES, SEED));
-            (format!("P(AD > vanilla) = {}; mean AD {} against vanilla {}", estimate_text(&i.estimate), mean(x), mean(y)), i.p)
+            (
+                format!(
+                    "P(AD > vanilla) = {}; mean AD {} against vanilla {}",
+                    estimate_text(&i.estimate),
+                    mean(x),
+                    mean(y)
+                ),
+                i.p,
+            )
         }
         Claim::AdSoonerThanVanilla | Claim::AeSooner => {
-            let (mx, my) = (survival::median_interval(&x.times(), REPLICATES, SEED)?, survival::median_interval(&y.times(), REPLICATES, SEED)?);
+            let (mx, my) = (
+                survival::median_interval(&x.times(), REPLICATES, SEED)?,
+                survival::median_interval(&y.times(), REPLICATES, SEED)?,
+            );
             let names = claim.variants();
             (
-                format!("median episodes to {TARGET} (Kaplan-Meier): {} {} against {} {}", label(names.0), median_text(&mx), label(names.1), median_text(&my)),
+                format!(
+                    "median episodes to {TARGET} (Kaplan-Meier): {} {} against {} {}",
+                    label(names.0),
+                    median_text(&mx),
+                    label(names.1),
+                    median_text(&my)
+                ),
                 exact::gehan(&x.times(), &y.times())?,
             )
         }

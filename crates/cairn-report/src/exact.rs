@@ -14,8 +14,8 @@
 //! The splits are enumerated when there are at most [`EXACT_SPLITS`] of them, else drawn at random (seeded) and the
 //! p-value is then a Monte-Carlo estimate ([`PValue::exact`] says which). A leaf: it imports nothing of the crate.
 
-use rand::seq::SliceRandom;
 use rand::SeedableRng;
+use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 
 /// The most splits enumerated exactly (C(20, 10) = 184,756 is well below it).

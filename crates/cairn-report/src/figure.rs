@@ -13,8 +13,8 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use crate::cells::{CellStats, Matrix};
-use crate::runs::{ALGO_ORDER, Run, TASK_ORDER, compare_names};
 use crate::curves::smooth;
+use crate::runs::{ALGO_ORDER, Run, TASK_ORDER, compare_names};
 
 /// The embedded font (DejaVu Sans, Bitstream Vera licence; see `crates/cairn-report/assets/DejaVuSans-LICENSE.txt`).
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans-subset.ttf");

@@ -7,9 +7,9 @@ use crate::figure::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use crate::bootstrap::{self, REPLICATES, SEED};
 use crate::evidence::Cell;
 use crate::figure::{HEADER, PANEL, font, variant_colour, write_both};
-use crate::bootstrap::{self, REPLICATES, SEED};
 
 /// Thresholds of a profile: 0 to 1 in steps of 0.02.
 fn taus() -> Vec<f64> {

@@ -4,7 +4,7 @@ use std::fmt::Write as _;
 
 use crate::bootstrap::SEED;
 use crate::evidence::{
-    Estimates, Estimator, LAST_EPOCHS, TARGET, ALPHA, estimate_text, median_text, mixed_commits, p_text,
+    ALPHA, Estimates, Estimator, LAST_EPOCHS, TARGET, estimate_text, median_text, mixed_commits, p_text,
 };
 use crate::exact::Time;
 
@@ -142,12 +142,14 @@ fn render_other(s: &mut String, estimates: &Estimates) {
     let _ = writeln!(s, "| task | algo | variant | source | scores | mean [95 % CI] |");
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     for o in &estimates.other {
-        let scores: Vec<String> =
-            o.scores.iter().map(|(_, v)| v.map_or("-".into(), |v| format!("{v:.2}"))).collect();
-        let missing: Vec<String> = o.scores.iter().filter(|(_, v)| v.is_none()).map(|(seed, _)| seed.to_string()).collect();
+        let scores: Vec<String> = o.scores.iter().map(|(_, v)| v.map_or("-".into(), |v| format!("{v:.2}"))).collect();
+        let missing: Vec<String> =
+            o.scores.iter().filter(|(_, v)| v.is_none()).map(|(seed, _)| seed.to_string()).collect();
         let mean = match &o.mean {
             Some(mean) => estimate_text(mean),
-            None if o.source == Estimator::FinalEvaluation => format!("none: seeds {} have no final evaluation", missing.join(", ")),
+            None if o.source == Estimator::FinalEvaluation => {
+                format!("none: seeds {} have no final evaluation", missing.join(", "))
+            }
             None => "-".into(),
         };
         let _ = writeln!(

@@ -104,10 +104,14 @@ mod tests {
     #[test]
     fn without_censoring_it_is_the_empirical_curve() {
         let steps = kaplan_meier(&[at(3.0), at(1.0), at(2.0), at(2.0)]);
-        assert_eq!(steps, vec![Step { episodes: 1.0, surviving: 0.75 }, Step { episodes: 2.0, surviving: 0.25 }, Step {
-            episodes: 3.0,
-            surviving: 0.0
-        }]);
+        assert_eq!(
+            steps,
+            vec![
+                Step { episodes: 1.0, surviving: 0.75 },
+                Step { episodes: 2.0, surviving: 0.25 },
+                Step { episodes: 3.0, surviving: 0.0 }
+            ]
+        );
         assert_eq!(median(&[at(1.0), at(2.0), at(3.0)]), 2.0);
         // An even count: the first time the curve reaches one half.
         assert_eq!(median(&[at(1.0), at(2.0), at(3.0), at(4.0)]), 2.0);

@@ -4,8 +4,8 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
 use crate::cells::{CellStats, Matrix, THRESHOLDS};
-use crate::runs::{Discovery, Status};
 use crate::describe::Spread;
+use crate::runs::{Discovery, Status};
 
 /// What the report's text needs besides the matrix.
 #[derive(Debug)]
