@@ -32,6 +32,7 @@ def cairn(estimate):
 def check(name, ours, theirs, failures, worst):
     point_gap = abs(ours[0] - theirs[0])
     interval_gap = max(abs(ours[1] - theirs[1]), abs(ours[2] - theirs[2]))
+    worst["checks"] = worst.get("checks", 0) + 1
     worst["point"] = max(worst["point"], point_gap)
     worst["interval"] = max(worst["interval"], interval_gap)
     if point_gap > POINT_TOLERANCE or interval_gap > INTERVAL_TOLERANCE:
@@ -64,6 +65,16 @@ def main(path):
             ours = cairn(cell[statistic])
             check(f"{name} {statistic}", ours, theirs, failures, worst)
             print(f"| {name} | {statistic} | {fmt(ours)} | {fmt(theirs)} |")
+    # Performance profiles: rliable's share of runs above tau and its bootstrap band, at every tau of cairn's.
+    for cell in data["cells"]:
+        scores = np.array([run["score"] for run in cell["runs"]], dtype=float)[:, None]
+        name = f"{cell['task']} {cell['algo']} {cell['variant']}"
+        taus = np.array([point["tau"] for point in cell["profile"]])
+        profiles, bands = rly.create_performance_profile({name: scores}, taus, reps=data["profile_replicates"])
+        for i, point in enumerate(cell["profile"]):
+            theirs = (float(profiles[name][i]), float(bands[name][0][i]), float(bands[name][1][i]))
+            check(f"{name} profile at {point['tau']:.2f}", cairn(point["share"]), theirs, failures, worst)
+        print(f"| {name} | profile ({len(taus)} taus) | checked | checked |")
     for comparison in data["improvements"]:
         key = (comparison["task"], comparison["algo"])
         by_variant = {c["variant"]: c for c in data["cells"] if (c["task"], c["algo"]) == key}
@@ -93,7 +104,7 @@ def main(path):
         print(f"| {key[0]} {key[1]} | p({comparison['x']} > {comparison['y']}), exact | {p:.4f} | {exact:.4f} |")
     print(
         f"\nlargest difference: point estimates {worst['point']:.2e}, interval ends {worst['interval']:.3f}, "
-        f"exact p-values {worst.get('p', 0.0):.1e}; "
+        f"exact p-values {worst.get('p', 0.0):.1e}; {worst['checks']} estimates compared, "
         f"{len(failures)} check(s) failed"
     )
     for failure in failures:

@@ -201,6 +201,27 @@ pub struct CellEstimates {
     pub median_time: Option<Median>,
     /// The processors its runs were created on, with how many runs each (`unrecorded` before provenance).
     pub processors: Vec<(String, usize)>,
+    /// Its performance profile: at each of [`taus`], the share of its runs scoring above tau, with its 95 %
+    /// bootstrap interval over [`PROFILE_REPLICATES`] replicates.
+    pub profile: Vec<ProfilePoint>,
+}
+
+/// One point of a performance profile.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ProfilePoint {
+    /// The threshold.
+    pub tau: f64,
+    /// The share of runs above it, with its interval.
+    pub share: Estimate,
+}
+
+/// Bootstrap replicates of a profile's band (a tenth of the tables': a drawn band, at 51 thresholds).
+pub const PROFILE_REPLICATES: usize = REPLICATES / 10;
+
+/// The thresholds of a performance profile: 0 to 1 in steps of 0.02.
+#[must_use]
+pub fn taus() -> Vec<f64> {
+    (0..=50).map(|i| f64::from(i) / 50.0).collect()
 }
 
 /// The same cell scored by the other estimator.
@@ -321,6 +342,8 @@ pub struct ClaimRow {
 pub struct Estimates {
     /// Bootstrap replicates of every interval.
     pub replicates: usize,
+    /// Bootstrap replicates of the performance profiles' bands.
+    pub profile_replicates: usize,
     /// The trailing window of tests that decides the time to [`TARGET`].
     pub window: usize,
     /// The cells.
@@ -355,6 +378,10 @@ fn estimate_cell(cell: &Cell) -> CellEstimates {
         iqm: bootstrap::interval(&strata, bootstrap::iqm, REPLICATES, SEED),
         median_time: survival::median_interval(&cell.times(), REPLICATES, SEED),
         processors: processors(&cell.runs.iter().collect::<Vec<_>>()),
+        profile: bootstrap::profile(&strata, &taus(), PROFILE_REPLICATES, SEED)
+            .into_iter()
+            .map(|(tau, share)| ProfilePoint { tau, share })
+            .collect(),
     }
 }
 
@@ -516,7 +543,16 @@ pub fn estimate(cells: &[Cell], window: usize) -> Estimates {
             (claims[i].holm, claims[i].holds) = (holm, holm < ALPHA);
         }
     }
-    Estimates { replicates: REPLICATES, window, cells: with_estimates, other, improvements, spreads, claims }
+    Estimates {
+        replicates: REPLICATES,
+        profile_replicates: PROFILE_REPLICATES,
+        window,
+        cells: with_estimates,
+        other,
+        improvements,
+        spreads,
+        claims,
+    }
 }
 
 /// An estimate as `0.95 [0.90, 0.98]` (`inf` for an unbounded end).

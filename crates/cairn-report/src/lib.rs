@@ -283,8 +283,7 @@ pub fn write_report(runs_dir: &Path, out: &Path, options: &Options) -> Result<Wr
     };
     let estimates = &analysis.estimates;
     if !estimates.cells.is_empty() {
-        let cells: Vec<evidence::Cell> = estimates.cells.iter().map(|c| c.cell.clone()).collect();
-        match profiles::write(out, &cells) {
+        match profiles::write(out, &estimates.cells) {
             Ok(size) => page.figures.push(("profiles.png".to_string(), size)),
             Err(error) => page.figure_errors.push(format!("profiles: {error}")),
         }

@@ -7,24 +7,18 @@ use crate::figure::Result;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::bootstrap::{self, REPLICATES, SEED};
-use crate::evidence::Cell;
+use crate::evidence::{CellEstimates, PROFILE_REPLICATES};
 use crate::figure::{HEADER, PANEL, font, variant_colour, write_both};
 
-/// Thresholds of a profile: 0 to 1 in steps of 0.02.
-fn taus() -> Vec<f64> {
-    (0..=50).map(|i| f64::from(i) / 50.0).collect()
-}
-
 /// The panels: `(task, algo)` in the cells' order.
-fn panels(cells: &[Cell]) -> Vec<(String, String)> {
-    let mut panels: Vec<(String, String)> = cells.iter().map(|c| (c.task.clone(), c.algo.clone())).collect();
+fn panels(cells: &[CellEstimates]) -> Vec<(String, String)> {
+    let mut panels: Vec<(String, String)> = cells.iter().map(|c| (c.cell.task.clone(), c.cell.algo.clone())).collect();
     panels.dedup();
     panels
 }
 
 /// Writes `profiles.png` and `profiles.svg` under `dir`; returns the size in pixels.
-pub fn write(dir: &Path, cells: &[Cell]) -> Result<(u32, u32)> {
+pub fn write(dir: &Path, cells: &[CellEstimates]) -> Result<(u32, u32)> {
     let panels = panels(cells);
     let columns = panels.len().clamp(1, 3) as u32;
     let rows = (panels.len() as u32).div_ceil(columns).max(1);
@@ -37,7 +31,7 @@ pub fn write(dir: &Path, cells: &[Cell]) -> Result<(u32, u32)> {
 
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    cells: &[Cell],
+    cells: &[CellEstimates],
     panels: &[(String, String)],
     columns: usize,
 ) -> Result<()>
@@ -46,7 +40,7 @@ where
 {
     let (header, body) = root.split_vertically(HEADER);
     let title = format!(
-        "Performance profiles: share of runs with final score > tau, 95 % bootstrap bands ({REPLICATES} replicates)"
+        "Performance profiles: share of runs with final score > tau, 95 % bootstrap bands ({PROFILE_REPLICATES} replicates)"
     );
     header.draw_text(&title, &font(15), (12, 8))?;
     let variants: Vec<String> = ["vanilla", "ad", "adae"].map(String::from).to_vec();
@@ -60,8 +54,9 @@ where
     let rows = panels.len().div_ceil(columns).max(1);
     let areas = body.split_evenly((rows, columns));
     for ((task, algo), area) in panels.iter().zip(&areas) {
-        let in_panel: Vec<&Cell> = cells.iter().filter(|c| &c.task == task && &c.algo == algo).collect();
-        let seeds: Vec<String> = in_panel.iter().map(|c| format!("{} {}", c.variant, c.runs.len())).collect();
+        let in_panel: Vec<&CellEstimates> =
+            cells.iter().filter(|c| &c.cell.task == task && &c.cell.algo == algo).collect();
+        let seeds: Vec<String> = in_panel.iter().map(|c| format!("{} {}", c.cell.variant, c.cell.runs.len())).collect();
         let caption = format!("{} \u{00b7} {task} (seeds: {})", algo.to_uppercase(), seeds.join(", "));
         let mut chart = ChartBuilder::on(area)
             .caption(caption, font(13))
@@ -82,16 +77,15 @@ where
             .y_labels(6)
             .draw()?;
         for cell in in_panel {
-            let colour = variant_colour(&variants, &cell.variant);
-            let scores = [cell.runs.iter().map(|r| r.score).collect::<Vec<f64>>()];
-            let profile = bootstrap::profile(&scores, &taus(), REPLICATES / 10, SEED);
-            let upper = profile.iter().map(|(t, e)| (*t, e.high));
-            let lower = profile.iter().rev().map(|(t, e)| (*t, e.low));
+            let colour = variant_colour(&variants, &cell.cell.variant);
+            let profile = &cell.profile;
+            let upper = profile.iter().map(|p| (p.tau, p.share.high));
+            let lower = profile.iter().rev().map(|p| (p.tau, p.share.low));
             chart.draw_series(std::iter::once(Polygon::new(
                 upper.chain(lower).collect::<Vec<_>>(),
                 colour.mix(0.15).filled(),
             )))?;
-            let line: Vec<(f64, f64)> = profile.iter().map(|(t, e)| (*t, e.point)).collect();
+            let line: Vec<(f64, f64)> = profile.iter().map(|p| (p.tau, p.share.point)).collect();
             chart.draw_series(LineSeries::new(line, colour.stroke_width(2)))?;
         }
     }
