@@ -1,0 +1,261 @@
+//! Recorded episodes, the input of inference, and their file format (JSON lines).
+//!
+//! The file's first line is a header naming the format, the env's layouts and its success threshold; every other
+//! line is one step of one episode:
+//!
+//! ```text
+//! {"format": "cairn-episodes", "version": 1, "task": "chest-push", "observation_layout": [["gripper", 3], ...],
+//!  "goal_layout": [["door", 1], ["block", 3], ["gripper", 3]], "success_threshold": 0.05}
+//! {"episode": 0, "t": 0, "observation": [...], "achieved_goal": [...], "desired_goal": [...]}
+//! {"episode": 0, "t": 1, ...}
+//! ```
+//!
+//! Steps of an episode are consecutive and numbered from 0; the desired goal of the last step is the episode's final
+//! goal. A user's teleoperated or scripted demonstrations written this way (from any language) are inferred from
+//! like the catalogue's.
+
+use std::io::{BufRead, Write};
+use std::path::Path;
+
+use cairn_env::{EnvSpec, Layout};
+use serde::{Deserialize, Serialize};
+
+use crate::DecomposeError;
+
+/// The format's name in the header.
+pub const FORMAT: &str = "cairn-episodes";
+/// The format's version.
+pub const VERSION: u32 = 1;
+
+/// One recorded episode: per step the observation, the achieved goal and the desired goal.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RecordedEpisode {
+    /// Observations, one per state (T + 1 for T actions).
+    pub observations: Vec<Vec<f32>>,
+    /// Achieved goals, one per state.
+    pub achieved_goals: Vec<Vec<f32>>,
+    /// Desired goals, one per state (the last is the final goal).
+    pub desired_goals: Vec<Vec<f32>>,
+}
+
+impl RecordedEpisode {
+    /// The number of states.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.achieved_goals.len()
+    }
+
+    /// Whether it has no state.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.achieved_goals.is_empty()
+    }
+
+    /// The final goal: the desired goal of the last state.
+    #[must_use]
+    pub fn final_goal(&self) -> &[f32] {
+        self.desired_goals.last().map_or(&[], Vec::as_slice)
+    }
+
+    /// The episode of `cairn_env::Episode` (what the trainer and the demonstrator record).
+    #[must_use]
+    pub fn of(episode: &cairn_env::Episode) -> Self {
+        let states = episode.len() + 1;
+        Self {
+            observations: (0..states).map(|t| episode.observation(t).to_vec()).collect(),
+            achieved_goals: (0..states).map(|t| episode.achieved_goal(t).to_vec()).collect(),
+            desired_goals: (0..states).map(|t| episode.desired_goal(t).to_vec()).collect(),
+        }
+    }
+}
+
+/// Episodes of one env, with its layouts and success threshold: what inference needs, and what a file holds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Episodes {
+    /// The task's name, where known.
+    pub task: Option<String>,
+    /// The observation layout.
+    pub observation_layout: Layout,
+    /// The goal layout.
+    pub goal_layout: Layout,
+    /// The distance under which the whole goal counts as reached.
+    pub success_threshold: f32,
+    /// The episodes.
+    pub episodes: Vec<RecordedEpisode>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Header {
+    format: String,
+    version: u32,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    task: Option<String>,
+    observation_layout: Vec<(String, usize)>,
+    goal_layout: Vec<(String, usize)>,
+    success_threshold: f32,
+}
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Line {
+    episode: usize,
+    t: usize,
+    observation: Vec<f32>,
+    achieved_goal: Vec<f32>,
+    desired_goal: Vec<f32>,
+}
+
+fn pairs(layout: &Layout) -> Vec<(String, usize)> {
+    layout.components().iter().map(|c| (c.name.clone(), c.width)).collect()
+}
+
+impl Episodes {
+    /// No episodes yet, for the env of `spec`.
+    #[must_use]
+    pub fn for_spec(spec: &EnvSpec) -> Self {
+        Self {
+            task: Some(spec.name.clone()),
+            observation_layout: spec.observation_layout.clone(),
+            goal_layout: spec.goal_layout.clone(),
+            success_threshold: spec.reward.threshold,
+            episodes: Vec::new(),
+        }
+    }
+
+    /// Checks every episode against the layouts: lengths of every vector, at least two states, finite values.
+    ///
+    /// # Errors
+    /// [`DecomposeError::Episode`] naming the episode, the step and what is wrong.
+    pub fn validate(&self) -> Result<(), DecomposeError> {
+        let (obs, goal) = (self.observation_layout.dim(), self.goal_layout.dim());
+        for (e, episode) in self.episodes.iter().enumerate() {
+            let bad = |t: usize, message: String| DecomposeError::Episode { episode: e, step: t, message };
+            if episode.len() < 2 {
+                return Err(bad(0, format!("has {} state(s); at least 2 are needed", episode.len())));
+            }
+            if episode.observations.len() != episode.len() || episode.desired_goals.len() != episode.len() {
+                return Err(bad(0, "its observations, achieved and desired goals differ in number".into()));
+            }
+            for t in 0..episode.len() {
+                let rows = [
+                    ("observation", &episode.observations[t], obs),
+                    ("achieved goal", &episode.achieved_goals[t], goal),
+                    ("desired goal", &episode.desired_goals[t], goal),
+                ];
+                for (what, row, width) in rows {
+                    if row.len() != width {
+                        return Err(bad(t, format!("its {what} has {} values, the layout {width}", row.len())));
+                    }
+                    if row.iter().any(|v| !v.is_finite()) {
+                        return Err(bad(t, format!("its {what} is not finite")));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the episodes as JSON lines (the header, then one line per step).
+    ///
+    /// # Errors
+    /// [`DecomposeError::Io`] when writing fails.
+    pub fn write(&self, out: &mut impl Write) -> Result<(), DecomposeError> {
+        let io = |e: std::io::Error| DecomposeError::Io { path: "<output>".into(), message: e.to_string() };
+        let header = Header {
+            format: FORMAT.into(),
+            version: VERSION,
+            task: self.task.clone(),
+            observation_layout: pairs(&self.observation_layout),
+            goal_layout: pairs(&self.goal_layout),
+            success_threshold: self.success_threshold,
+        };
+        // Plain data: serialising cannot fail.
+        writeln!(out, "{}", serde_json::to_string(&header).unwrap()).map_err(io)?;
+        for (e, episode) in self.episodes.iter().enumerate() {
+            for t in 0..episode.len() {
+                let line = Line {
+                    episode: e,
+                    t,
+                    observation: episode.observations[t].clone(),
+                    achieved_goal: episode.achieved_goals[t].clone(),
+                    desired_goal: episode.desired_goals[t].clone(),
+                };
+                writeln!(out, "{}", serde_json::to_string(&line).unwrap()).map_err(io)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the episodes to `path`.
+    ///
+    /// # Errors
+    /// [`DecomposeError::Io`] naming the file.
+    pub fn write_file(&self, path: &Path) -> Result<(), DecomposeError> {
+        let io = |e: std::io::Error| DecomposeError::Io { path: path.display().to_string(), message: e.to_string() };
+        let mut file = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
+        self.write(&mut file)?;
+        file.flush().map_err(io)
+    }
+
+    /// Reads episodes from JSON lines, checking them against the header's layouts.
+    ///
+    /// # Errors
+    /// [`DecomposeError::Parse`] naming the line for a line that does not parse, a missing or foreign header, or
+    /// steps out of order; [`DecomposeError::Episode`] for vectors of the wrong length.
+    pub fn read(input: impl BufRead, name: &str) -> Result<Self, DecomposeError> {
+        let parse = |line: usize, message: String| DecomposeError::Parse { file: name.into(), line, message };
+        let mut lines = input.lines().enumerate().filter(|(_, l)| l.as_ref().map_or(true, |l| !l.trim().is_empty()));
+        let (_, first) = lines.next().ok_or_else(|| parse(1, "the file is empty".into()))?;
+        let first = first.map_err(|e| parse(1, e.to_string()))?;
+        let header: Header = serde_json::from_str(&first).map_err(|e| parse(1, format!("not a header: {e}")))?;
+        if header.format != FORMAT || header.version != VERSION {
+            return Err(parse(
+                1,
+                format!("format `{}` version {}, not `{FORMAT}` {VERSION}", header.format, header.version),
+            ));
+        }
+        let layout = |parts: Vec<(String, usize)>| Layout::new(parts).map_err(|e| parse(1, e.to_string()));
+        let mut episodes = Self {
+            task: header.task,
+            observation_layout: layout(header.observation_layout)?,
+            goal_layout: layout(header.goal_layout)?,
+            success_threshold: header.success_threshold,
+            episodes: Vec::new(),
+        };
+        for (i, line) in lines {
+            let text = line.map_err(|e| parse(i + 1, e.to_string()))?;
+            let step: Line = serde_json::from_str(&text).map_err(|e| parse(i + 1, e.to_string()))?;
+            if step.episode == episodes.episodes.len() && step.t == 0 {
+                episodes.episodes.push(RecordedEpisode::default());
+            }
+            let expected = episodes.episodes.last().map_or(0, RecordedEpisode::len);
+            if step.episode + 1 != episodes.episodes.len() || step.t != expected {
+                return Err(parse(
+                    i + 1,
+                    format!(
+                        "step {} of episode {} is out of order (expected episodes and steps numbered from 0 in order)",
+                        step.t, step.episode
+                    ),
+                ));
+            }
+            // `episodes` has the step's episode: pushed above or by an earlier step.
+            let episode = episodes.episodes.last_mut().unwrap();
+            episode.observations.push(step.observation);
+            episode.achieved_goals.push(step.achieved_goal);
+            episode.desired_goals.push(step.desired_goal);
+        }
+        episodes.validate()?;
+        Ok(episodes)
+    }
+
+    /// Reads episodes from the file at `path`.
+    ///
+    /// # Errors
+    /// As [`Episodes::read`], or [`DecomposeError::Io`] when the file cannot be opened.
+    pub fn read_file(path: &Path) -> Result<Self, DecomposeError> {
+        let file = std::fs::File::open(path)
+            .map_err(|e| DecomposeError::Io { path: path.display().to_string(), message: e.to_string() })?;
+        Self::read(std::io::BufReader::new(file), &path.display().to_string())
+    }
+}

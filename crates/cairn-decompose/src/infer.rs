@@ -1,0 +1,554 @@
+//! Inference: from successful episodes to a decomposition.
+//!
+//! Every quantity is measured per episode and kept only where every episode agrees (a consensus over the k
+//! episodes): each *keyframe* is an event with a time in every episode, and each becomes a subgoal at that time.
+//! Tolerances come from the env's success threshold: a component of the goal counts as at a value when it is
+//! within `threshold / sqrt(number of goal components)` of it, so a goal whose every component is that close is a
+//! success.
+//!
+//! The keyframes:
+//! - **settling**: the first step after which a goal component stays at its final value (components that settle
+//!   within [`MERGE`] of the episode of each other settle together, as one stage);
+//! - **contact**: the step before a component first moves, where another one that moved earlier sits at a fixed
+//!   offset from it in every episode (the gripper at the block: `{ now = "block", offset = [..] }`);
+//! - **observation reference**: the first step at which a goal component equals an entry of the observation that
+//!   is not a copy of a goal component (DoorKey's agent cell at the key: `{ observation = "key" }`);
+//! - **via-point**: a point every episode's component passes between starting to move and settling (the waypoints
+//!   of one episode by the Ramer-Douglas-Peucker rule, kept where every other episode passes them).
+//!
+//! At a keyframe a component is `final` once it has settled in every episode; the keyframe's own component takes
+//! its relation; a component held at one value around the keyframe in every episode, the same value in all, is a
+//! `constant` (a closed gripper's width); one at a fixed offset from another is `{ now = .. }`; any other `now`.
+//! Consecutive identical subgoals are one, a subgoal that the next one (within [`MERGE`] of the episode) asks for
+//! entirely is dropped, and the final task ends the list.
+
+use std::ops::Range;
+
+use cairn_demo::{Decomposition, Source, Subgoal};
+
+use crate::{DecomposeError, Episodes, RecordedEpisode};
+
+/// Keyframes (and settlings) closer than this share of an episode are one.
+pub const MERGE: f64 = 0.05;
+/// Steps from a keyframe on that a component must keep its value to count as held there.
+const HOLD: usize = 2;
+/// The widest spread of a via-point's time over the episodes (as a share of the episode): a point passed at
+/// unrelated times is a place the path happens to cross, not a step of the task.
+const VIA_SPREAD: f64 = 0.15;
+/// The share of an object's motion during which its mover must keep one offset from it, for a contact.
+const STEADY: f64 = 0.6;
+
+/// Why a subgoal is there: what was seen, in how many episodes, where in them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Evidence {
+    /// What was seen, in words (`the gripper at the block (offset [0.03, 0, 0])`).
+    pub what: String,
+    /// In how many of the episodes it was seen (every used one: a keyframe needs them all).
+    pub episodes: usize,
+    /// The episodes used (successful ones).
+    pub of: usize,
+    /// Where in the episodes, as the median share of the episode's length.
+    pub at: f64,
+    /// The spread of that share over the episodes (largest minus smallest).
+    pub spread: f64,
+}
+
+/// An inferred decomposition with its evidence, a subgoal each (the final task's last).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inferred {
+    /// The decomposition.
+    pub decomposition: Decomposition,
+    /// The evidence of each subgoal, in order.
+    pub evidence: Vec<Evidence>,
+    /// Episodes used (successful).
+    pub used: usize,
+    /// Episodes passed over because they did not end at their final goal.
+    pub unsuccessful: usize,
+}
+
+/// One goal component.
+#[derive(Debug, Clone)]
+struct Component {
+    name: String,
+    range: Range<usize>,
+}
+
+/// What a keyframe sets.
+#[derive(Debug, Clone, PartialEq)]
+enum Relation {
+    /// Components settle (these).
+    Settles(Vec<usize>),
+    /// `actor` sits at `object` plus `offset`; `object` is about to move.
+    Contact { actor: usize, object: usize, offset: Vec<f32> },
+    /// Component `c` equals observation entry `entry`.
+    Observation { c: usize, entry: String },
+    /// Component `c` passes `point`.
+    Via { c: usize, point: Vec<f32> },
+}
+
+#[derive(Debug, Clone)]
+struct Keyframe {
+    /// The state of each used episode it happens at.
+    times: Vec<usize>,
+    relation: Relation,
+    what: String,
+}
+
+fn distance(a: &[f32], b: &[f32]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| f64::from(x - y).powi(2)).sum::<f64>().sqrt()
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let m = values.len() / 2;
+    if values.len() % 2 == 1 { values[m] } else { (values[m - 1] + values[m]) / 2.0 }
+}
+
+/// The element-wise median of vectors of one width.
+fn median_vector(vectors: &[Vec<f32>]) -> Vec<f32> {
+    let width = vectors.first().map_or(0, Vec::len);
+    (0..width)
+        .map(|i| {
+            let mut column: Vec<f64> = vectors.iter().map(|v| f64::from(v[i])).collect();
+            median(&mut column) as f32
+        })
+        .collect()
+}
+
+/// Whether every vector is within `tol` of their median.
+fn consistent(vectors: &[Vec<f32>], tol: f64) -> Option<Vec<f32>> {
+    let centre = median_vector(vectors);
+    vectors.iter().all(|v| distance(v, &centre) <= tol).then_some(centre)
+}
+
+/// Rounds to 3 decimals, so a written file reads cleanly and noise below a millimetre does not show.
+fn rounded(v: &[f32]) -> Vec<f32> {
+    v.iter().map(|x| ((x * 1000.0).round() / 1000.0) + 0.0).collect()
+}
+
+/// An offset rounded to 0.01: below that it is the noise of contact, not a relation (the shipped files' offsets
+/// are whole centimetres).
+fn centimetres(v: &[f32]) -> Vec<f32> {
+    v.iter().map(|x| ((x * 100.0).round() / 100.0) + 0.0).collect()
+}
+
+/// The Ramer-Douglas-Peucker waypoints of `points` (indices, endpoints included) at tolerance `epsilon`.
+fn waypoints(points: &[&[f32]], epsilon: f64) -> Vec<usize> {
+    fn split(points: &[&[f32]], from: usize, to: usize, epsilon: f64, out: &mut Vec<usize>) {
+        if to <= from + 1 {
+            return;
+        }
+        let (a, b) = (points[from], points[to]);
+        let ab = distance(a, b);
+        let deviation = |p: &[f32]| -> f64 {
+            if ab < 1e-12 {
+                return distance(p, a);
+            }
+            // Distance from p to the segment a-b.
+            let t =
+                a.iter().zip(b).zip(p).map(|((a, b), p)| f64::from(p - a) * f64::from(b - a)).sum::<f64>() / (ab * ab);
+            let t = t.clamp(0.0, 1.0);
+            a.iter()
+                .zip(b)
+                .zip(p)
+                .map(|((a, b), p)| (f64::from(*a) + t * f64::from(b - a) - f64::from(*p)).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let (worst, far) = (from + 1..to)
+            .map(|i| (i, deviation(points[i])))
+            .fold((from, 0.0), |best, x| if x.1 > best.1 { x } else { best });
+        if far > epsilon {
+            split(points, from, worst, epsilon, out);
+            out.push(worst);
+            split(points, worst, to, epsilon, out);
+        }
+    }
+    if points.is_empty() {
+        return Vec::new();
+    }
+    let mut out = vec![0];
+    split(points, 0, points.len() - 1, epsilon, &mut out);
+    out.push(points.len() - 1);
+    out
+}
+
+/// Per-episode measurements of one goal component.
+struct Track {
+    /// The first state from which it stays within tolerance of its final value.
+    settle: usize,
+    /// The first state at which it is away from its starting value, if any.
+    moved: Option<usize>,
+}
+
+struct Context<'a> {
+    episodes: Vec<&'a RecordedEpisode>,
+    components: Vec<Component>,
+    tracks: Vec<Vec<Track>>,
+    tol: f64,
+    observation: &'a cairn_env::Layout,
+}
+
+impl Context<'_> {
+    fn goal<'e>(&self, e: usize, t: usize, c: usize) -> &'e [f32]
+    where
+        Self: 'e,
+    {
+        &self.episodes[e].achieved_goals[t][self.components[c].range.clone()]
+    }
+
+    fn final_of(&self, e: usize, c: usize) -> &[f32] {
+        &self.episodes[e].final_goal()[self.components[c].range.clone()]
+    }
+
+    fn steps(&self, e: usize) -> usize {
+        self.episodes[e].len() - 1
+    }
+
+    fn share(&self, e: usize, t: usize) -> f64 {
+        t as f64 / self.steps(e).max(1) as f64
+    }
+
+    fn shares(&self, times: &[usize]) -> Vec<f64> {
+        times.iter().enumerate().map(|(e, &t)| self.share(e, t)).collect()
+    }
+
+    fn width(&self, c: usize) -> usize {
+        self.components[c].range.len()
+    }
+
+    /// Whether component `c` keeps its value at `t` over the next `HOLD` states of episode `e`.
+    fn holds(&self, e: usize, t: usize, c: usize) -> bool {
+        let from = t;
+        let to = (t + HOLD).min(self.steps(e));
+        let at = self.goal(e, t, c);
+        (from..=to).all(|s| distance(self.goal(e, s, c), at) <= self.tol)
+    }
+}
+
+fn track(episode: &RecordedEpisode, c: &Component, tol: f64) -> Track {
+    let last = episode.len() - 1;
+    let goal = &episode.final_goal()[c.range.clone()];
+    let at = |t: usize| &episode.achieved_goals[t][c.range.clone()];
+    let mut settle = last + 1;
+    while settle > 0 && distance(at(settle - 1), goal) <= tol {
+        settle -= 1;
+    }
+    let moved = (0..=last).find(|&t| distance(at(t), at(0)) > tol);
+    Track { settle: settle.min(last), moved }
+}
+
+/// Infers a decomposition from the successful episodes of `episodes`.
+///
+/// # Errors
+/// [`DecomposeError::NoSuccessfulEpisode`] when none ends at its final goal; [`DecomposeError::Episode`] for
+/// episodes that do not fit the layouts.
+pub fn infer(episodes: &Episodes) -> Result<Inferred, DecomposeError> {
+    episodes.validate()?;
+    let threshold = f64::from(episodes.success_threshold);
+    let components: Vec<Component> = episodes
+        .goal_layout
+        .components()
+        .iter()
+        .map(|c| Component { name: c.name.clone(), range: episodes.goal_layout.range(&c.name).unwrap() })
+        .collect();
+    let used: Vec<&RecordedEpisode> = episodes
+        .episodes
+        .iter()
+        .filter(|e| distance(&e.achieved_goals[e.len() - 1], e.final_goal()) <= threshold)
+        .collect();
+    if used.is_empty() {
+        return Err(DecomposeError::NoSuccessfulEpisode { episodes: episodes.episodes.len() });
+    }
+    let tol = threshold / (components.len() as f64).sqrt();
+    let tracks = components.iter().map(|c| used.iter().map(|e| track(e, c, tol)).collect()).collect();
+    let context = Context { episodes: used, components, tracks, tol, observation: &episodes.observation_layout };
+    let mut keyframes = settlings(&context);
+    keyframes.extend(contacts(&context));
+    keyframes.extend(observation_references(&context));
+    keyframes.extend(via_points(&context));
+    let keyframes = order_and_merge(&context, keyframes);
+    let (decomposition, evidence) = subgoals(&context, &keyframes, episodes.task.clone());
+    Ok(Inferred {
+        decomposition,
+        evidence,
+        used: context.episodes.len(),
+        unsuccessful: episodes.episodes.len() - context.episodes.len(),
+    })
+}
+
+/// Settling keyframes: components that reach their final value during the episode (not at its start), grouped
+/// when they settle within [`MERGE`] of each other.
+fn settlings(cx: &Context<'_>) -> Vec<Keyframe> {
+    let mut settling: Vec<(f64, usize)> = (0..cx.components.len())
+        .filter(|&c| cx.tracks[c].iter().all(|t| t.settle > 0))
+        .map(|c| {
+            let mut shares: Vec<f64> = cx.tracks[c].iter().enumerate().map(|(e, t)| cx.share(e, t.settle)).collect();
+            (median(&mut shares), c)
+        })
+        .collect();
+    settling.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut last = f64::NEG_INFINITY;
+    for (share, c) in settling {
+        match groups.last_mut() {
+            Some(group) if share - last <= MERGE => group.push(c),
+            _ => groups.push(vec![c]),
+        }
+        last = share;
+    }
+    groups
+        .into_iter()
+        .map(|group| {
+            let times =
+                (0..cx.episodes.len()).map(|e| group.iter().map(|&c| cx.tracks[c][e].settle).max().unwrap()).collect();
+            let names: Vec<&str> = group.iter().map(|&c| cx.components[c].name.as_str()).collect();
+            let what = format!("{} settle(s) at the final value", names.join(", "));
+            Keyframe { times, relation: Relation::Settles(group), what }
+        })
+        .collect()
+}
+
+/// Contact keyframes: the state before an object first moves, where a position that moved earlier keeps one offset
+/// from it while it moves (the gripper pushing or carrying the block), the same offset in every episode, while the
+/// object's own position differs between episodes. Positions only (components of two or more values).
+fn contacts(cx: &Context<'_>) -> Vec<Keyframe> {
+    let n = cx.components.len();
+    let mut found = Vec::new();
+    for object in (0..n).filter(|&c| cx.width(c) >= 2) {
+        let Some(spans): Option<Vec<(usize, usize)>> =
+            cx.tracks[object].iter().map(|t| t.moved.filter(|&m| m < t.settle).map(|m| (m, t.settle))).collect()
+        else {
+            continue;
+        };
+        let times: Vec<usize> = spans.iter().map(|s| s.0.saturating_sub(1)).collect();
+        let positions: Vec<Vec<f32>> = times.iter().enumerate().map(|(e, &t)| cx.goal(e, t, object).to_vec()).collect();
+        if cx.episodes.len() > 1 && consistent(&positions, cx.tol).is_some() {
+            continue; // a fixed object: a via-point, not a contact
+        }
+        for actor in (0..n).filter(|&a| a != object && cx.width(a) == cx.width(object)) {
+            let earlier = cx.tracks[actor].iter().zip(&times).all(|(t, &at)| t.moved.is_some_and(|m| m <= at));
+            if !earlier {
+                continue;
+            }
+            let offset_at = |e: usize, t: usize| -> Vec<f32> {
+                cx.goal(e, t, actor).iter().zip(cx.goal(e, t, object)).map(|(a, o)| a - o).collect()
+            };
+            // Each episode's offset over the object's motion, and whether it is kept.
+            let steady: Option<Vec<Vec<f32>>> = spans
+                .iter()
+                .enumerate()
+                .map(|(e, &(from, to))| {
+                    let offsets: Vec<Vec<f32>> = (from..to).map(|t| offset_at(e, t)).collect();
+                    let centre = median_vector(&offsets);
+                    let kept = offsets.iter().filter(|o| distance(o, &centre) <= 2.0 * cx.tol).count();
+                    (kept as f64 >= STEADY * offsets.len() as f64).then_some(centre)
+                })
+                .collect();
+            if let Some(offset) = steady.and_then(|offsets| consistent(&offsets, cx.tol)) {
+                let what = format!("{} at {} as it moves", cx.components[actor].name, cx.components[object].name);
+                let relation = Relation::Contact { actor, object, offset: centimetres(&offset) };
+                found.push(Keyframe { times: times.clone(), relation, what });
+                break;
+            }
+        }
+    }
+    found
+}
+
+/// Observation-reference keyframes: a goal component first equals an observation entry that is no copy of a goal
+/// component and does not equal it at the start.
+fn observation_references(cx: &Context<'_>) -> Vec<Keyframe> {
+    let mut found = Vec::new();
+    for entry in cx.observation.components() {
+        let range = cx.observation.range(&entry.name).unwrap();
+        let observed = |e: usize, t: usize| &cx.episodes[e].observations[t][range.clone()];
+        let mirror = (0..cx.components.len()).any(|c| {
+            cx.width(c) == entry.width
+                && (0..cx.episodes.len()).all(|e| distance(observed(e, 0), cx.goal(e, 0, c)) <= cx.tol)
+        });
+        if mirror {
+            continue;
+        }
+        for c in (0..cx.components.len()).filter(|&c| cx.width(c) == entry.width) {
+            let times: Option<Vec<usize>> = (0..cx.episodes.len())
+                .map(|e| (1..cx.steps(e)).find(|&t| distance(observed(e, t), cx.goal(e, t, c)) <= cx.tol))
+                .collect();
+            if let Some(times) = times {
+                let what = format!("{} at the observation's {}", cx.components[c].name, entry.name);
+                found.push(Keyframe { times, relation: Relation::Observation { c, entry: entry.name.clone() }, what });
+            }
+        }
+    }
+    found
+}
+
+/// Via-point keyframes: waypoints of the first episode's path of a component, between starting to move and
+/// settling, that every episode passes at about the same share of the episode ([`VIA_SPREAD`]), that are neither
+/// its start nor its final value. Positions only (components of two or more values).
+fn via_points(cx: &Context<'_>) -> Vec<Keyframe> {
+    let mut found = Vec::new();
+    for c in (0..cx.components.len()).filter(|&c| cx.width(c) >= 2) {
+        let spans: Option<Vec<(usize, usize)>> =
+            cx.tracks[c].iter().map(|t| t.moved.filter(|&m| m < t.settle).map(|m| (m, t.settle))).collect();
+        let Some(spans) = spans else { continue };
+        let (from, to) = spans[0];
+        let path: Vec<&[f32]> = (from..=to).map(|t| cx.goal(0, t, c)).collect();
+        for index in waypoints(&path, 2.0 * cx.tol) {
+            let point = path[index].to_vec();
+            let mut times = Vec::new();
+            for (e, &(from, to)) in spans.iter().enumerate() {
+                let (t, d) = (from..=to)
+                    .map(|t| (t, distance(cx.goal(e, t, c), &point)))
+                    .fold((from, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best });
+                let at_start = distance(cx.goal(e, 0, c), &point) <= 2.0 * cx.tol;
+                let at_final = distance(cx.final_of(e, c), &point) <= 2.0 * cx.tol;
+                if d > 2.0 * cx.tol || at_start || at_final {
+                    break;
+                }
+                times.push(t);
+            }
+            let shares = cx.shares(&times);
+            let spread = shares.iter().copied().fold(0.0, f64::max) - shares.iter().copied().fold(1.0, f64::min);
+            if times.len() == cx.episodes.len() && spread <= VIA_SPREAD {
+                let positions: Vec<Vec<f32>> =
+                    times.iter().enumerate().map(|(e, &t)| cx.goal(e, t, c).to_vec()).collect();
+                let point = rounded(&median_vector(&positions));
+                let what = format!("{} passes {:?}", cx.components[c].name, point);
+                found.push(Keyframe { times, relation: Relation::Via { c, point }, what });
+            }
+        }
+    }
+    found
+}
+
+/// Sorts keyframes by their median share of the episode; two of one relation closer than [`MERGE`] are one.
+fn order_and_merge(cx: &Context<'_>, mut keyframes: Vec<Keyframe>) -> Vec<Keyframe> {
+    let at = |k: &Keyframe| median(&mut cx.shares(&k.times));
+    keyframes.sort_by(|a, b| at(a).total_cmp(&at(b)));
+    let mut out: Vec<Keyframe> = Vec::new();
+    for k in keyframes {
+        if let Some(last) = out.last()
+            && (at(&k) - at(last)).abs() <= MERGE
+            && last.relation == k.relation
+        {
+            continue;
+        }
+        out.push(k);
+    }
+    out
+}
+
+/// Whether subgoal `b` asks for everything `a` does: every entry of `a` that is not `now` is the same in `b`.
+fn implies(b: &Subgoal, a: &Subgoal) -> bool {
+    a.goal.iter().all(|(c, source)| *source == Source::now() || b.goal.get(c) == Some(source))
+}
+
+/// The subgoal at one keyframe.
+fn subgoal_at(cx: &Context<'_>, k: &Keyframe) -> Subgoal {
+    let mut goal = std::collections::BTreeMap::new();
+    let episodes = 0..cx.episodes.len();
+    for c in 0..cx.components.len() {
+        let name = cx.components[c].name.clone();
+        let settled = episodes.clone().all(|e| cx.tracks[c][e].settle <= k.times[e]);
+        let own = match &k.relation {
+            Relation::Contact { actor, object, offset } if *actor == c => {
+                let source = Source::now_of(cx.components[*object].name.clone());
+                Some(if offset.iter().all(|o| *o == 0.0) { source } else { source.with_offset(offset.clone()) })
+            }
+            Relation::Contact { object, .. } if *object == c => Some(Source::now()),
+            Relation::Observation { c: own, entry } if *own == c => Some(Source::observation(entry.clone())),
+            Relation::Via { c: own, point } if *own == c => Some(Source::constant(point.clone())),
+            _ => None,
+        };
+        let source = own.unwrap_or_else(|| {
+            if settled {
+                return Source::final_goal();
+            }
+            let moved = episodes.clone().all(|e| cx.tracks[c][e].moved.is_some_and(|m| m <= k.times[e]));
+            let values: Vec<Vec<f32>> = episodes.clone().map(|e| cx.goal(e, k.times[e], c).to_vec()).collect();
+            let held = episodes.clone().all(|e| cx.holds(e, k.times[e], c));
+            if moved
+                && held
+                && let Some(value) = consistent(&values, cx.tol)
+            {
+                return Source::constant(rounded(&value));
+            }
+            if moved && let Some(source) = relative(cx, k, c) {
+                return source;
+            }
+            Source::now()
+        });
+        goal.insert(name, source);
+    }
+    Subgoal { name: None, goal }
+}
+
+/// `c` at a fixed offset from a position that the keyframe places (its via-point's, contact's or settling
+/// component), the same offset in every episode.
+fn relative(cx: &Context<'_>, k: &Keyframe, c: usize) -> Option<Source> {
+    let anchor = match &k.relation {
+        Relation::Via { c, .. } => *c,
+        Relation::Contact { object, .. } => *object,
+        Relation::Settles(settling) => *settling.iter().find(|&&s| s != c && cx.width(s) == cx.width(c))?,
+        Relation::Observation { .. } => return None,
+    };
+    if anchor == c || cx.width(anchor) != cx.width(c) || cx.width(c) < 2 {
+        return None;
+    }
+    let offsets: Vec<Vec<f32>> = (0..cx.episodes.len())
+        .map(|e| cx.goal(e, k.times[e], c).iter().zip(cx.goal(e, k.times[e], anchor)).map(|(a, b)| a - b).collect())
+        .collect();
+    let offset = centimetres(&consistent(&offsets, cx.tol)?);
+    let source = Source::now_of(cx.components[anchor].name.clone());
+    Some(if offset.iter().all(|o| *o == 0.0) { source } else { source.with_offset(offset) })
+}
+
+fn subgoals(cx: &Context<'_>, keyframes: &[Keyframe], task: Option<String>) -> (Decomposition, Vec<Evidence>) {
+    let final_task: Subgoal = Subgoal {
+        name: Some("final".into()),
+        goal: cx.components.iter().map(|c| (c.name.clone(), Source::final_goal())).collect(),
+    };
+    let mut subgoals: Vec<Subgoal> = Vec::new();
+    let mut evidence: Vec<Evidence> = Vec::new();
+    for k in keyframes {
+        let subgoal = subgoal_at(cx, k);
+        if subgoal.goal == final_task.goal || subgoals.last().is_some_and(|s| s.goal == subgoal.goal) {
+            continue;
+        }
+        let mut shares = cx.shares(&k.times);
+        // An earlier subgoal this one asks for entirely, moments before it, says nothing more: this one replaces it.
+        if let (Some(last), Some(seen)) = (subgoals.last(), evidence.last())
+            && median(&mut shares.clone()) - seen.at <= MERGE
+            && implies(&subgoal, last)
+        {
+            subgoals.pop();
+            evidence.pop();
+        }
+        let spread = shares.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - shares.iter().copied().fold(f64::INFINITY, f64::min);
+        evidence.push(Evidence {
+            what: k.what.clone(),
+            episodes: k.times.len(),
+            of: cx.episodes.len(),
+            at: median(&mut shares),
+            spread,
+        });
+        subgoals.push(subgoal);
+    }
+    evidence.push(Evidence {
+        what: "the final task: every component at its final value".into(),
+        episodes: cx.episodes.len(),
+        of: cx.episodes.len(),
+        at: 1.0,
+        spread: 0.0,
+    });
+    for (i, subgoal) in subgoals.iter_mut().enumerate() {
+        subgoal.name = Some(format!("step-{}", i + 1));
+    }
+    subgoals.push(final_task);
+    let mut decomposition = Decomposition::default();
+    decomposition.task = task;
+    decomposition.subgoals = subgoals;
+    (decomposition, evidence)
+}

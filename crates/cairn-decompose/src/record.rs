@@ -1,0 +1,116 @@
+//! Episodes recorded from a task's scripted solver, clean or with noisy actions.
+
+use cairn_demo::Task;
+use cairn_env::{ActionSpace, GoalEnv};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::{DecomposeError, Episodes, RecordedEpisode};
+
+/// How to record: how many successful episodes, from which reset seeds, with how much noise.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordOptions {
+    /// Successful episodes wanted.
+    pub episodes: usize,
+    /// The first reset seed; episode i tries seeds `first_seed + i, ...` until enough succeed.
+    pub first_seed: u64,
+    /// Noise on the solver's actions: Gaussian with this standard deviation on continuous actions (clipped to the
+    /// action space), and on discrete ones the chance of a uniformly random action instead. 0 is the solver's own.
+    pub noise: f32,
+    /// Seeds tried at most, a multiple of `episodes`, before giving up (noisy open-loop solvers fail often).
+    pub attempts_per_episode: usize,
+}
+
+impl Default for RecordOptions {
+    fn default() -> Self {
+        Self { episodes: 3, first_seed: 1, noise: 0.0, attempts_per_episode: 20 }
+    }
+}
+
+fn noisy(action: &[f32], space: &ActionSpace, noise: f32, rng: &mut ChaCha8Rng) -> Vec<f32> {
+    if noise <= 0.0 {
+        return action.to_vec();
+    }
+    match space {
+        ActionSpace::Box { low, high } => {
+            // A positive, finite standard deviation: `Normal::new` cannot fail.
+            let normal = Normal::new(0.0, noise).unwrap();
+            action.iter().zip(low.iter().zip(high)).map(|(a, (l, h))| (a + normal.sample(rng)).clamp(*l, *h)).collect()
+        }
+        ActionSpace::Discrete { n } => {
+            if rng.random::<f32>() < noise {
+                vec![rng.random_range(0..*n) as f32]
+            } else {
+                action.to_vec()
+            }
+        }
+    }
+}
+
+/// Plays `actions` (with noise) in `env` from `seed`; the recorded states, and whether it ended at its goal.
+fn play(
+    env: &mut dyn GoalEnv,
+    seed: u64,
+    actions: &[Vec<f32>],
+    noise: f32,
+    rng: &mut ChaCha8Rng,
+) -> (RecordedEpisode, bool) {
+    let space = env.spec().action_space.clone();
+    let mut first = env.reset(seed);
+    let mut episode = RecordedEpisode::default();
+    let record = |o: &cairn_env::GoalObservation, e: &mut RecordedEpisode| {
+        e.observations.push(o.observation.clone());
+        e.achieved_goals.push(o.achieved_goal.clone());
+        e.desired_goals.push(o.desired_goal.clone());
+    };
+    record(&first, &mut episode);
+    let mut success = false;
+    for action in actions {
+        let Ok(step) = env.step(&noisy(action, &space, noise, rng)) else { break };
+        first = step.observation.clone();
+        record(&first, &mut episode);
+        success = step.success;
+        if step.terminated || step.truncated {
+            break;
+        }
+    }
+    (episode, success)
+}
+
+/// Successful episodes of `task`'s scripted solver.
+///
+/// # Errors
+/// [`DecomposeError::NoSolver`] when the task has none; [`DecomposeError::TooFewSuccesses`] when fewer than
+/// `options.episodes` succeed within the attempts.
+pub fn record(task: &Task, options: &RecordOptions) -> Result<Episodes, DecomposeError> {
+    if !task.has_scripted() {
+        return Err(DecomposeError::NoSolver { task: task.name().into() });
+    }
+    let mut env = task.make_env();
+    let mut episodes = Episodes::for_spec(env.spec());
+    episodes.task = Some(task.name().into());
+    let mut rng = ChaCha8Rng::seed_from_u64(options.first_seed ^ u64::from(options.noise.to_bits()));
+    let attempts = options.episodes * options.attempts_per_episode.max(1);
+    let mut tried = 0;
+    for seed in options.first_seed.. {
+        if episodes.episodes.len() == options.episodes || tried == attempts {
+            break;
+        }
+        tried += 1;
+        let Ok(actions) = task.scripted(seed) else { continue };
+        let (episode, success) = play(env.as_mut(), seed, &actions, options.noise, &mut rng);
+        if success {
+            episodes.episodes.push(episode);
+        }
+    }
+    if episodes.episodes.len() < options.episodes {
+        return Err(DecomposeError::TooFewSuccesses {
+            task: task.name().into(),
+            wanted: options.episodes,
+            got: episodes.episodes.len(),
+            tried,
+        });
+    }
+    Ok(episodes)
+}
