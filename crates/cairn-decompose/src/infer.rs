@@ -1,7 +1,8 @@
 //! Inference: from successful episodes to a decomposition.
 //!
-//! Every quantity is measured per episode and kept only where every episode agrees (a consensus over the k
-//! episodes): each *keyframe* is an event with a time in every episode, and each becomes a subgoal at that time.
+//! Every quantity is measured per episode and kept where at least [`QUORUM`] of the episodes agree (a consensus
+//! over the k episodes that one odd demonstration does not break): each *keyframe* is an event with a time in the
+//! episodes that show it, and each becomes a subgoal, computed over those episodes.
 //! Tolerances come from the env's success threshold: a component of the goal counts as at a value when it is
 //! within `threshold / sqrt(number of goal components)` of it, so a goal whose every component is that close is a
 //! success.
@@ -14,11 +15,13 @@
 //! - **observation reference**: the first step at which a goal component equals an entry of the observation that
 //!   is not a copy of a goal component (DoorKey's agent cell at the key: `{ observation = "key" }`);
 //! - **via-point**: a point every episode's component passes between starting to move and settling (the waypoints
-//!   of one episode by the Ramer-Douglas-Peucker rule, kept where every other episode passes them).
+//!   of one episode by the Ramer-Douglas-Peucker rule, kept where every other episode passes them at about the same
+//!   share of the episode; none from a single episode).
 //!
 //! At a keyframe a component is `final` once it has settled in every episode; the keyframe's own component takes
 //! its relation; a component held at one value around the keyframe in every episode, the same value in all, is a
-//! `constant` (a closed gripper's width); one at a fixed offset from another is `{ now = .. }`; any other `now`.
+//! `constant` (a closed gripper's width; a position only from two episodes on); one at a fixed offset from another
+//! is `{ now = .. }`; any other `now`.
 //! Consecutive identical subgoals are one, a subgoal that the next one (within [`MERGE`] of the episode) asks for
 //! entirely is dropped, and the final task ends the list.
 
@@ -30,6 +33,9 @@ use crate::{DecomposeError, Episodes, RecordedEpisode};
 
 /// Keyframes (and settlings) closer than this share of an episode are one.
 pub const MERGE: f64 = 0.05;
+/// The share of the episodes that must show a keyframe (two of three, seven of ten; one of one): a consensus
+/// that one odd demonstration (a detour, a slip) does not break.
+pub const QUORUM: f64 = 2.0 / 3.0;
 /// Steps from a keyframe on that a component must keep its value to count as held there.
 const HOLD: usize = 2;
 /// The widest spread of a via-point's time over the episodes (as a share of the episode): a point passed at
@@ -43,7 +49,7 @@ const STEADY: f64 = 0.6;
 pub struct Evidence {
     /// What was seen, in words (`the gripper at the block (offset [0.03, 0, 0])`).
     pub what: String,
-    /// In how many of the episodes it was seen (every used one: a keyframe needs them all).
+    /// In how many of the episodes it was seen (at least [`QUORUM`] of them).
     pub episodes: usize,
     /// The episodes used (successful ones).
     pub of: usize,
@@ -88,8 +94,8 @@ enum Relation {
 
 #[derive(Debug, Clone)]
 struct Keyframe {
-    /// The state of each used episode it happens at.
-    times: Vec<usize>,
+    /// The state it happens at in each used episode, `None` in an episode that does not show it.
+    times: Vec<Option<usize>>,
     relation: Relation,
     what: String,
 }
@@ -209,8 +215,20 @@ impl Context<'_> {
         t as f64 / self.steps(e).max(1) as f64
     }
 
-    fn shares(&self, times: &[usize]) -> Vec<f64> {
-        times.iter().enumerate().map(|(e, &t)| self.share(e, t)).collect()
+    /// The shares of the episode at which the showing episodes show `times`.
+    fn shares(&self, times: &[Option<usize>]) -> Vec<f64> {
+        times.iter().enumerate().filter_map(|(e, t)| t.map(|t| self.share(e, t))).collect()
+    }
+
+    /// Whether enough episodes show a keyframe at `times` ([`QUORUM`]).
+    fn quorate(&self, times: &[Option<usize>]) -> bool {
+        let shown = times.iter().filter(|t| t.is_some()).count();
+        shown > 0 && shown as f64 >= (QUORUM * self.episodes.len() as f64).ceil() - 1e-9
+    }
+
+    /// `(episode, state)` of the episodes that show a keyframe.
+    fn showing(times: &[Option<usize>]) -> Vec<(usize, usize)> {
+        times.iter().enumerate().filter_map(|(e, t)| t.map(|t| (e, t))).collect()
     }
 
     fn width(&self, c: usize) -> usize {
@@ -280,11 +298,11 @@ pub fn infer(episodes: &Episodes) -> Result<Inferred, DecomposeError> {
 /// Settling keyframes: components that reach their final value during the episode (not at its start), grouped
 /// when they settle within [`MERGE`] of each other.
 fn settlings(cx: &Context<'_>) -> Vec<Keyframe> {
+    let at = |c: usize, e: usize| Some(cx.tracks[c][e].settle).filter(|&t| t > 0);
     let mut settling: Vec<(f64, usize)> = (0..cx.components.len())
-        .filter(|&c| cx.tracks[c].iter().all(|t| t.settle > 0))
-        .map(|c| {
-            let mut shares: Vec<f64> = cx.tracks[c].iter().enumerate().map(|(e, t)| cx.share(e, t.settle)).collect();
-            (median(&mut shares), c)
+        .filter_map(|c| {
+            let times: Vec<Option<usize>> = (0..cx.episodes.len()).map(|e| at(c, e)).collect();
+            cx.quorate(&times).then(|| (median(&mut cx.shares(&times)), c))
         })
         .collect();
     settling.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -300,57 +318,74 @@ fn settlings(cx: &Context<'_>) -> Vec<Keyframe> {
     groups
         .into_iter()
         .map(|group| {
-            let times =
-                (0..cx.episodes.len()).map(|e| group.iter().map(|&c| cx.tracks[c][e].settle).max().unwrap()).collect();
+            let times = (0..cx.episodes.len())
+                .map(|e| {
+                    group.iter().map(|&c| at(c, e)).collect::<Option<Vec<usize>>>().and_then(|t| t.into_iter().max())
+                })
+                .collect();
             let names: Vec<&str> = group.iter().map(|&c| cx.components[c].name.as_str()).collect();
             let what = format!("{} settle(s) at the final value", names.join(", "));
             Keyframe { times, relation: Relation::Settles(group), what }
         })
+        .filter(|k| cx.quorate(&k.times))
         .collect()
 }
 
 /// Contact keyframes: the state before an object first moves, where a position that moved earlier keeps one offset
-/// from it while it moves (the gripper pushing or carrying the block), the same offset in every episode, while the
-/// object's own position differs between episodes. Positions only (components of two or more values).
+/// from it while it moves (the gripper pushing or carrying the block), the same offset in the episodes that show
+/// it, while the object's own position differs between them. Positions only (components of two or more values).
 fn contacts(cx: &Context<'_>) -> Vec<Keyframe> {
     let n = cx.components.len();
     let mut found = Vec::new();
     for object in (0..n).filter(|&c| cx.width(c) >= 2) {
-        let Some(spans): Option<Vec<(usize, usize)>> =
-            cx.tracks[object].iter().map(|t| t.moved.filter(|&m| m < t.settle).map(|m| (m, t.settle))).collect()
-        else {
-            continue;
-        };
-        let times: Vec<usize> = spans.iter().map(|s| s.0.saturating_sub(1)).collect();
-        let positions: Vec<Vec<f32>> = times.iter().enumerate().map(|(e, &t)| cx.goal(e, t, object).to_vec()).collect();
-        if cx.episodes.len() > 1 && consistent(&positions, cx.tol).is_some() {
-            continue; // a fixed object: a via-point, not a contact
-        }
+        let spans: Vec<Option<(usize, usize)>> =
+            cx.tracks[object].iter().map(|t| t.moved.filter(|&m| m < t.settle).map(|m| (m, t.settle))).collect();
         for actor in (0..n).filter(|&a| a != object && cx.width(a) == cx.width(object)) {
-            let earlier = cx.tracks[actor].iter().zip(&times).all(|(t, &at)| t.moved.is_some_and(|m| m <= at));
-            if !earlier {
-                continue;
-            }
             let offset_at = |e: usize, t: usize| -> Vec<f32> {
                 cx.goal(e, t, actor).iter().zip(cx.goal(e, t, object)).map(|(a, o)| a - o).collect()
             };
-            // Each episode's offset over the object's motion, and whether it is kept.
-            let steady: Option<Vec<Vec<f32>>> = spans
+            // Each episode's offset over the object's motion, where the actor moved first and kept it.
+            let steady: Vec<Option<Vec<f32>>> = spans
                 .iter()
                 .enumerate()
-                .map(|(e, &(from, to))| {
+                .map(|(e, span)| {
+                    let (from, to) = (*span)?;
+                    cx.tracks[actor][e].moved.filter(|&m| m < from)?;
                     let offsets: Vec<Vec<f32>> = (from..to).map(|t| offset_at(e, t)).collect();
                     let centre = median_vector(&offsets);
                     let kept = offsets.iter().filter(|o| distance(o, &centre) <= 2.0 * cx.tol).count();
                     (kept as f64 >= STEADY * offsets.len() as f64).then_some(centre)
                 })
                 .collect();
-            if let Some(offset) = steady.and_then(|offsets| consistent(&offsets, cx.tol)) {
-                let what = format!("{} at {} as it moves", cx.components[actor].name, cx.components[object].name);
-                let relation = Relation::Contact { actor, object, offset: centimetres(&offset) };
-                found.push(Keyframe { times: times.clone(), relation, what });
-                break;
+            let offsets: Vec<Vec<f32>> = steady.iter().flatten().cloned().collect();
+            if offsets.is_empty() {
+                continue;
             }
+            let offset = median_vector(&offsets);
+            let times: Vec<Option<usize>> = steady
+                .iter()
+                .zip(&spans)
+                .map(|(o, span)| {
+                    o.as_ref()
+                        .filter(|o| distance(o, &offset) <= cx.tol)
+                        .and(span.map(|(from, _)| from.saturating_sub(1)))
+                })
+                .collect();
+            if !cx.quorate(&times) {
+                continue;
+            }
+            let positions: Vec<Vec<f32>> =
+                Context::showing(&times).into_iter().map(|(e, t)| cx.goal(e, t, object).to_vec()).collect();
+            if positions.len() > 1 && consistent(&positions, cx.tol).is_some() {
+                continue; // a fixed object: a via-point, not a contact
+            }
+            let what = format!("{} at {} as it moves", cx.components[actor].name, cx.components[object].name);
+            found.push(Keyframe {
+                times,
+                relation: Relation::Contact { actor, object, offset: centimetres(&offset) },
+                what,
+            });
+            break;
         }
     }
     found
@@ -371,10 +406,10 @@ fn observation_references(cx: &Context<'_>) -> Vec<Keyframe> {
             continue;
         }
         for c in (0..cx.components.len()).filter(|&c| cx.width(c) == entry.width) {
-            let times: Option<Vec<usize>> = (0..cx.episodes.len())
+            let times: Vec<Option<usize>> = (0..cx.episodes.len())
                 .map(|e| (1..cx.steps(e)).find(|&t| distance(observed(e, t), cx.goal(e, t, c)) <= cx.tol))
                 .collect();
-            if let Some(times) = times {
+            if cx.quorate(&times) {
                 let what = format!("{} at the observation's {}", cx.components[c].name, entry.name);
                 found.push(Keyframe { times, relation: Relation::Observation { c, entry: entry.name.clone() }, what });
             }
@@ -384,38 +419,51 @@ fn observation_references(cx: &Context<'_>) -> Vec<Keyframe> {
 }
 
 /// Via-point keyframes: waypoints of the first episode's path of a component, between starting to move and
-/// settling, that every episode passes at about the same share of the episode ([`VIA_SPREAD`]), that are neither
-/// its start nor its final value. Positions only (components of two or more values).
+/// settling, that every other episode passes (within the tolerance) at about the same share of the episode
+/// ([`VIA_SPREAD`]), that are neither its start nor its final value: "a point every episode passes", so no quorum
+/// here. Positions only (components of two or more values), and from two episodes on.
 fn via_points(cx: &Context<'_>) -> Vec<Keyframe> {
-    let mut found = Vec::new();
+    let mut found: Vec<Keyframe> = Vec::new();
+    if cx.episodes.len() < 2 {
+        return found; // one path's waypoints are its own: nothing says another episode passes them
+    }
     for c in (0..cx.components.len()).filter(|&c| cx.width(c) >= 2) {
-        let spans: Option<Vec<(usize, usize)>> =
+        let spans: Vec<Option<(usize, usize)>> =
             cx.tracks[c].iter().map(|t| t.moved.filter(|&m| m < t.settle).map(|m| (m, t.settle))).collect();
-        let Some(spans) = spans else { continue };
-        let (from, to) = spans[0];
-        let path: Vec<&[f32]> = (from..=to).map(|t| cx.goal(0, t, c)).collect();
-        for index in waypoints(&path, 2.0 * cx.tol) {
-            let point = path[index].to_vec();
-            let mut times = Vec::new();
-            for (e, &(from, to)) in spans.iter().enumerate() {
-                let (t, d) = (from..=to)
-                    .map(|t| (t, distance(cx.goal(e, t, c), &point)))
-                    .fold((from, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best });
-                let at_start = distance(cx.goal(e, 0, c), &point) <= 2.0 * cx.tol;
-                let at_final = distance(cx.final_of(e, c), &point) <= 2.0 * cx.tol;
-                if d > 2.0 * cx.tol || at_start || at_final {
-                    break;
+        // The first episode that moves it proposes the waypoints; a via-point needs every episode.
+        if let Some((source, Some((from, to)))) = spans.iter().enumerate().find(|(_, s)| s.is_some()) {
+            let (source, from, to) = (source, *from, *to);
+            let path: Vec<&[f32]> = (from..=to).map(|t| cx.goal(source, t, c)).collect();
+            let inner = waypoints(&path, 2.0 * cx.tol);
+            // The endpoints are where it starts to move and where it settles: the other keyframes' business.
+            for &index in inner.iter().filter(|&&i| i != 0 && i != path.len() - 1) {
+                let point = path[index].to_vec();
+                let times: Vec<Option<usize>> = spans
+                    .iter()
+                    .enumerate()
+                    .map(|(e, span)| {
+                        let (from, to) = (*span)?;
+                        let (t, d) = (from..=to)
+                            .map(|t| (t, distance(cx.goal(e, t, c), &point)))
+                            .fold((from, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best });
+                        let at_start = distance(cx.goal(e, 0, c), &point) <= 2.0 * cx.tol;
+                        let at_final = distance(cx.final_of(e, c), &point) <= 2.0 * cx.tol;
+                        (d <= cx.tol && !at_start && !at_final).then_some(t)
+                    })
+                    .collect();
+                let shares = cx.shares(&times);
+                let spread = shares.iter().copied().fold(0.0, f64::max) - shares.iter().copied().fold(1.0, f64::min);
+                if times.iter().any(Option::is_none) || spread > VIA_SPREAD {
+                    continue;
                 }
-                times.push(t);
-            }
-            let shares = cx.shares(&times);
-            let spread = shares.iter().copied().fold(0.0, f64::max) - shares.iter().copied().fold(1.0, f64::min);
-            if times.len() == cx.episodes.len() && spread <= VIA_SPREAD {
                 let positions: Vec<Vec<f32>> =
-                    times.iter().enumerate().map(|(e, &t)| cx.goal(e, t, c).to_vec()).collect();
+                    Context::showing(&times).into_iter().map(|(e, t)| cx.goal(e, t, c).to_vec()).collect();
                 let point = rounded(&median_vector(&positions));
-                let what = format!("{} passes {:?}", cx.components[c].name, point);
-                found.push(Keyframe { times, relation: Relation::Via { c, point }, what });
+                let known = found.iter().any(|k| matches!(&k.relation, Relation::Via { c: kc, point: p } if *kc == c && distance(p, &point) <= 2.0 * cx.tol));
+                if !known {
+                    let what = format!("{} passes {:?}", cx.components[c].name, point);
+                    found.push(Keyframe { times, relation: Relation::Via { c, point }, what });
+                }
             }
         }
     }
@@ -444,13 +492,13 @@ fn implies(b: &Subgoal, a: &Subgoal) -> bool {
     a.goal.iter().all(|(c, source)| *source == Source::now() || b.goal.get(c) == Some(source))
 }
 
-/// The subgoal at one keyframe.
+/// The subgoal at one keyframe, over the episodes that show it.
 fn subgoal_at(cx: &Context<'_>, k: &Keyframe) -> Subgoal {
     let mut goal = std::collections::BTreeMap::new();
-    let episodes = 0..cx.episodes.len();
+    let showing = Context::showing(&k.times);
     for c in 0..cx.components.len() {
         let name = cx.components[c].name.clone();
-        let settled = episodes.clone().all(|e| cx.tracks[c][e].settle <= k.times[e]);
+        let settled = showing.iter().all(|&(e, t)| cx.tracks[c][e].settle <= t);
         let own = match &k.relation {
             Relation::Contact { actor, object, offset } if *actor == c => {
                 let source = Source::now_of(cx.components[*object].name.clone());
@@ -465,11 +513,14 @@ fn subgoal_at(cx: &Context<'_>, k: &Keyframe) -> Subgoal {
             if settled {
                 return Source::final_goal();
             }
-            let moved = episodes.clone().all(|e| cx.tracks[c][e].moved.is_some_and(|m| m <= k.times[e]));
-            let values: Vec<Vec<f32>> = episodes.clone().map(|e| cx.goal(e, k.times[e], c).to_vec()).collect();
-            let held = episodes.clone().all(|e| cx.holds(e, k.times[e], c));
+            let moved = showing.iter().all(|&(e, t)| cx.tracks[c][e].moved.is_some_and(|m| m <= t));
+            let values: Vec<Vec<f32>> = showing.iter().map(|&(e, t)| cx.goal(e, t, c).to_vec()).collect();
+            let held = showing.iter().all(|&(e, t)| cx.holds(e, t, c));
+            // One episode cannot tell a position of the task from one of the episode: values only then.
+            let comparable = showing.len() > 1 || cx.width(c) == 1;
             if moved
                 && held
+                && comparable
                 && let Some(value) = consistent(&values, cx.tol)
             {
                 return Source::constant(rounded(&value));
@@ -496,8 +547,9 @@ fn relative(cx: &Context<'_>, k: &Keyframe, c: usize) -> Option<Source> {
     if anchor == c || cx.width(anchor) != cx.width(c) || cx.width(c) < 2 {
         return None;
     }
-    let offsets: Vec<Vec<f32>> = (0..cx.episodes.len())
-        .map(|e| cx.goal(e, k.times[e], c).iter().zip(cx.goal(e, k.times[e], anchor)).map(|(a, b)| a - b).collect())
+    let offsets: Vec<Vec<f32>> = Context::showing(&k.times)
+        .into_iter()
+        .map(|(e, t)| cx.goal(e, t, c).iter().zip(cx.goal(e, t, anchor)).map(|(a, b)| a - b).collect())
         .collect();
     let offset = centimetres(&consistent(&offsets, cx.tol)?);
     let source = Source::now_of(cx.components[anchor].name.clone());

@@ -51,7 +51,7 @@ mod record;
 use std::fmt::Write as _;
 
 pub use episodes::{Episodes, FORMAT, RecordedEpisode, VERSION};
-pub use infer::{Evidence, Inferred, MERGE, infer};
+pub use infer::{Evidence, Inferred, MERGE, QUORUM, infer};
 pub use record::{RecordOptions, record};
 
 /// What can go wrong while recording, reading or inferring.
