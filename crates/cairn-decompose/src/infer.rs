@@ -22,8 +22,8 @@
 //! its relation; a component held at one value around the keyframe in every episode, the same value in all, is a
 //! `constant` (a closed gripper's width; a position only from two episodes on); one at a fixed offset from another
 //! is `{ now = .. }`; any other `now`.
-//! Consecutive identical subgoals are one, a subgoal that the next one (within [`MERGE`] of the episode) asks for
-//! entirely is dropped, and the final task ends the list.
+//! Consecutive identical subgoals are one; two within [`MERGE`] of the episode are one where the later asks for
+//! all the earlier did, or where they ask for different components (their union); the final task ends the list.
 
 use std::ops::Range;
 
@@ -492,6 +492,21 @@ fn implies(b: &Subgoal, a: &Subgoal) -> bool {
     a.goal.iter().all(|(c, source)| *source == Source::now() || b.goal.get(c) == Some(source))
 }
 
+/// `a` and `b` as one subgoal, where no component is asked for differently by the two (`now` asks nothing).
+fn union(a: &Subgoal, b: &Subgoal) -> Option<Subgoal> {
+    let mut goal = a.goal.clone();
+    for (c, source) in &b.goal {
+        match goal.get(c) {
+            Some(mine) if *mine == *source || *source == Source::now() => {}
+            Some(mine) if *mine == Source::now() => {
+                goal.insert(c.clone(), source.clone());
+            }
+            _ => return None,
+        }
+    }
+    Some(Subgoal { name: None, goal })
+}
+
 /// The subgoal at one keyframe, over the episodes that show it.
 fn subgoal_at(cx: &Context<'_>, k: &Keyframe) -> Subgoal {
     let mut goal = std::collections::BTreeMap::new();
@@ -569,19 +584,26 @@ fn subgoals(cx: &Context<'_>, keyframes: &[Keyframe], task: Option<String>) -> (
             continue;
         }
         let mut shares = cx.shares(&k.times);
-        // An earlier subgoal this one asks for entirely, moments before it, says nothing more: this one replaces it.
+        // Moments after the last one: if this one asks for all the last did, it replaces it; if the two ask for
+        // different components, they are one subgoal (standing on the button, and pressed).
+        let mut subgoal = subgoal;
+        let mut what = k.what.clone();
         if let (Some(last), Some(seen)) = (subgoals.last(), evidence.last())
             && median(&mut shares.clone()) - seen.at <= MERGE
-            && implies(&subgoal, last)
         {
-            subgoals.pop();
-            evidence.pop();
+            let merged = if implies(&subgoal, last) { Some(subgoal.clone()) } else { union(last, &subgoal) };
+            if let Some(merged) = merged {
+                what = format!("{}; then {}", seen.what, what);
+                subgoal = merged;
+                subgoals.pop();
+                evidence.pop();
+            }
         }
         let spread = shares.iter().copied().fold(f64::NEG_INFINITY, f64::max)
             - shares.iter().copied().fold(f64::INFINITY, f64::min);
         evidence.push(Evidence {
-            what: k.what.clone(),
-            episodes: k.times.len(),
+            what,
+            episodes: k.times.iter().filter(|t| t.is_some()).count(),
             of: cx.episodes.len(),
             at: median(&mut shares),
             spread,

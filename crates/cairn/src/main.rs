@@ -15,6 +15,7 @@ use clap::{Args, Parser, Subcommand};
 use serde::Serialize;
 
 mod bench;
+mod decompose;
 mod render;
 
 /// mimalloc, not glibc's malloc: a learner update allocates and frees a few hundred tensors of 0.5 to 256 KiB, and
@@ -53,6 +54,11 @@ enum Command {
     },
     /// Benchmarks: the learners' update and act times, replay sampling.
     Bench(bench::BenchArgs),
+    /// Record successful episodes of a task's scripted solver (optionally with noisy actions) to a file.
+    Record(decompose::RecordArgs),
+    /// Infer a decomposition from successful episodes (a task's solver or a recorded file), for
+    /// `cairn train --decomposition FILE`.
+    Decompose(decompose::DecomposeArgs),
 }
 
 #[derive(Debug, Args)]
@@ -474,5 +480,7 @@ fn main() -> Result<()> {
         Command::Render(args) => render(args),
         Command::Tasks { json } => list_tasks(json),
         Command::Bench(args) => bench::run(&args),
+        Command::Record(args) => decompose::run_record(&args),
+        Command::Decompose(args) => decompose::run_decompose(&args),
     }
 }

@@ -1,0 +1,129 @@
+//! A user's own env given only its recorded episodes: the episodes of a scripted policy (the user's, written here)
+//! go to a file in `cairn-decompose`'s format, come back, and the decomposition inferred from them binds to the
+//! env and trains abstract demonstrations ahead of vanilla HER, as the hand-written one does (`own_goal_env.rs`).
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use cairn_decompose::{Episodes, RecordedEpisode, decompose};
+use cairn_demo::{Decomposition, Task};
+use cairn_env::{GoalEnv, GoalObservation};
+use cairn_run_dir::{METRICS, parse_metrics};
+use cairn_tests::button_room::{ButtonRoom, SIDE};
+use cairn_train::{Algo, Profile, Quiet, RunConfig, Trainer, Variant, resolve};
+
+/// The user's scripted policy: to the button, press, then to the goal cell, taking the two axes in a random order
+/// (`vertical_first`) as a person's demonstrations would.
+fn scripted(obs: &GoalObservation, vertical_first: bool) -> Vec<f32> {
+    let cell = |v: f32| (v * (SIDE - 1) as f32).round() as i64;
+    let (x, y, pressed) = (cell(obs.observation[0]), cell(obs.observation[1]), obs.observation[2] > 0.5);
+    let target = if pressed {
+        (cell(obs.desired_goal[0]), cell(obs.desired_goal[1]))
+    } else {
+        (cell(obs.observation[3]), cell(obs.observation[4]))
+    };
+    let (dx, dy) = (target.0 - x, target.1 - y);
+    let action = match (dx, dy) {
+        (0, 0) => 4,
+        (dx, dy) if dy != 0 && (vertical_first || dx == 0) => {
+            if dy > 0 {
+                0
+            } else {
+                1
+            }
+        }
+        (dx, _) if dx < 0 => 2,
+        _ => 3,
+    };
+    vec![action as f32]
+}
+
+/// Episodes of the scripted policy from reset seeds `seeds`, as a user records them.
+fn recorded(seeds: std::ops::Range<u64>) -> Episodes {
+    let mut env = ButtonRoom::new();
+    let mut episodes = Episodes::for_spec(env.spec());
+    for seed in seeds {
+        let mut obs = env.reset(seed);
+        let mut episode = RecordedEpisode::default();
+        loop {
+            episode.observations.push(obs.observation.clone());
+            episode.achieved_goals.push(obs.achieved_goal.clone());
+            episode.desired_goals.push(obs.desired_goal.clone());
+            let step = env.step(&scripted(&obs, (seed + episode.len() as u64 / 2).is_multiple_of(2))).unwrap();
+            obs = step.observation;
+            if step.terminated || step.truncated {
+                episode.observations.push(obs.observation.clone());
+                episode.achieved_goals.push(obs.achieved_goal.clone());
+                episode.desired_goals.push(obs.desired_goal.clone());
+                break;
+            }
+        }
+        episodes.episodes.push(episode);
+    }
+    episodes
+}
+
+/// The decomposition inferred from three recorded episodes, through a file.
+fn inferred(dir: &Path) -> (Decomposition, String) {
+    let file = dir.join("button-room.jsonl");
+    recorded(0..3).write_file(&file).unwrap();
+    let episodes = Episodes::read_file(&file).unwrap();
+    assert_eq!(episodes.episodes.len(), 3);
+    let (inferred, text) = decompose(&episodes).unwrap();
+    (inferred.decomposition, text)
+}
+
+#[test]
+fn the_inferred_decomposition_reads_the_button_from_the_observation_and_binds() {
+    let dir = tempfile::tempdir().unwrap();
+    let (decomposition, text) = inferred(dir.path());
+    let env = ButtonRoom::new();
+    let spec = env.spec();
+    let parsed = Decomposition::from_toml_str(&text).unwrap();
+    assert_eq!(parsed, decomposition);
+    parsed.bind(&spec.goal_layout, &spec.observation_layout).unwrap();
+    // As the hand-written file: stand on the button (its cell from the observation) and press it; then the task.
+    assert_eq!(decomposition.subgoals.len(), 2, "{text}");
+    let first = &decomposition.subgoals[0];
+    assert_eq!(first.goal["agent"].to_string(), "{ observation = \"button\" }", "{text}");
+    assert_eq!(first.goal["pressed"].to_string(), "\"final\"", "{text}");
+    assert!(decomposition.subgoals.last().unwrap().goal.iter().all(|(c, s)| s.is_final_of_itself(c)));
+    assert!(text.contains("in 3 of 3 episodes"), "{text}");
+}
+
+/// A run's final-goal test success by epoch, with `task`'s decomposition.
+fn train(task: Task, variant: Variant, out: &Path) -> Vec<f64> {
+    let sets: Vec<String> = [
+        "schedule.cycles_per_epoch=5",
+        "schedule.updates_per_episode=10",
+        "schedule.test_episodes=16",
+        "schedule.final_test_episodes=0",
+        "dqn.learner.hidden=[64, 64]",
+        "exploration.greedy_decay_steps=5000",
+        "her.capacity=100000",
+    ]
+    .map(String::from)
+    .to_vec();
+    let run = RunConfig::new("button-room", Algo::DQN, variant, 11, "");
+    let config = resolve(run, &Profile::builtin("paper").unwrap(), None, &sets, Some(EPOCHS)).unwrap();
+    let mut trainer = Trainer::create(task, config, out).unwrap();
+    let summary = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    let text = std::fs::read_to_string(out.join(&summary.name).join(METRICS)).unwrap();
+    parse_metrics(&text).unwrap().0.rows.iter().map(|row| row.final_success).collect()
+}
+
+const EPOCHS: usize = 16;
+
+#[test]
+fn the_inferred_decomposition_trains_abstract_demonstrations_ahead_of_vanilla() {
+    let dir = tempfile::tempdir().unwrap();
+    let (decomposition, _) = inferred(dir.path());
+    let task = || Task::new("button-room", || Box::new(ButtonRoom::new()), decomposition.clone());
+    let ad = train(task(), Variant::Ad, &dir.path().join("ad"));
+    let vanilla = train(task(), Variant::Vanilla, &dir.path().join("vanilla"));
+    eprintln!("final-goal success by epoch, inferred decomposition: AD {ad:?}, vanilla {vanilla:?}");
+    let best = |curve: &[f64]| curve.iter().copied().fold(0.0, f64::max);
+    let mean = |curve: &[f64]| curve.iter().sum::<f64>() / curve.len() as f64;
+    assert!(best(&ad) >= 0.5, "AD with the inferred file learns the room in {EPOCHS} epochs: {ad:?}");
+    assert!(mean(&ad) >= mean(&vanilla) + 0.15, "AD leads over the run: AD {ad:?}, vanilla {vanilla:?}");
+}
