@@ -578,15 +578,22 @@ fn subgoals(cx: &Context<'_>, keyframes: &[Keyframe], task: Option<String>) -> (
     };
     let mut subgoals: Vec<Subgoal> = Vec::new();
     let mut evidence: Vec<Evidence> = Vec::new();
+    // A component once asked to be at its final value stays there: the subgoals are a sequence, and a later one
+    // that let it go would undo an earlier (an episode whose object settled late says otherwise; the order wins).
+    let mut finished: std::collections::BTreeSet<String> = std::collections::BTreeSet::new();
     for k in keyframes {
-        let subgoal = subgoal_at(cx, k);
+        let mut subgoal = subgoal_at(cx, k);
+        for (c, source) in &mut subgoal.goal {
+            if finished.contains(c) {
+                *source = Source::final_goal();
+            }
+        }
         if subgoal.goal == final_task.goal || subgoals.last().is_some_and(|s| s.goal == subgoal.goal) {
             continue;
         }
         let mut shares = cx.shares(&k.times);
         // Moments after the last one: if this one asks for all the last did, it replaces it; if the two ask for
         // different components, they are one subgoal (standing on the button, and pressed).
-        let mut subgoal = subgoal;
         let mut what = k.what.clone();
         if let (Some(last), Some(seen)) = (subgoals.last(), evidence.last())
             && median(&mut shares.clone()) - seen.at <= MERGE
@@ -608,6 +615,7 @@ fn subgoals(cx: &Context<'_>, keyframes: &[Keyframe], task: Option<String>) -> (
             at: median(&mut shares),
             spread,
         });
+        finished.extend(subgoal.goal.iter().filter(|(c, s)| s.is_final_of_itself(c)).map(|(c, _)| c.clone()));
         subgoals.push(subgoal);
     }
     evidence.push(Evidence {

@@ -24,7 +24,7 @@ pub struct RecordOptions {
 
 impl Default for RecordOptions {
     fn default() -> Self {
-        Self { episodes: 3, first_seed: 1, noise: 0.0, attempts_per_episode: 20 }
+        Self { episodes: 3, first_seed: 1, noise: 0.0, attempts_per_episode: 50 }
     }
 }
 
