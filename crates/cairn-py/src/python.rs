@@ -432,6 +432,41 @@ fn report(py: Python<'_>, dirs: Vec<PathBuf>, smoothing: usize) -> PyResult<Stri
     Ok(cairn_report::evidence::to_json(&analysis.estimates))
 }
 
+/// A decomposition inferred from successful episodes (`cairn_rl.decompose`): recorded from `task`'s scripted
+/// solver (`episodes`, `noise`, `seed`), or read from the file `from_file`; written to `out` when given. Returns
+/// the TOML text.
+#[pyfunction]
+#[pyo3(signature = (task, episodes, noise, seed, from_file, out))]
+fn decompose(
+    py: Python<'_>,
+    task: Option<String>,
+    episodes: usize,
+    noise: f32,
+    seed: u64,
+    from_file: Option<PathBuf>,
+    out: Option<PathBuf>,
+) -> PyResult<String> {
+    let value = |e: String| PyValueError::new_err(e);
+    py.detach(|| {
+        let recorded = match (&from_file, &task) {
+            (Some(path), _) => cairn_decompose::Episodes::read_file(path).map_err(|e| e.to_string())?,
+            (None, Some(name)) => {
+                let task = cairn_tasks::find(name).map_err(|e| e.to_string())?;
+                let options =
+                    cairn_decompose::RecordOptions { episodes, first_seed: seed, noise, ..Default::default() };
+                cairn_decompose::record(&task, &options).map_err(|e| e.to_string())?
+            }
+            (None, None) => return Err("give a task to record from, or from_file".to_string()),
+        };
+        let (_, text) = cairn_decompose::decompose(&recorded).map_err(|e| e.to_string())?;
+        if let Some(out) = &out {
+            std::fs::write(out, &text).map_err(|e| format!("cannot write `{}`: {e}", out.display()))?;
+        }
+        Ok(text)
+    })
+    .map_err(value)
+}
+
 /// The `cairn_rl._native` extension module.
 #[pymodule]
 #[pyo3(name = "_native")]
@@ -443,6 +478,7 @@ fn native(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(resume, module)?)?;
     module.add_function(wrap_pyfunction!(read_metrics, module)?)?;
     module.add_function(wrap_pyfunction!(report, module)?)?;
+    module.add_function(wrap_pyfunction!(decompose, module)?)?;
     module.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

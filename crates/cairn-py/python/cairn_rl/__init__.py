@@ -23,6 +23,7 @@ import gymnasium
 
 from . import _native
 from .envs import CairnGoalEnv, task_name
+from .decompose import decompose
 from .report import report
 from .training import Interrupted, Run, read_metrics, resume, train
 from .vector import CairnVectorEnv
@@ -34,6 +35,7 @@ __all__ = [
     "CairnVectorEnv",
     "Interrupted",
     "Run",
+    "decompose",
     "read_metrics",
     "report",
     "resume",
