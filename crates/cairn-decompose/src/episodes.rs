@@ -259,3 +259,62 @@ impl Episodes {
         Self::read(std::io::BufReader::new(file), &path.display().to_string())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn episodes() -> Episodes {
+        let state = |x: f32| vec![x, 1.0 - x];
+        Episodes {
+            task: Some("line".into()),
+            observation_layout: Layout::new([("point", 2)]).unwrap(),
+            goal_layout: Layout::new([("point", 2)]).unwrap(),
+            success_threshold: 0.05,
+            episodes: vec![RecordedEpisode {
+                observations: vec![state(0.0), state(0.5), state(1.0)],
+                achieved_goals: vec![state(0.0), state(0.5), state(1.0)],
+                desired_goals: vec![state(1.0); 3],
+            }],
+        }
+    }
+
+    #[test]
+    fn a_file_reads_back_as_it_was_written() {
+        let mut text = Vec::new();
+        episodes().write(&mut text).unwrap();
+        let read = Episodes::read(text.as_slice(), "memory").unwrap();
+        assert_eq!(read, episodes());
+        assert_eq!(read.episodes[0].final_goal(), [1.0, 0.0]);
+    }
+
+    #[test]
+    fn bad_files_are_errors_that_name_the_line() {
+        let mut text = Vec::new();
+        episodes().write(&mut text).unwrap();
+        let text = String::from_utf8(text).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        // A step out of order.
+        let swapped = [lines[0], lines[2], lines[1], lines[3]].join("\n");
+        let e = Episodes::read(swapped.as_bytes(), "f").unwrap_err();
+        assert!(matches!(e, DecomposeError::Parse { line: 2, .. }), "{e}");
+        // A foreign header, an empty file, a line that is not JSON.
+        assert!(Episodes::read("{\"format\": \"x\", \"version\": 1, \"observation_layout\": [], \"goal_layout\": [], \"success_threshold\": 1}".as_bytes(), "f").is_err());
+        assert!(matches!(Episodes::read("".as_bytes(), "f"), Err(DecomposeError::Parse { line: 1, .. })));
+        let cut = format!("{}\n{{\"episode\": 0, \"t\"", lines[0]);
+        assert!(matches!(Episodes::read(cut.as_bytes(), "f"), Err(DecomposeError::Parse { line: 2, .. })));
+        // A vector of the wrong length.
+        let mut wrong = episodes();
+        wrong.episodes[0].achieved_goals[1].push(0.0);
+        let e = wrong.validate().unwrap_err();
+        assert!(e.to_string().contains("achieved goal has 3 values"), "{e}");
+        // Too short.
+        let mut short = episodes();
+        short.episodes[0] = RecordedEpisode {
+            observations: vec![vec![0.0, 1.0]],
+            achieved_goals: vec![vec![0.0, 1.0]],
+            desired_goals: vec![vec![1.0, 0.0]],
+        };
+        assert!(short.validate().unwrap_err().to_string().contains("at least 2"));
+    }
+}

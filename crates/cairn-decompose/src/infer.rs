@@ -634,3 +634,64 @@ fn subgoals(cx: &Context<'_>, keyframes: &[Keyframe], task: Option<String>) -> (
     decomposition.subgoals = subgoals;
     (decomposition, evidence)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use cairn_env::Layout;
+
+    #[test]
+    fn the_waypoints_of_an_l_are_its_corner() {
+        let points: Vec<Vec<f32>> =
+            (0..=10).map(|i| vec![i as f32 / 10.0, 0.0]).chain((1..=10).map(|i| vec![1.0, i as f32 / 10.0])).collect();
+        let refs: Vec<&[f32]> = points.iter().map(Vec::as_slice).collect();
+        assert_eq!(waypoints(&refs, 0.05), vec![0, 10, 20]);
+        let line: Vec<&[f32]> = refs[..11].to_vec();
+        assert_eq!(waypoints(&line, 0.05), vec![0, 10], "a straight path has no waypoint");
+    }
+
+    #[test]
+    fn a_track_settles_where_it_stays_at_its_final_value() {
+        let episode = RecordedEpisode {
+            observations: vec![vec![]; 5],
+            achieved_goals: vec![vec![0.0], vec![1.0], vec![0.5], vec![1.0], vec![1.0]],
+            desired_goals: vec![vec![1.0]; 5],
+        };
+        let c = Component { name: "x".into(), range: 0..1 };
+        let track = track(&episode, &c, 0.1);
+        assert_eq!((track.settle, track.moved), (3, Some(1)), "at 1.0 at state 1 but not after: settles at 3");
+    }
+
+    #[test]
+    fn subgoals_merge_only_where_they_do_not_disagree() {
+        let goal = |pairs: &[(&str, Source)]| Subgoal {
+            name: None,
+            goal: pairs.iter().map(|(c, s)| (c.to_string(), s.clone())).collect(),
+        };
+        let at_button = goal(&[("agent", Source::observation("button")), ("pressed", Source::now())]);
+        let pressed = goal(&[("agent", Source::now()), ("pressed", Source::final_goal())]);
+        let both = union(&at_button, &pressed).unwrap();
+        assert_eq!(both.goal["agent"], Source::observation("button"));
+        assert_eq!(both.goal["pressed"], Source::final_goal());
+        let elsewhere = goal(&[("agent", Source::constant(vec![0.5, 0.0])), ("pressed", Source::now())]);
+        assert!(union(&at_button, &elsewhere).is_none(), "two places for the agent");
+        assert!(implies(&both, &at_button) && !implies(&at_button, &both));
+    }
+
+    #[test]
+    fn episodes_that_never_reach_their_goal_are_an_error() {
+        let episodes = Episodes {
+            task: None,
+            observation_layout: Layout::new([("x", 1)]).unwrap(),
+            goal_layout: Layout::new([("x", 1)]).unwrap(),
+            success_threshold: 0.05,
+            episodes: vec![RecordedEpisode {
+                observations: vec![vec![0.0], vec![0.1]],
+                achieved_goals: vec![vec![0.0], vec![0.1]],
+                desired_goals: vec![vec![1.0]; 2],
+            }],
+        };
+        let e = infer(&episodes).unwrap_err();
+        assert!(matches!(e, DecomposeError::NoSuccessfulEpisode { episodes: 1 }), "{e}");
+    }
+}
