@@ -118,7 +118,14 @@ fn decimal(word: &str) -> Option<&str> {
     (word.contains('.') && word.parse::<f64>().is_ok()).then_some(word)
 }
 
-/// What a cell quotes: its intervals (`0.93 [0.92, 0.93]`) and its lists of two or more decimals joined by ` / `
+/// A count of episodes as the report prints it (`3,200`, `640`) or an unbounded end (`inf`).
+fn episodes(word: &str) -> Option<&str> {
+    let digits = word.chars().filter(char::is_ascii_digit).count();
+    (word == "inf" || (digits > 0 && word.chars().all(|c| c.is_ascii_digit() || c == ','))).then_some(word)
+}
+
+/// What a cell quotes: its intervals of decimals (`0.93 [0.92, 0.93]`) and of episodes (`3,200 [2,560, 3,840]`,
+/// `not reached (> 6,400) [5,440, inf]`), and its lists of two or more decimals joined by ` / `
 /// (`0.00 / 0.00 / 0.95`), each as the report would print it.
 fn quotes(cell: &str) -> Vec<String> {
     let text = cell.replace("**", "");
@@ -126,13 +133,29 @@ fn quotes(cell: &str) -> Vec<String> {
     let mut rest = text.as_str();
     while let Some(open) = rest.find('[') {
         let Some(close) = rest[open..].find(']').map(|i| open + i) else { break };
-        let point = rest[..open].split_whitespace().last().and_then(decimal);
+        let before = &rest[..open];
+        let point = before.split_whitespace().last().and_then(decimal);
         let bounds: Vec<&str> = rest[open + 1..close].split(',').map(str::trim).collect();
+        let counts: Vec<&str> = rest[open + 1..close].split(", ").map(str::trim).collect();
         if let (Some(point), [low, high]) = (point, &bounds[..])
             && decimal(low).is_some()
             && decimal(high).is_some()
         {
             found.push(format!("{point} [{low}, {high}]"));
+        } else if let [low, high] = &counts[..]
+            && episodes(low).is_some()
+            && episodes(high).is_some()
+        {
+            let point = before.trim_end();
+            if let Some(start) = point.rfind("not reached (> ")
+                && point.ends_with(')')
+            {
+                found.push(format!("{} [{low}, {high}]", &point[start..]));
+            } else if let Some(point) = point.split_whitespace().last().and_then(episodes)
+                && point != "inf"
+            {
+                found.push(format!("{point} [{low}, {high}]"));
+            }
         }
         rest = &rest[close + 1..];
     }
@@ -469,6 +492,10 @@ fn intervals_and_score_lists_are_read_as_quotes() {
         "integers and words are not quotes"
     );
     assert_eq!(quotes("0.93 (DDPG), 0.94 / 0.95"), ["0.94 / 0.95"], "a list does not run across a comma");
+    assert_eq!(
+        quotes("AD 3,200 [2,560, 3,840] against not reached (> 6,400) [5,440, inf]; 640 [320, 960]"),
+        ["3,200 [2,560, 3,840]", "not reached (> 6,400) [5,440, inf]", "640 [320, 960]"]
+    );
     let table = ["| claim | measured |", "|---|---|", "| 1 | AD 0.93 [0.92, 0.93], seeds 0.93 / 0.92 |"];
     assert!(check_quotes(&table, "0.93 [0.92, 0.93] ... 0.93 / 0.93 / 0.92").is_empty());
     let wrong = check_quotes(&table, "0.93 [0.92, 0.94] ... 0.93 / 0.92");
