@@ -12,9 +12,57 @@
 
 /// Sets flush-to-zero and denormals-are-zero on the calling thread (threads it starts afterwards inherit the mode).
 ///
-/// Returns whether the mode could be set: `false` on processors without such a mode, where nothing changes.
+/// Returns whether the mode could be set: `false` on processors without such a mode, where nothing changes. The
+/// mode stays after the call: a host that shares the thread with other code (an interpreter: NumPy and PyTorch
+/// compute on it) keeps it with [`FloatMode`], as the trainer does.
 pub fn flush_denormals() -> bool {
     imp::flush()
+}
+
+/// A thread's floating-point control state (MXCSR on x86-64, FPCR on aarch64), to put back later: what a host's
+/// thread had before training flushed its subnormals.
+///
+/// ```
+/// let before = cairn_agents::FloatMode::current();
+/// cairn_agents::flush_denormals();
+/// before.restore();
+/// assert_eq!(cairn_agents::FloatMode::current(), before);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FloatMode(imp::State);
+
+impl FloatMode {
+    /// The calling thread's mode.
+    #[must_use]
+    pub fn current() -> Self {
+        Self(imp::state())
+    }
+
+    /// Puts the calling thread's mode back to this.
+    pub fn restore(self) {
+        imp::set_state(self.0);
+    }
+}
+
+/// Flushes subnormals on the calling thread until dropped, then restores the mode it found (on every exit path,
+/// a panic's unwinding included): [`Trainer::run`](https://docs.rs/cairn-train) holds one.
+#[derive(Debug)]
+#[must_use = "the mode is restored when the guard is dropped"]
+pub struct FlushGuard {
+    saved: FloatMode,
+}
+
+impl Drop for FlushGuard {
+    fn drop(&mut self) {
+        self.saved.restore();
+    }
+}
+
+/// [`flush_denormals`] until the returned guard is dropped.
+pub fn flush_denormals_scoped() -> FlushGuard {
+    let saved = FloatMode::current();
+    flush_denormals();
+    FlushGuard { saved }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -22,6 +70,23 @@ pub fn flush_denormals() -> bool {
 mod imp {
     /// FTZ (bit 15) and DAZ (bit 6) of MXCSR.
     const FLUSH: u32 = 0x8040;
+
+    /// MXCSR's control bits (its low six bits are sticky status flags that any arithmetic sets: not a mode).
+    pub type State = u32;
+
+    /// The status flags of MXCSR.
+    const FLAGS: u32 = 0x3f;
+
+    pub fn state() -> State {
+        // SAFETY: reading MXCSR has no effect.
+        unsafe { std::arch::x86_64::_mm_getcsr() & !FLAGS }
+    }
+
+    pub fn set_state(state: State) {
+        // SAFETY: writes back control bits read from this register, keeping the current status flags (see
+        // `flush` for what the control bits change).
+        unsafe { std::arch::x86_64::_mm_setcsr((std::arch::x86_64::_mm_getcsr() & FLAGS) | (state & !FLAGS)) };
+    }
 
     pub fn flush() -> bool {
         use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
@@ -40,6 +105,21 @@ mod imp {
     /// FZ (bit 24) of FPCR.
     const FLUSH: u64 = 1 << 24;
 
+    /// FPCR.
+    pub type State = u64;
+
+    pub fn state() -> State {
+        let fpcr: u64;
+        // SAFETY: reading FPCR has no effect.
+        unsafe { std::arch::asm!("mrs {}, fpcr", out(reg) fpcr) };
+        fpcr
+    }
+
+    pub fn set_state(state: State) {
+        // SAFETY: writes back a value read from this register.
+        unsafe { std::arch::asm!("msr fpcr, {}", in(reg) state) };
+    }
+
     pub fn flush() -> bool {
         let mut fpcr: u64;
         // SAFETY: FPCR always exists on aarch64 and only the flush bit changes (see the x86-64 case).
@@ -53,6 +133,13 @@ mod imp {
 
 #[cfg(not(any(target_arch = "x86_64", target_arch = "aarch64")))]
 mod imp {
+    /// No mode to keep.
+    pub type State = ();
+
+    pub fn state() -> State {}
+
+    pub fn set_state(_: State) {}
+
     pub fn flush() -> bool {
         false
     }
@@ -61,6 +148,31 @@ mod imp {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_scoped_flush_gives_the_thread_its_mode_back() {
+        std::thread::spawn(|| {
+            let before = FloatMode::current();
+            let tiny = std::hint::black_box(f32::MIN_POSITIVE);
+            {
+                let _guard = flush_denormals_scoped();
+                if cfg!(any(target_arch = "x86_64", target_arch = "aarch64")) {
+                    assert_eq!(std::hint::black_box(tiny) * std::hint::black_box(0.5), 0.0);
+                }
+            }
+            assert_eq!(FloatMode::current(), before);
+            assert!(std::hint::black_box(tiny) * std::hint::black_box(0.5) > 0.0, "subnormals are back");
+            // A panic inside the scope restores it too.
+            let caught = std::panic::catch_unwind(|| {
+                let _guard = flush_denormals_scoped();
+                panic!("inside the scope");
+            });
+            assert!(caught.is_err());
+            assert_eq!(FloatMode::current(), before);
+        })
+        .join()
+        .unwrap();
+    }
 
     #[test]
     fn subnormal_results_become_zero_on_a_flushed_thread() {

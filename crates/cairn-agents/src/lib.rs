@@ -60,7 +60,7 @@ mod polyak;
 pub use actor_critic::{ActorCritic, Ddpg, Sac};
 pub use config::{DdpgConfig, DqnConfig, LearnerConfig, SacConfig};
 pub use critic::Critics;
-pub use denormals::flush_denormals;
+pub use denormals::{FloatMode, FlushGuard, flush_denormals, flush_denormals_scoped};
 pub use dqn::Dqn;
 pub use error::AgentError;
 pub use inputs::{AgentShapes, TransitionBatch};

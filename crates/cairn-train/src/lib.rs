@@ -74,6 +74,7 @@ pub mod run_dir;
 mod trainer;
 
 pub use agent::{Actions, Agent, AgentConfig, LearnerInputs, Networks};
+pub use cairn_agents::FloatMode;
 pub use cairn_demo::Task;
 pub use cairn_explore::Exploration;
 pub use cairn_run_dir::{EpochMetrics, Summary};

@@ -98,3 +98,15 @@ def test_ctrl_c_ends_in_a_checkpoint_and_the_run_resumes(tmp_path):
     assert (tmp_path / NAME / "checkpoints" / "LATEST").is_file()
     finished = cairn_rl.resume(tmp_path / NAME, epochs=done + 1)
     assert finished.summary["epochs_done"] == done + 1
+
+
+def test_training_leaves_the_interpreters_float_mode_as_it_was(tmp_path):
+    # The trainer flushes subnormal floats to zero while it runs (Adam's moments would slow it); NumPy and Python
+    # on the same thread afterwards must compute with subnormals again.
+    tiny = np.float32(1e-42)
+    assert tiny * np.float32(1.0) != 0
+    cairn_rl.train(**RUN, out=tmp_path, epochs=1)
+    assert np.float32(1e-42) * np.float32(1.0) != 0, "subnormals are flushed after train"
+    assert 5e-324 * 1.0 != 0.0
+    cairn_rl.resume(tmp_path / NAME, epochs=2)
+    assert np.float32(1e-42) * np.float32(1.0) != 0, "subnormals are flushed after resume"

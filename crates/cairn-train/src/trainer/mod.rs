@@ -457,8 +457,9 @@ impl Trainer {
         if let Some(summary) = self.finished_summary() {
             return Ok(summary);
         }
-        // Subnormal floats in Adam's moments slow updates 1.5x; see `cairn_agents::flush_denormals`.
-        cairn_agents::flush_denormals();
+        // Subnormal floats in Adam's moments slow updates 1.5x; see `cairn_agents::flush_denormals`. Scoped: the
+        // thread gets its mode back on every way out of `run`, so a host sharing it (Python) computes as before.
+        let _float_mode = cairn_agents::flush_denormals_scoped();
         if stop.load(Ordering::SeqCst) {
             // Stopped before a cycle ran (a signal while the run loaded): the checkpoint is where the run stands.
             return Err(self.interrupted());
