@@ -45,6 +45,8 @@
 
 pub mod bootstrap;
 pub mod cells;
+pub mod claims;
+pub mod comparisons;
 pub mod counts;
 pub mod curves;
 pub mod describe;
@@ -53,6 +55,7 @@ pub mod exact;
 mod figure;
 mod profiles;
 pub mod runs;
+pub mod scores;
 mod section;
 pub mod survival;
 mod table;
