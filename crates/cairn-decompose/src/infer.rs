@@ -25,10 +25,12 @@
 //! Consecutive identical subgoals are one; two within [`MERGE`] of the episode are one where the later asks for
 //! all the earlier did, or where they ask for different components (their union); the final task ends the list.
 
-use std::ops::Range;
-
 use cairn_demo::{Decomposition, Source, Subgoal};
 
+use crate::context::{
+    Component, Context, Keyframe, Relation, centimetres, consistent, distance, median, rounded, track,
+};
+use crate::keyframes::{contacts, observation_references, settlings, via_points};
 use crate::{DecomposeError, Episodes, RecordedEpisode};
 
 /// Keyframes (and settlings) closer than this share of an episode are one.
@@ -36,14 +38,6 @@ pub const MERGE: f64 = 0.05;
 /// The share of the episodes that must show a keyframe (two of three, seven of ten; one of one): a consensus
 /// that one odd demonstration (a detour, a slip) does not break.
 pub const QUORUM: f64 = 2.0 / 3.0;
-/// Steps from a keyframe on that a component must keep its value to count as held there.
-const HOLD: usize = 2;
-/// The widest spread of a via-point's time over the episodes (as a share of the episode): a point passed at
-/// unrelated times is a place the path happens to cross, not a step of the task.
-const VIA_SPREAD: f64 = 0.15;
-/// The share of an object's motion during which its mover must keep one offset from it, for a contact.
-const STEADY: f64 = 0.6;
-
 /// Why a subgoal is there: what was seen, in how many episodes, where in them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evidence {
@@ -70,190 +64,6 @@ pub struct Inferred {
     pub used: usize,
     /// Episodes passed over because they did not end at their final goal.
     pub unsuccessful: usize,
-}
-
-/// One goal component.
-#[derive(Debug, Clone)]
-struct Component {
-    name: String,
-    range: Range<usize>,
-}
-
-/// What a keyframe sets.
-#[derive(Debug, Clone, PartialEq)]
-enum Relation {
-    /// Components settle (these).
-    Settles(Vec<usize>),
-    /// `actor` sits at `object` plus `offset`; `object` is about to move.
-    Contact { actor: usize, object: usize, offset: Vec<f32> },
-    /// Component `c` equals observation entry `entry`.
-    Observation { c: usize, entry: String },
-    /// Component `c` passes `point`.
-    Via { c: usize, point: Vec<f32> },
-}
-
-#[derive(Debug, Clone)]
-struct Keyframe {
-    /// The state it happens at in each used episode, `None` in an episode that does not show it.
-    times: Vec<Option<usize>>,
-    relation: Relation,
-    what: String,
-}
-
-fn distance(a: &[f32], b: &[f32]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| f64::from(x - y).powi(2)).sum::<f64>().sqrt()
-}
-
-fn median(values: &mut [f64]) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let m = values.len() / 2;
-    if values.len() % 2 == 1 { values[m] } else { (values[m - 1] + values[m]) / 2.0 }
-}
-
-/// The element-wise median of vectors of one width.
-fn median_vector(vectors: &[Vec<f32>]) -> Vec<f32> {
-    let width = vectors.first().map_or(0, Vec::len);
-    (0..width)
-        .map(|i| {
-            let mut column: Vec<f64> = vectors.iter().map(|v| f64::from(v[i])).collect();
-            median(&mut column) as f32
-        })
-        .collect()
-}
-
-/// Whether every vector is within `tol` of their median.
-fn consistent(vectors: &[Vec<f32>], tol: f64) -> Option<Vec<f32>> {
-    let centre = median_vector(vectors);
-    vectors.iter().all(|v| distance(v, &centre) <= tol).then_some(centre)
-}
-
-/// Rounds to 3 decimals, so a written file reads cleanly and noise below a millimetre does not show.
-fn rounded(v: &[f32]) -> Vec<f32> {
-    v.iter().map(|x| ((x * 1000.0).round() / 1000.0) + 0.0).collect()
-}
-
-/// An offset rounded to 0.01: below that it is the noise of contact, not a relation (the shipped files' offsets
-/// are whole centimetres).
-fn centimetres(v: &[f32]) -> Vec<f32> {
-    v.iter().map(|x| ((x * 100.0).round() / 100.0) + 0.0).collect()
-}
-
-/// The Ramer-Douglas-Peucker waypoints of `points` (indices, endpoints included) at tolerance `epsilon`.
-fn waypoints(points: &[&[f32]], epsilon: f64) -> Vec<usize> {
-    fn split(points: &[&[f32]], from: usize, to: usize, epsilon: f64, out: &mut Vec<usize>) {
-        if to <= from + 1 {
-            return;
-        }
-        let (a, b) = (points[from], points[to]);
-        let ab = distance(a, b);
-        let deviation = |p: &[f32]| -> f64 {
-            if ab < 1e-12 {
-                return distance(p, a);
-            }
-            // Distance from p to the segment a-b.
-            let t =
-                a.iter().zip(b).zip(p).map(|((a, b), p)| f64::from(p - a) * f64::from(b - a)).sum::<f64>() / (ab * ab);
-            let t = t.clamp(0.0, 1.0);
-            a.iter()
-                .zip(b)
-                .zip(p)
-                .map(|((a, b), p)| (f64::from(*a) + t * f64::from(b - a) - f64::from(*p)).powi(2))
-                .sum::<f64>()
-                .sqrt()
-        };
-        let (worst, far) = (from + 1..to)
-            .map(|i| (i, deviation(points[i])))
-            .fold((from, 0.0), |best, x| if x.1 > best.1 { x } else { best });
-        if far > epsilon {
-            split(points, from, worst, epsilon, out);
-            out.push(worst);
-            split(points, worst, to, epsilon, out);
-        }
-    }
-    if points.is_empty() {
-        return Vec::new();
-    }
-    let mut out = vec![0];
-    split(points, 0, points.len() - 1, epsilon, &mut out);
-    out.push(points.len() - 1);
-    out
-}
-
-/// Per-episode measurements of one goal component.
-struct Track {
-    /// The first state from which it stays within tolerance of its final value.
-    settle: usize,
-    /// The first state at which it is away from its starting value, if any.
-    moved: Option<usize>,
-}
-
-struct Context<'a> {
-    episodes: Vec<&'a RecordedEpisode>,
-    components: Vec<Component>,
-    tracks: Vec<Vec<Track>>,
-    tol: f64,
-    observation: &'a cairn_env::Layout,
-}
-
-impl Context<'_> {
-    fn goal<'e>(&self, e: usize, t: usize, c: usize) -> &'e [f32]
-    where
-        Self: 'e,
-    {
-        &self.episodes[e].achieved_goals[t][self.components[c].range.clone()]
-    }
-
-    fn final_of(&self, e: usize, c: usize) -> &[f32] {
-        &self.episodes[e].final_goal()[self.components[c].range.clone()]
-    }
-
-    fn steps(&self, e: usize) -> usize {
-        self.episodes[e].len() - 1
-    }
-
-    fn share(&self, e: usize, t: usize) -> f64 {
-        t as f64 / self.steps(e).max(1) as f64
-    }
-
-    /// The shares of the episode at which the showing episodes show `times`.
-    fn shares(&self, times: &[Option<usize>]) -> Vec<f64> {
-        times.iter().enumerate().filter_map(|(e, t)| t.map(|t| self.share(e, t))).collect()
-    }
-
-    /// Whether enough episodes show a keyframe at `times` ([`QUORUM`]).
-    fn quorate(&self, times: &[Option<usize>]) -> bool {
-        let shown = times.iter().filter(|t| t.is_some()).count();
-        shown > 0 && shown as f64 >= (QUORUM * self.episodes.len() as f64).ceil() - 1e-9
-    }
-
-    /// `(episode, state)` of the episodes that show a keyframe.
-    fn showing(times: &[Option<usize>]) -> Vec<(usize, usize)> {
-        times.iter().enumerate().filter_map(|(e, t)| t.map(|t| (e, t))).collect()
-    }
-
-    fn width(&self, c: usize) -> usize {
-        self.components[c].range.len()
-    }
-
-    /// Whether component `c` keeps its value at `t` over the next `HOLD` states of episode `e`.
-    fn holds(&self, e: usize, t: usize, c: usize) -> bool {
-        let from = t;
-        let to = (t + HOLD).min(self.steps(e));
-        let at = self.goal(e, t, c);
-        (from..=to).all(|s| distance(self.goal(e, s, c), at) <= self.tol)
-    }
-}
-
-fn track(episode: &RecordedEpisode, c: &Component, tol: f64) -> Track {
-    let last = episode.len() - 1;
-    let goal = &episode.final_goal()[c.range.clone()];
-    let at = |t: usize| &episode.achieved_goals[t][c.range.clone()];
-    let mut settle = last + 1;
-    while settle > 0 && distance(at(settle - 1), goal) <= tol {
-        settle -= 1;
-    }
-    let moved = (0..=last).find(|&t| distance(at(t), at(0)) > tol);
-    Track { settle: settle.min(last), moved }
 }
 
 /// Infers a decomposition from the successful episodes of `episodes`.
@@ -293,181 +103,6 @@ pub fn infer(episodes: &Episodes) -> Result<Inferred, DecomposeError> {
         used: context.episodes.len(),
         unsuccessful: episodes.episodes.len() - context.episodes.len(),
     })
-}
-
-/// Settling keyframes: components that reach their final value during the episode (not at its start), grouped
-/// when they settle within [`MERGE`] of each other.
-fn settlings(cx: &Context<'_>) -> Vec<Keyframe> {
-    let at = |c: usize, e: usize| Some(cx.tracks[c][e].settle).filter(|&t| t > 0);
-    let mut settling: Vec<(f64, usize)> = (0..cx.components.len())
-        .filter_map(|c| {
-            let times: Vec<Option<usize>> = (0..cx.episodes.len()).map(|e| at(c, e)).collect();
-            cx.quorate(&times).then(|| (median(&mut cx.shares(&times)), c))
-        })
-        .collect();
-    settling.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    let mut last = f64::NEG_INFINITY;
-    for (share, c) in settling {
-        match groups.last_mut() {
-            Some(group) if share - last <= MERGE => group.push(c),
-            _ => groups.push(vec![c]),
-        }
-        last = share;
-    }
-    groups
-        .into_iter()
-        .map(|group| {
-            let times = (0..cx.episodes.len())
-                .map(|e| {
-                    group.iter().map(|&c| at(c, e)).collect::<Option<Vec<usize>>>().and_then(|t| t.into_iter().max())
-                })
-                .collect();
-            let names: Vec<&str> = group.iter().map(|&c| cx.components[c].name.as_str()).collect();
-            let what = format!("{} settle(s) at the final value", names.join(", "));
-            Keyframe { times, relation: Relation::Settles(group), what }
-        })
-        .filter(|k| cx.quorate(&k.times))
-        .collect()
-}
-
-/// Contact keyframes: the state before an object first moves, where a position that moved earlier keeps one offset
-/// from it while it moves (the gripper pushing or carrying the block), the same offset in the episodes that show
-/// it, while the object's own position differs between them. Positions only (components of two or more values).
-fn contacts(cx: &Context<'_>) -> Vec<Keyframe> {
-    let n = cx.components.len();
-    let mut found = Vec::new();
-    for object in (0..n).filter(|&c| cx.width(c) >= 2) {
-        let spans: Vec<Option<(usize, usize)>> =
-            cx.tracks[object].iter().map(|t| t.moved.filter(|&m| m < t.settle).map(|m| (m, t.settle))).collect();
-        for actor in (0..n).filter(|&a| a != object && cx.width(a) == cx.width(object)) {
-            let offset_at = |e: usize, t: usize| -> Vec<f32> {
-                cx.goal(e, t, actor).iter().zip(cx.goal(e, t, object)).map(|(a, o)| a - o).collect()
-            };
-            // Each episode's offset over the object's motion, where the actor moved first and kept it.
-            let steady: Vec<Option<Vec<f32>>> = spans
-                .iter()
-                .enumerate()
-                .map(|(e, span)| {
-                    let (from, to) = (*span)?;
-                    cx.tracks[actor][e].moved.filter(|&m| m < from)?;
-                    let offsets: Vec<Vec<f32>> = (from..to).map(|t| offset_at(e, t)).collect();
-                    let centre = median_vector(&offsets);
-                    let kept = offsets.iter().filter(|o| distance(o, &centre) <= 2.0 * cx.tol).count();
-                    (kept as f64 >= STEADY * offsets.len() as f64).then_some(centre)
-                })
-                .collect();
-            let offsets: Vec<Vec<f32>> = steady.iter().flatten().cloned().collect();
-            if offsets.is_empty() {
-                continue;
-            }
-            let offset = median_vector(&offsets);
-            let times: Vec<Option<usize>> = steady
-                .iter()
-                .zip(&spans)
-                .map(|(o, span)| {
-                    o.as_ref()
-                        .filter(|o| distance(o, &offset) <= cx.tol)
-                        .and(span.map(|(from, _)| from.saturating_sub(1)))
-                })
-                .collect();
-            if !cx.quorate(&times) {
-                continue;
-            }
-            let positions: Vec<Vec<f32>> =
-                Context::showing(&times).into_iter().map(|(e, t)| cx.goal(e, t, object).to_vec()).collect();
-            if positions.len() > 1 && consistent(&positions, cx.tol).is_some() {
-                continue; // a fixed object: a via-point, not a contact
-            }
-            let what = format!("{} at {} as it moves", cx.components[actor].name, cx.components[object].name);
-            found.push(Keyframe {
-                times,
-                relation: Relation::Contact { actor, object, offset: centimetres(&offset) },
-                what,
-            });
-            break;
-        }
-    }
-    found
-}
-
-/// Observation-reference keyframes: a goal component first equals an observation entry that is no copy of a goal
-/// component and does not equal it at the start.
-fn observation_references(cx: &Context<'_>) -> Vec<Keyframe> {
-    let mut found = Vec::new();
-    for entry in cx.observation.components() {
-        let range = cx.observation.range(&entry.name).unwrap();
-        let observed = |e: usize, t: usize| &cx.episodes[e].observations[t][range.clone()];
-        let mirror = (0..cx.components.len()).any(|c| {
-            cx.width(c) == entry.width
-                && (0..cx.episodes.len()).all(|e| distance(observed(e, 0), cx.goal(e, 0, c)) <= cx.tol)
-        });
-        if mirror {
-            continue;
-        }
-        for c in (0..cx.components.len()).filter(|&c| cx.width(c) == entry.width) {
-            let times: Vec<Option<usize>> = (0..cx.episodes.len())
-                .map(|e| (1..cx.steps(e)).find(|&t| distance(observed(e, t), cx.goal(e, t, c)) <= cx.tol))
-                .collect();
-            if cx.quorate(&times) {
-                let what = format!("{} at the observation's {}", cx.components[c].name, entry.name);
-                found.push(Keyframe { times, relation: Relation::Observation { c, entry: entry.name.clone() }, what });
-            }
-        }
-    }
-    found
-}
-
-/// Via-point keyframes: waypoints of the first episode's path of a component, between starting to move and
-/// settling, that every other episode passes (within the tolerance) at about the same share of the episode
-/// ([`VIA_SPREAD`]), that are neither its start nor its final value: "a point every episode passes", so no quorum
-/// here. Positions only (components of two or more values), and from two episodes on.
-fn via_points(cx: &Context<'_>) -> Vec<Keyframe> {
-    let mut found: Vec<Keyframe> = Vec::new();
-    if cx.episodes.len() < 2 {
-        return found; // one path's waypoints are its own: nothing says another episode passes them
-    }
-    for c in (0..cx.components.len()).filter(|&c| cx.width(c) >= 2) {
-        let spans: Vec<Option<(usize, usize)>> =
-            cx.tracks[c].iter().map(|t| t.moved.filter(|&m| m < t.settle).map(|m| (m, t.settle))).collect();
-        // The first episode that moves it proposes the waypoints; a via-point needs every episode.
-        if let Some((source, Some((from, to)))) = spans.iter().enumerate().find(|(_, s)| s.is_some()) {
-            let (source, from, to) = (source, *from, *to);
-            let path: Vec<&[f32]> = (from..=to).map(|t| cx.goal(source, t, c)).collect();
-            let inner = waypoints(&path, 2.0 * cx.tol);
-            // The endpoints are where it starts to move and where it settles: the other keyframes' business.
-            for &index in inner.iter().filter(|&&i| i != 0 && i != path.len() - 1) {
-                let point = path[index].to_vec();
-                let times: Vec<Option<usize>> = spans
-                    .iter()
-                    .enumerate()
-                    .map(|(e, span)| {
-                        let (from, to) = (*span)?;
-                        let (t, d) = (from..=to)
-                            .map(|t| (t, distance(cx.goal(e, t, c), &point)))
-                            .fold((from, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best });
-                        let at_start = distance(cx.goal(e, 0, c), &point) <= 2.0 * cx.tol;
-                        let at_final = distance(cx.final_of(e, c), &point) <= 2.0 * cx.tol;
-                        (d <= cx.tol && !at_start && !at_final).then_some(t)
-                    })
-                    .collect();
-                let shares = cx.shares(&times);
-                let spread = shares.iter().copied().fold(0.0, f64::max) - shares.iter().copied().fold(1.0, f64::min);
-                if times.iter().any(Option::is_none) || spread > VIA_SPREAD {
-                    continue;
-                }
-                let positions: Vec<Vec<f32>> =
-                    Context::showing(&times).into_iter().map(|(e, t)| cx.goal(e, t, c).to_vec()).collect();
-                let point = rounded(&median_vector(&positions));
-                let known = found.iter().any(|k| matches!(&k.relation, Relation::Via { c: kc, point: p } if *kc == c && distance(p, &point) <= 2.0 * cx.tol));
-                if !known {
-                    let what = format!("{} passes {:?}", cx.components[c].name, point);
-                    found.push(Keyframe { times, relation: Relation::Via { c, point }, what });
-                }
-            }
-        }
-    }
-    found
 }
 
 /// Sorts keyframes by their median share of the episode; two of one relation closer than [`MERGE`] are one.
@@ -638,6 +273,7 @@ fn subgoals(cx: &Context<'_>, keyframes: &[Keyframe], task: Option<String>) -> (
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::context::waypoints;
     use cairn_env::Layout;
 
     #[test]

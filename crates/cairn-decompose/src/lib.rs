@@ -44,8 +44,10 @@
 
 #![warn(missing_docs)]
 
+mod context;
 mod episodes;
 mod infer;
+mod keyframes;
 mod record;
 
 use std::fmt::Write as _;
