@@ -159,6 +159,16 @@ fn quotes(cell: &str) -> Vec<String> {
         }
         rest = &rest[close + 1..];
     }
+    // Exact p-values as split counts (`p = 1/252`, the report's `(1/252)`).
+    for (at, _) in text.match_indices("p = ") {
+        let fraction: String = text[at + 4..].chars().take_while(|c| c.is_ascii_digit() || *c == '/').collect();
+        if let Some((k, n)) = fraction.split_once('/')
+            && !k.is_empty()
+            && !n.is_empty()
+        {
+            found.push(format!("({fraction})"));
+        }
+    }
     let words: Vec<&str> = text.split_whitespace().collect();
     let mut i = 0;
     while i < words.len() {
@@ -496,6 +506,7 @@ fn intervals_and_score_lists_are_read_as_quotes() {
         quotes("AD 3,200 [2,560, 3,840] against not reached (> 6,400) [5,440, inf]; 640 [320, 960]"),
         ["3,200 [2,560, 3,840]", "not reached (> 6,400) [5,440, inf]", "640 [320, 960]"]
     );
+    assert_eq!(quotes("p = 1/252 each; p = 0.05 is no fraction"), ["(1/252)"]);
     let table = ["| claim | measured |", "|---|---|", "| 1 | AD 0.93 [0.92, 0.93], seeds 0.93 / 0.92 |"];
     assert!(check_quotes(&table, "0.93 [0.92, 0.93] ... 0.93 / 0.93 / 0.92").is_empty());
     let wrong = check_quotes(&table, "0.93 [0.92, 0.94] ... 0.93 / 0.92");
