@@ -124,3 +124,30 @@ impl GoalEnv for ButtonRoom {
         Ok(self.current())
     }
 }
+
+/// The scripted way through the room: to the button, press, then to the goal cell; where both axes are left to go,
+/// vertically first or horizontally first (`vertical_first`), as a person's demonstrations would vary.
+#[must_use]
+pub fn scripted(obs: &GoalObservation, vertical_first: bool) -> Vec<f32> {
+    let cell = |v: f32| (v * (SIDE - 1) as f32).round() as i64;
+    let (x, y, pressed) = (cell(obs.observation[0]), cell(obs.observation[1]), obs.observation[2] > 0.5);
+    let target = if pressed {
+        (cell(obs.desired_goal[0]), cell(obs.desired_goal[1]))
+    } else {
+        (cell(obs.observation[3]), cell(obs.observation[4]))
+    };
+    let (dx, dy) = (target.0 - x, target.1 - y);
+    let action = match (dx, dy) {
+        (0, 0) => 4,
+        (dx, dy) if dy != 0 && (vertical_first || dx == 0) => {
+            if dy > 0 {
+                0
+            } else {
+                1
+            }
+        }
+        (dx, _) if dx < 0 => 2,
+        _ => 3,
+    };
+    vec![action as f32]
+}

@@ -3,40 +3,13 @@
 //! env and trains abstract demonstrations ahead of vanilla HER, as the hand-written one does (`own_goal_env.rs`).
 
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 
 use cairn_decompose::{Episodes, RecordedEpisode, decompose};
 use cairn_demo::{Decomposition, Task};
-use cairn_env::{GoalEnv, GoalObservation};
-use cairn_run_dir::{METRICS, parse_metrics};
-use cairn_tests::button_room::{ButtonRoom, SIDE};
-use cairn_train::{Algo, Profile, Quiet, RunConfig, Trainer, Variant, resolve};
-
-/// The user's scripted policy: to the button, press, then to the goal cell, taking the two axes in a random order
-/// (`vertical_first`) as a person's demonstrations would.
-fn scripted(obs: &GoalObservation, vertical_first: bool) -> Vec<f32> {
-    let cell = |v: f32| (v * (SIDE - 1) as f32).round() as i64;
-    let (x, y, pressed) = (cell(obs.observation[0]), cell(obs.observation[1]), obs.observation[2] > 0.5);
-    let target = if pressed {
-        (cell(obs.desired_goal[0]), cell(obs.desired_goal[1]))
-    } else {
-        (cell(obs.observation[3]), cell(obs.observation[4]))
-    };
-    let (dx, dy) = (target.0 - x, target.1 - y);
-    let action = match (dx, dy) {
-        (0, 0) => 4,
-        (dx, dy) if dy != 0 && (vertical_first || dx == 0) => {
-            if dy > 0 {
-                0
-            } else {
-                1
-            }
-        }
-        (dx, _) if dx < 0 => 2,
-        _ => 3,
-    };
-    vec![action as f32]
-}
+use cairn_env::GoalEnv;
+use cairn_tests::button_room::{ButtonRoom, scripted};
+use cairn_tests::room_runs::{EPOCHS, train};
+use cairn_train::Variant;
 
 /// Episodes of the scripted policy from reset seeds `seeds`, as a user records them.
 fn recorded(seeds: std::ops::Range<u64>) -> Episodes {
@@ -90,29 +63,6 @@ fn the_inferred_decomposition_reads_the_button_from_the_observation_and_binds() 
     assert!(decomposition.subgoals.last().unwrap().goal.iter().all(|(c, s)| s.is_final_of_itself(c)));
     assert!(text.contains("in 3 of 3 episodes"), "{text}");
 }
-
-/// A run's final-goal test success by epoch, with `task`'s decomposition.
-fn train(task: Task, variant: Variant, out: &Path) -> Vec<f64> {
-    let sets: Vec<String> = [
-        "schedule.cycles_per_epoch=5",
-        "schedule.updates_per_episode=10",
-        "schedule.test_episodes=16",
-        "schedule.final_test_episodes=0",
-        "dqn.learner.hidden=[64, 64]",
-        "exploration.greedy_decay_steps=5000",
-        "her.capacity=100000",
-    ]
-    .map(String::from)
-    .to_vec();
-    let run = RunConfig::new("button-room", Algo::DQN, variant, 11, "");
-    let config = resolve(run, &Profile::builtin("paper").unwrap(), None, &sets, Some(EPOCHS)).unwrap();
-    let mut trainer = Trainer::create(task, config, out).unwrap();
-    let summary = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
-    let text = std::fs::read_to_string(out.join(&summary.name).join(METRICS)).unwrap();
-    parse_metrics(&text).unwrap().0.rows.iter().map(|row| row.final_success).collect()
-}
-
-const EPOCHS: usize = 16;
 
 #[test]
 fn the_inferred_decomposition_trains_abstract_demonstrations_ahead_of_vanilla() {

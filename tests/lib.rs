@@ -5,6 +5,8 @@
 //! - `own_goal_env.rs`: a goal env written in this crate ([`button_room`]), checked with `check_env`, bound to its
 //!   own decomposition file, its episodes in a HER replay, and trained through `Trainer` with and without
 //!   abstract demonstrations;
+//! - `inferred_decomposition.rs`: the same env given only its recorded episodes (through a file): the decomposition
+//!   `cairn-decompose` infers from them binds, and trains abstract demonstrations ahead of vanilla HER;
 //! - `readme_flow.rs`: the README's main job on the smoke profile, `ablate` then `report`;
 //! - `train_kill_resume_eval.rs`: `cairn train` killed, resumed and evaluated;
 //! - `committed_runs.rs`: every run directory under `docs/results/` reads with today's code, and every committed
@@ -23,6 +25,7 @@
 #![warn(missing_docs)]
 
 pub mod button_room;
+pub mod room_runs;
 
 use std::path::PathBuf;
 

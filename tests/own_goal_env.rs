@@ -2,18 +2,15 @@
 //! binds to its own decomposition file, its demonstrated episodes go into a HER replay, and abstract
 //! demonstrations beat vanilla HER on it through `Trainer`. Only the library crates' public APIs.
 
-use std::path::Path;
-use std::sync::atomic::AtomicBool;
-
 use cairn_demo::{Decomposition, Demonstrator, DemonstratorConfig, Plan, Task, record_episode};
 use cairn_env::conformance::check_env;
-use cairn_env::{GoalEnv, GoalObservation, RewardFunction};
+use cairn_env::{GoalEnv, RewardFunction};
 use cairn_her::rand::SeedableRng;
 use cairn_her::rand_chacha::ChaCha8Rng;
 use cairn_her::{Batch, HerConfig, ReplayBuffer, Shapes};
-use cairn_run_dir::{METRICS, parse_metrics};
-use cairn_tests::button_room::{ButtonRoom, SIDE};
-use cairn_train::{Algo, Profile, Quiet, RunConfig, Trainer, Variant, resolve};
+use cairn_tests::button_room::{ButtonRoom, scripted};
+use cairn_tests::room_runs::{EPOCHS, train};
+use cairn_train::Variant;
 
 const DECOMPOSITION: &str = include_str!("button-room.toml");
 
@@ -21,25 +18,6 @@ fn task() -> Task {
     let decomposition = Decomposition::from_toml_str(DECOMPOSITION).unwrap();
     Task::new("button-room", || Box::new(ButtonRoom::new()), decomposition)
         .with_description("a room whose goal counts once a button in a bottom corner is pressed (DQN)")
-}
-
-/// The scripted way through the room: to the button, press, then to the goal cell.
-fn scripted(obs: &GoalObservation) -> Vec<f32> {
-    let cell = |v: f32| (v * (SIDE - 1) as f32).round() as i64;
-    let (x, y, pressed) = (cell(obs.observation[0]), cell(obs.observation[1]), obs.observation[2] > 0.5);
-    let target = if pressed {
-        (cell(obs.desired_goal[0]), cell(obs.desired_goal[1]))
-    } else {
-        (cell(obs.observation[3]), cell(obs.observation[4]))
-    };
-    let action = match (target.0 - x, target.1 - y) {
-        (0, 0) => 4,
-        (_, dy) if dy > 0 => 0,
-        (_, dy) if dy < 0 => 1,
-        (dx, _) if dx < 0 => 2,
-        _ => 3,
-    };
-    vec![action as f32]
 }
 
 #[test]
@@ -62,7 +40,8 @@ fn a_demonstrated_episode_goes_into_the_her_replay_with_rewards_the_env_agrees_w
     let config = HerConfig { capacity: 5_000, ..HerConfig::default() };
     let mut replay = ReplayBuffer::new(Shapes::of_spec(&spec), config).unwrap();
     for seed in 0..8 {
-        let (rollout, episodes) = record_episode(&mut env, &demonstrator, Plan::Demonstrated, seed, scripted).unwrap();
+        let (rollout, episodes) =
+            record_episode(&mut env, &demonstrator, Plan::Demonstrated, seed, |obs| scripted(obs, false)).unwrap();
         assert!(rollout.is_done());
         // The scripted walk reaches the button then the goal: the prefix up to the button, and the whole episode.
         assert_eq!(episodes.len(), 2, "seed {seed}");
@@ -84,30 +63,6 @@ fn a_demonstrated_episode_goes_into_the_her_replay_with_rewards_the_env_agrees_w
     assert!(successes > 50, "relabelled goals are reached: {successes} of 512");
 }
 
-/// A run's final-goal test success by epoch.
-fn train(variant: Variant, out: &Path) -> Vec<f64> {
-    let sets: Vec<String> = [
-        "schedule.cycles_per_epoch=5",
-        "schedule.updates_per_episode=10",
-        "schedule.test_episodes=16",
-        "schedule.final_test_episodes=0",
-        "dqn.learner.hidden=[64, 64]",
-        "exploration.greedy_decay_steps=5000",
-        "her.capacity=100000",
-    ]
-    .map(String::from)
-    .to_vec();
-    let run = RunConfig::new("button-room", Algo::DQN, variant, 11, "");
-    let config = resolve(run, &Profile::builtin("paper").unwrap(), None, &sets, Some(EPOCHS)).unwrap();
-    let mut trainer = Trainer::create(task(), config, out).unwrap();
-    let summary = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
-    assert!(summary.finished && summary.epochs_done == EPOCHS);
-    let text = std::fs::read_to_string(out.join(&summary.name).join(METRICS)).unwrap();
-    parse_metrics(&text).unwrap().0.rows.iter().map(|row| row.final_success).collect()
-}
-
-const EPOCHS: usize = 16;
-
 /// Measured (AMD EPYC, 2026-12-17; final-goal success by epoch, 16 test episodes): AD 0 for 5 epochs, then 0.31,
 /// 0.38, 0.25, 0.44, 0.56, 0.69, 0.13, 0, 0.25, 0.69, 0.25 (mean 0.25, best 0.69); vanilla 0 but one 0.06 (mean
 /// 0.004). Vanilla stays at 0 because its exploration has decayed (after 5,000 steps) before a random walk finds
@@ -117,8 +72,8 @@ const EPOCHS: usize = 16;
 #[test]
 fn abstract_demonstrations_beat_vanilla_on_the_users_env() {
     let out = tempfile::tempdir().unwrap();
-    let ad = train(Variant::Ad, out.path());
-    let vanilla = train(Variant::Vanilla, out.path());
+    let ad = train(task(), Variant::Ad, out.path());
+    let vanilla = train(task(), Variant::Vanilla, out.path());
     eprintln!("final-goal success by epoch: AD {ad:?}, vanilla {vanilla:?}");
     let best = |curve: &[f64]| curve.iter().copied().fold(0.0, f64::max);
     let mean = |curve: &[f64]| curve.iter().sum::<f64>() / curve.len() as f64;
