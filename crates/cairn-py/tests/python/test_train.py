@@ -71,8 +71,12 @@ def test_configuration_errors_name_what_was_wrong(tmp_path):
 
 SCRIPT = textwrap.dedent(
     """
+    import signal
     import sys
     import cairn_rl
+    # A process started from a background job of a non-interactive shell (nohup ... &) inherits SIGINT ignored, and
+    # Python then installs no KeyboardInterrupt handler: give it Python's default, as an interactive user has it.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         cairn_rl.train("door-key-15", "dqn", "ad", 22, "smoke", sys.argv[1], epochs=10_000, quiet=False)
     except cairn_rl.Interrupted as stop:
