@@ -3,11 +3,10 @@
 
 use serde::Serialize;
 
-use crate::bootstrap::{self, REPLICATES, SEED};
+use crate::cell_estimates::CellEstimates;
 use crate::comparisons::{Improvement, SpreadRatio};
 use crate::exact::{self, PValue};
-use crate::scores::{ALPHA, Cell, Estimator, Score, TARGET, estimate_text, find, median_text, pairs, processors};
-use crate::survival;
+use crate::scores::{ALPHA, Estimator, Score, TARGET, estimate_text, median_text, processors};
 
 /// The claims of the paper that the report tests, each a row per task and algorithm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -75,31 +74,28 @@ pub struct ClaimRow {
 
 fn claim_row(
     claim: Claim,
-    x: &Cell,
-    y: &Cell,
+    ex: &CellEstimates,
+    ey: &CellEstimates,
     spreads: &[SpreadRatio],
     improvements: &[Improvement],
 ) -> Option<ClaimRow> {
+    let (x, y) = (&ex.cell, &ey.cell);
     let (xs, ys) = (x.scores(), y.scores());
     let (measured, p) = match claim {
         Claim::AdAboveVanilla => {
             let i = improvements.iter().find(|i| i.task == x.task && i.algo == x.algo && i.x == x.variant)?;
-            let mean = |c: &Cell| estimate_text(&bootstrap::interval(&[c.scores()], bootstrap::mean, REPLICATES, SEED));
             (
                 format!(
                     "P(AD > vanilla) = {}; mean AD {} against vanilla {}",
                     estimate_text(&i.estimate),
-                    mean(x),
-                    mean(y)
+                    estimate_text(&ex.mean),
+                    estimate_text(&ey.mean)
                 ),
                 i.p,
             )
         }
         Claim::AdSoonerThanVanilla | Claim::AeSooner => {
-            let (mx, my) = (
-                survival::median_interval(&x.times(), REPLICATES, SEED)?,
-                survival::median_interval(&y.times(), REPLICATES, SEED)?,
-            );
+            let (mx, my) = (ex.median_time?, ey.median_time?);
             let names = claim.variants();
             (
                 format!(
@@ -146,12 +142,21 @@ fn label(variant: &str) -> &str {
 }
 
 /// Every claim on every task and algorithm with both cells, Holm-corrected within each claim and over all rows.
-pub(crate) fn claims(cells: &[Cell], spreads: &[SpreadRatio], improvements: &[Improvement]) -> Vec<ClaimRow> {
+pub(crate) fn claims(
+    estimates: &[CellEstimates],
+    spreads: &[SpreadRatio],
+    improvements: &[Improvement],
+) -> Vec<ClaimRow> {
+    let find = |task: &str, algo: &str, variant: &str| {
+        estimates.iter().find(|e| e.cell.task == task && e.cell.algo == algo && e.cell.variant == variant)
+    };
+    let mut pairs: Vec<(&str, &str)> = estimates.iter().map(|e| (e.cell.task.as_str(), e.cell.algo.as_str())).collect();
+    pairs.dedup();
     let mut claims = Vec::new();
     for claim in Claim::ALL {
-        for (task, algo) in pairs(cells) {
+        for &(task, algo) in &pairs {
             let (x, y) = claim.variants();
-            if let (Some(a), Some(b)) = (find(cells, &task, &algo, x), find(cells, &task, &algo, y))
+            if let (Some(a), Some(b)) = (find(task, algo, x), find(task, algo, y))
                 && let Some(row) = claim_row(claim, a, b, spreads, improvements)
             {
                 claims.push(row);

@@ -8,51 +8,14 @@ use crate::bootstrap::{self, Estimate, REPLICATES, SEED};
 use crate::claims::ClaimRow;
 use crate::comparisons::{Improvement, SpreadRatio};
 use crate::counts::Successes;
-use crate::scores::{Cell, processors};
-use crate::survival::{self, Median};
+use crate::scores::Cell;
 
+pub use crate::cell_estimates::{CellEstimates, PROFILE_REPLICATES, ProfilePoint, estimate_cell, taus};
 pub use crate::claims::Claim;
 pub use crate::comparisons::compare;
 pub use crate::scores::{
     ALPHA, Estimator, LAST_EPOCHS, Score, TARGET, cells, estimate_text, median_text, mixed_commits, p_text,
 };
-
-/// A cell's estimates over its seeds.
-#[derive(Debug, Clone, Serialize)]
-pub struct CellEstimates {
-    /// The cell.
-    #[serde(flatten)]
-    pub cell: Cell,
-    /// The mean of the final scores.
-    pub mean: Estimate,
-    /// Their interquartile mean.
-    pub iqm: Estimate,
-    /// The Kaplan-Meier median of the episodes to [`TARGET`], with its interval.
-    pub median_time: Option<Median>,
-    /// The processors its runs were created on, with how many runs each (`unrecorded` before provenance).
-    pub processors: Vec<(String, usize)>,
-    /// Its performance profile: at each of [`taus`], the share of its runs scoring above tau, with its 95 %
-    /// bootstrap interval over [`PROFILE_REPLICATES`] replicates.
-    pub profile: Vec<ProfilePoint>,
-}
-
-/// One point of a performance profile.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct ProfilePoint {
-    /// The threshold.
-    pub tau: f64,
-    /// The share of runs above it, with its interval.
-    pub share: Estimate,
-}
-
-/// Bootstrap replicates of a profile's band (a tenth of the tables': a drawn band, at 51 thresholds).
-pub const PROFILE_REPLICATES: usize = REPLICATES / 10;
-
-/// The thresholds of a performance profile: 0 to 1 in steps of 0.02.
-#[must_use]
-pub fn taus() -> Vec<f64> {
-    (0..=50).map(|i| f64::from(i) / 50.0).collect()
-}
 
 /// The same cell scored by the other estimator.
 #[derive(Debug, Clone, Serialize)]
@@ -92,21 +55,6 @@ pub struct Estimates {
     pub claims: Vec<ClaimRow>,
 }
 
-fn estimate_cell(cell: &Cell) -> CellEstimates {
-    let strata = [cell.scores()];
-    CellEstimates {
-        cell: cell.clone(),
-        mean: bootstrap::interval(&strata, bootstrap::mean, REPLICATES, SEED),
-        iqm: bootstrap::interval(&strata, bootstrap::iqm, REPLICATES, SEED),
-        median_time: survival::median_interval(&cell.times(), REPLICATES, SEED),
-        processors: processors(&cell.runs.iter().collect::<Vec<_>>()),
-        profile: bootstrap::profile(&strata, &taus(), PROFILE_REPLICATES, SEED)
-            .into_iter()
-            .map(|(tau, share)| ProfilePoint { tau, share })
-            .collect(),
-    }
-}
-
 fn other_estimate(cell: &Cell) -> Option<OtherEstimate> {
     let source = cell.runs.first()?.source.other();
     let scores: Vec<(u64, Option<f64>)> =
@@ -126,10 +74,10 @@ fn other_estimate(cell: &Cell) -> Option<OtherEstimate> {
 /// The estimates of `cells`, `window` being the trailing window that decided their times.
 #[must_use]
 pub fn estimate(cells: &[Cell], window: usize) -> Estimates {
-    let with_estimates = cells.iter().map(estimate_cell).collect();
+    let with_estimates: Vec<CellEstimates> = cells.iter().map(estimate_cell).collect();
     let other = cells.iter().filter_map(other_estimate).collect();
     let (improvements, spreads) = crate::comparisons::compare(cells);
-    let claims = crate::claims::claims(cells, &spreads, &improvements);
+    let claims = crate::claims::claims(&with_estimates, &spreads, &improvements);
     Estimates {
         replicates: REPLICATES,
         profile_replicates: PROFILE_REPLICATES,

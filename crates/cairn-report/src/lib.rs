@@ -44,6 +44,7 @@
 #![warn(missing_docs)]
 
 pub mod bootstrap;
+pub mod cell_estimates;
 pub mod cells;
 pub mod claims;
 pub mod comparisons;
