@@ -226,6 +226,30 @@ fn status_section(out: &mut String, matrix: &Matrix, discovery: &Discovery, page
         }
         writeln!(out).unwrap();
     }
+    stopped_early(out, discovery);
+}
+
+/// The runs that ended before their planned epochs, having held their goal for the tests their schedule asked.
+fn stopped_early(out: &mut String, discovery: &Discovery) {
+    let stopped: Vec<String> = discovery
+        .runs
+        .iter()
+        .filter_map(|run| {
+            let summary = run.summary.as_ref().filter(|summary| summary.finished && summary.stopped_early)?;
+            Some(format!("`{}` after {} of {} epochs", run.name, summary.epochs_done, summary.epochs_planned))
+        })
+        .collect();
+    if stopped.is_empty() {
+        return;
+    }
+    writeln!(
+        out,
+        "Stopped early (their final-goal test held the schedule's `early_stop_success` for `early_stop_tests` tests \
+         running; their final evaluation is of the epoch they stopped at, and a curve's band after it leaves them \
+         out): {}.\n",
+        stopped.join(", ")
+    )
+    .unwrap();
 }
 
 fn final_table(out: &mut String, matrix: &Matrix, page: &Page<'_>) {

@@ -106,3 +106,19 @@ fn the_claims_have_a_row_each_with_exact_p_values_and_holm() {
     assert_eq!(vanilla.processors, vec![("unrecorded".to_string(), 5)]);
     assert!(text.contains("(1/252)"), "{text}");
 }
+
+#[test]
+fn the_report_names_the_runs_that_stopped_early() {
+    let runs = tempfile::tempdir().unwrap();
+    write_run(runs.path(), "ad", 1, &[10, 28, 28], None);
+    write_run(runs.path(), "ad", 2, &[10, 20, 28], None);
+    let summary = runs.path().join("chest-pick__ddpg__ad__1/summary.json");
+    let text = std::fs::read_to_string(&summary).unwrap();
+    let text = text.replace(r#""epochs_planned": 3"#, r#""epochs_planned": 85, "stopped_early": true"#);
+    std::fs::write(&summary, text).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    write_report(runs.path(), out.path(), &Options::default()).unwrap();
+    let report = std::fs::read_to_string(out.path().join("report.md")).unwrap();
+    assert!(report.contains("Stopped early") && report.contains("`chest-pick__ddpg__ad__1` after 3 of 85 epochs"));
+    assert!(!report.contains("`chest-pick__ddpg__ad__2` after"), "seed 2 ran its budget");
+}

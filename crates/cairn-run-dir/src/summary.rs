@@ -25,8 +25,12 @@ pub struct Summary {
     pub epochs_planned: usize,
     /// Epochs completed.
     pub epochs_done: usize,
-    /// Every planned epoch ran and was written.
+    /// Every planned epoch ran and was written, or the run stopped early (`stopped_early`).
     pub finished: bool,
+    /// The run ended before its planned epochs because its final-goal success held the schedule's
+    /// `early_stop_success` for `early_stop_tests` tests running (absent from runs written before it: false).
+    #[serde(default)]
+    pub stopped_early: bool,
     /// Final-goal test success of the last epoch.
     pub final_success: f32,
     /// Best final-goal test success of any epoch.
@@ -101,6 +105,7 @@ mod tests {
             epochs_planned: 2,
             epochs_done: 1,
             finished: false,
+            stopped_early: false,
             final_success: 0.25,
             best_success: 0.5,
             episodes: 32,

@@ -53,6 +53,7 @@ fn summary(name: &RunName, epochs_done: usize, finished: bool) -> Summary {
         epochs_planned: 3,
         epochs_done,
         finished,
+        stopped_early: false,
         final_success: 0.75,
         best_success: 0.75,
         episodes: 960,

@@ -200,6 +200,14 @@ pub struct ScheduleConfig {
     /// A test episode succeeds when its goal holds on at least this many steps (reference: 3); in an env that
     /// terminates on its goal, reaching it once suffices.
     pub success_hold_steps: usize,
+    /// Stop the run once this many epoch tests running have reached `early_stop_success` on the final goal, then
+    /// make its final evaluation: the run is finished with fewer epochs than planned, and `summary.json` says
+    /// `stopped_early`. 0 (the default, the paper's: every planned epoch runs) never stops early. Issues 40 to 42
+    /// use 5, to spend the compute where the curve still moves.
+    pub early_stop_tests: usize,
+    /// The final-goal test success that counts towards `early_stop_tests` (default 0.9, the threshold of the
+    /// results' "time to 0.9"). 0 to 1.
+    pub early_stop_success: f32,
 }
 
 impl Default for ScheduleConfig {
@@ -213,6 +221,8 @@ impl Default for ScheduleConfig {
             test_episodes: 30,
             final_test_episodes: 100,
             success_hold_steps: 3,
+            early_stop_tests: 0,
+            early_stop_success: 0.9,
         }
     }
 }
@@ -418,6 +428,12 @@ impl TrainConfig {
         }
         if s.success_hold_steps == 0 {
             return bad("schedule.success_hold_steps", "0".into(), ">= 1");
+        }
+        if s.early_stop_tests > MAX_COUNT {
+            return bad("schedule.early_stop_tests", s.early_stop_tests.to_string(), &format!("0 (never) to {MAX_COUNT}"));
+        }
+        if !(0.0..=1.0).contains(&s.early_stop_success) {
+            return bad("schedule.early_stop_success", s.early_stop_success.to_string(), "0 to 1");
         }
         if s.warmup_transitions < s.batch_size {
             return bad(

@@ -183,6 +183,37 @@ fn a_finished_run_resumed_is_left_as_it_is() {
 }
 
 #[test]
+fn a_run_that_held_its_goal_for_the_tests_asked_stops_early_and_stays_finished() {
+    let out = tempfile::tempdir().unwrap();
+    // Success 0 is reached by every test, so the run holds it from its first epoch.
+    let held = ["schedule.early_stop_tests=2", "schedule.early_stop_success=0.0"];
+    let sets = [&held[..], &["run.epochs=1"]].concat();
+    let dir = train(config("door-key-15", Algo::DQN, Variant::Ad, &sets), out.path()).dir().to_path_buf();
+    let summary = cairn_run_dir::Summary::read(&dir).unwrap();
+    assert!(summary.finished && !summary.stopped_early, "one test is not two: the run ended at its budget");
+    // The count of tests held is checkpointed: extended, the run stops after its second test.
+    let mut resumed = resume(&dir).unwrap();
+    resumed.set_epochs(5).unwrap();
+    assert!(!resumed.is_finished() && !resumed.stopped_early());
+    let summary = resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert_eq!((summary.epochs_done, summary.epochs_planned), (2, 5));
+    assert!(summary.finished && summary.stopped_early, "{summary:?}");
+    assert_eq!(summary.final_evaluation.as_ref().map(|e| e.epoch), Some(2), "evaluated where it stopped");
+    assert_eq!(metrics_without_wall_time(&dir).len(), 2);
+    drop(resumed);
+    // Resumed again it is left as it is.
+    let before = std::fs::read(dir.join("summary.json")).unwrap();
+    let mut again = resume(&dir).unwrap();
+    assert!(again.is_finished());
+    again.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert_eq!(std::fs::read(dir.join("summary.json")).unwrap(), before);
+    // Without the option the same run trains every planned epoch.
+    let other = tempfile::tempdir().unwrap();
+    let plain = train(config("door-key-15", Algo::DQN, Variant::Ad, &["run.epochs=3"]), other.path());
+    assert_eq!(cairn_run_dir::Summary::read(plain.dir()).unwrap().epochs_done, 3);
+}
+
+#[test]
 fn resume_refuses_a_changed_config_and_a_corrupt_checkpoint() {
     let out = tempfile::tempdir().unwrap();
     let trainer = train(config("door-key-15", Algo::DQN, Variant::Ad, &[]), out.path());
@@ -214,6 +245,9 @@ fn bad_input_is_refused_before_any_work() {
     let err = resolve(run("door-key-15", Algo::DQN), &smoke, None, &["dqn.learner.learning_rate=-1".into()], None)
         .unwrap_err();
     assert!(err.to_string().contains("learning_rate"), "{err}");
+    let err = resolve(run("door-key-15", Algo::DQN), &smoke, None, &["schedule.early_stop_success=1.5".into()], None)
+        .unwrap_err();
+    assert!(err.to_string().contains("schedule.early_stop_success"), "{err}");
     let err = resolve(run("door-key-15", Algo::DQN), &smoke, None, &["schedule.bogus=1".into()], None).unwrap_err();
     assert!(err.to_string().contains("schedule.bogus"), "{err}");
     let out = tempfile::tempdir().unwrap();

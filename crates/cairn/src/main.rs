@@ -264,11 +264,21 @@ fn train(args: TrainArgs) -> Result<()> {
     if trainer.is_finished() {
         // Left as it is: a queue that resumes every run it lists, or a requeued job, changes no finished run.
         if !args.quiet {
-            println!(
-                "{}: already finished its {} epochs; nothing to train (give --epochs N to train it further)",
-                trainer.config().run_name(),
-                trainer.config().run.epochs
-            );
+            let (name, schedule) = (trainer.config().run_name(), &trainer.config().schedule);
+            if trainer.stopped_early() {
+                println!(
+                    "{name}: already finished: it stopped early at epoch {}, having held {} for {} tests running; \
+                     nothing to train",
+                    trainer.progress().epoch,
+                    schedule.early_stop_success,
+                    schedule.early_stop_tests
+                );
+            } else {
+                println!(
+                    "{name}: already finished its {} epochs; nothing to train (give --epochs N to train it further)",
+                    trainer.config().run.epochs
+                );
+            }
         }
         return Ok(());
     }
@@ -280,8 +290,13 @@ fn train(args: TrainArgs) -> Result<()> {
     match result {
         Ok(summary) => {
             if !args.quiet {
+                let early = if summary.stopped_early {
+                    format!(" (stopped early, of {} planned: its goal held)", summary.epochs_planned)
+                } else {
+                    String::new()
+                };
                 println!(
-                    "{}: finished {} epochs, final success {:.3} (best {:.3}), {:.0}s; run directory {}",
+                    "{}: finished {} epochs{early}, final success {:.3} (best {:.3}), {:.0}s; run directory {}",
                     summary.name,
                     summary.epochs_done,
                     summary.final_success,

@@ -84,6 +84,10 @@ pub struct Progress {
     pub epochs: usize,
     /// Cycles per epoch.
     pub cycles_per_epoch: usize,
+    /// The epoch tests running, up to the last, whose final-goal success reached `schedule.early_stop_success`
+    /// (absent from checkpoints written before it: 0).
+    #[serde(default)]
+    pub held: usize,
     accumulator: Accumulator,
 }
 
@@ -343,6 +347,7 @@ impl Trainer {
             best_success: 0.0,
             epochs: config.run.epochs,
             cycles_per_epoch: config.schedule.cycles_per_epoch,
+            held: 0,
             accumulator: Accumulator::default(),
         };
         Ok(Self {
@@ -434,7 +439,7 @@ impl Trainer {
     /// `summary.json` of a run that finished at its present budget and position, if it did.
     fn finished_summary(&self) -> Option<Summary> {
         let (progress, run) = (&self.progress, &self.config.run);
-        if progress.epoch < run.epochs || progress.cycle > 0 {
+        if (progress.epoch < run.epochs && !self.stopped_early()) || progress.cycle > 0 {
             return None;
         }
         let summary = Summary::read(&self.paths.dir).ok()?;
@@ -443,7 +448,16 @@ impl Trainer {
             .then_some(summary)
     }
 
-    /// Trains until every planned epoch is done, or `stop` is raised (checked after every cycle: a checkpoint is
+    /// Whether the run has held `schedule.early_stop_success` for `schedule.early_stop_tests` epoch tests running
+    /// (never when that is 0), which ends it before its planned epochs.
+    #[must_use]
+    pub fn stopped_early(&self) -> bool {
+        let schedule = &self.config.schedule;
+        schedule.early_stop_tests > 0 && self.progress.held >= schedule.early_stop_tests && self.progress.cycle == 0
+    }
+
+    /// Trains until every planned epoch is done (or the final goal's success has held for
+    /// `schedule.early_stop_tests` tests running), or `stop` is raised (checked after every cycle: a checkpoint is
     /// written and [`TrainError::Interrupted`] returned). A run that [`is_finished`](Self::is_finished) is left as
     /// it is and its `summary.json` returned: a queue or a requeued job that resumes every run it lists changes
     /// no finished one.
@@ -464,7 +478,7 @@ impl Trainer {
             // Stopped before a cycle ran (a signal while the run loaded): the checkpoint is where the run stands.
             return Err(self.interrupted());
         }
-        while self.progress.epoch < self.config.run.epochs {
+        while self.progress.epoch < self.config.run.epochs && !self.stopped_early() {
             while self.progress.cycle < self.config.schedule.cycles_per_epoch {
                 self.train_cycle()?;
                 self.progress.cycle += 1;
@@ -511,7 +525,8 @@ impl Trainer {
             profile: r.profile.clone(),
             epochs_planned: r.epochs,
             epochs_done: self.progress.epoch,
-            finished: self.progress.epoch >= r.epochs,
+            finished: self.progress.epoch >= r.epochs || self.stopped_early(),
+            stopped_early: self.progress.epoch < r.epochs && self.stopped_early(),
             final_success: self.progress.last_success,
             best_success: self.progress.best_success,
             episodes: self.progress.episodes,
@@ -542,6 +557,8 @@ impl Trainer {
         let final_success = tests.direct[k_count - 1];
         self.progress.last_success = final_success;
         self.progress.best_success = self.progress.best_success.max(final_success);
+        let reached = final_success >= self.config.schedule.early_stop_success;
+        self.progress.held = if reached { self.progress.held + 1 } else { 0 };
         let metrics = EpochMetrics {
             epoch: self.progress.epoch,
             episodes: self.progress.episodes,
