@@ -11,6 +11,11 @@ pub(crate) const HOLD: usize = 2;
 /// The widest spread of a via-point's time over the episodes (as a share of the episode): a point passed at
 /// unrelated times is a place the path happens to cross, not a step of the task.
 pub(crate) const VIA_SPREAD: f64 = 0.15;
+/// The share of the episodes that must pass a via-point (nine of ten; all of two or three).
+pub(crate) const VIA_QUORUM: f64 = 0.9;
+/// How near a path must come to a via-point to pass it, in success thresholds: noisy demonstrations carry a block
+/// over the chest at heights 4 cm apart, while the subgoal at their median is reached within one threshold.
+pub(crate) const VIA_REACH: f64 = 1.5;
 /// The share of an object's motion during which its mover must keep one offset from it, for a contact.
 pub(crate) const STEADY: f64 = 0.6;
 
@@ -134,6 +139,9 @@ pub(crate) struct Context<'a> {
     pub(crate) components: Vec<Component>,
     pub(crate) tracks: Vec<Vec<Track>>,
     pub(crate) tol: f64,
+    /// The env's success threshold on the whole goal: a subgoal that differs from a state in one component is
+    /// achieved there when that component is this close.
+    pub(crate) threshold: f64,
     pub(crate) observation: &'a cairn_env::Layout,
 }
 
@@ -164,8 +172,13 @@ impl Context<'_> {
 
     /// Whether enough episodes show a keyframe at `times` ([`QUORUM`]).
     pub(crate) fn quorate(&self, times: &[Option<usize>]) -> bool {
+        self.quorate_by(times, QUORUM)
+    }
+
+    /// Whether at least `quorum` of the episodes show a keyframe at `times`.
+    pub(crate) fn quorate_by(&self, times: &[Option<usize>], quorum: f64) -> bool {
         let shown = times.iter().filter(|t| t.is_some()).count();
-        shown > 0 && shown as f64 >= (QUORUM * self.episodes.len() as f64).ceil() - 1e-9
+        shown > 0 && shown as f64 >= (quorum * self.episodes.len() as f64).ceil() - 1e-9
     }
 
     /// `(episode, state)` of the episodes that show a keyframe.
@@ -186,9 +199,13 @@ impl Context<'_> {
     }
 }
 
+/// A component's track in one episode. It settles at the value it ends at, not at the desired goal's: a successful
+/// episode ends within the env's threshold of its goal as a whole, so one component may end further than the
+/// per-component tolerance from its desired value (a block set down 2 cm off the chest's centre, which succeeds),
+/// and would otherwise never settle.
 pub(crate) fn track(episode: &RecordedEpisode, c: &Component, tol: f64) -> Track {
     let last = episode.len() - 1;
-    let goal = &episode.final_goal()[c.range.clone()];
+    let goal = &episode.achieved_goals[last][c.range.clone()];
     let at = |t: usize| &episode.achieved_goals[t][c.range.clone()];
     let mut settle = last + 1;
     while settle > 0 && distance(at(settle - 1), goal) <= tol {

@@ -8,15 +8,15 @@
 //! success.
 //!
 //! The keyframes:
-//! - **settling**: the first step after which a goal component stays at its final value (components that settle
+//! - **settling**: the first step after which a goal component stays at the value it ends at (components that settle
 //!   within [`MERGE`] of the episode of each other settle together, as one stage);
 //! - **contact**: the step before a component first moves, where another one that moved earlier sits at a fixed
 //!   offset from it in every episode (the gripper at the block: `{ now = "block", offset = [..] }`);
 //! - **observation reference**: the first step at which a goal component equals an entry of the observation that
 //!   is not a copy of a goal component (DoorKey's agent cell at the key: `{ observation = "key" }`);
-//! - **via-point**: a point every episode's component passes between starting to move and settling (the waypoints
-//!   of one episode by the Ramer-Douglas-Peucker rule, kept where every other episode passes them at about the same
-//!   share of the episode; none from a single episode).
+//! - **via-point**: a point where the component's paths turn, that nearly every episode passes between starting to
+//!   move and settling at about the same share of the episode (every episode's Ramer-Douglas-Peucker corners, each
+//!   moved to the median of the paths' nearest points; none from a single episode).
 //!
 //! At a keyframe a component is `final` once it has settled in every episode; the keyframe's own component takes
 //! its relation; a component held at one value around the keyframe in every episode, the same value in all, is a
@@ -90,7 +90,8 @@ pub fn infer(episodes: &Episodes) -> Result<Inferred, DecomposeError> {
     }
     let tol = threshold / (components.len() as f64).sqrt();
     let tracks = components.iter().map(|c| used.iter().map(|e| track(e, c, tol)).collect()).collect();
-    let context = Context { episodes: used, components, tracks, tol, observation: &episodes.observation_layout };
+    let context =
+        Context { episodes: used, components, tracks, tol, threshold, observation: &episodes.observation_layout };
     let mut keyframes = settlings(&context);
     keyframes.extend(contacts(&context));
     keyframes.extend(observation_references(&context));
@@ -296,6 +297,19 @@ mod tests {
         let c = Component { name: "x".into(), range: 0..1 };
         let track = track(&episode, &c, 0.1);
         assert_eq!((track.settle, track.moved), (3, Some(1)), "at 1.0 at state 1 but not after: settles at 3");
+    }
+
+    #[test]
+    fn a_track_settles_at_the_value_it_ends_at_not_the_desired_one() {
+        // Set down 0.15 off its desired value (within an env threshold over several components, not within this
+        // component's tolerance): it settles where it came to rest, at state 2.
+        let episode = RecordedEpisode {
+            observations: vec![vec![]; 5],
+            achieved_goals: vec![vec![0.0], vec![0.5], vec![0.85], vec![0.85], vec![0.85]],
+            desired_goals: vec![vec![1.0]; 5],
+        };
+        let c = Component { name: "x".into(), range: 0..1 };
+        assert_eq!(track(&episode, &c, 0.1).settle, 2);
     }
 
     #[test]

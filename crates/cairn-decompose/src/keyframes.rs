@@ -2,8 +2,8 @@
 //! in every episode that shows it.
 
 use crate::context::{
-    Context, Keyframe, Relation, STEADY, VIA_SPREAD, centimetres, consistent, distance, median, median_vector, rounded,
-    waypoints,
+    Context, Keyframe, Relation, STEADY, VIA_QUORUM, VIA_REACH, VIA_SPREAD, centimetres, consistent, distance, median,
+    median_vector, rounded, waypoints,
 };
 use crate::infer::MERGE;
 
@@ -130,10 +130,16 @@ pub(crate) fn observation_references(cx: &Context<'_>) -> Vec<Keyframe> {
     found
 }
 
-/// Via-point keyframes: waypoints of the first episode's path of a component, between starting to move and
-/// settling, that every other episode passes (within the tolerance) at about the same share of the episode
-/// ([`VIA_SPREAD`]), that are neither its start nor its final value: "a point every episode passes", so no quorum
-/// here. Positions only (components of two or more values), and from two episodes on.
+/// Via-point keyframes: points that at least [`VIA_QUORUM`] of the episodes' paths of a component pass (nine of
+/// ten, all of three: a path crosses many points, and two noisy paths of three meet by chance), turning there in
+/// at least [`QUORUM`](crate::infer::QUORUM) of them (a point on the straight run between two corners is no step of the task), between
+/// starting to move and settling, at about the same share of the episode ([`VIA_SPREAD`]), neither at the start
+/// nor at the final value. A path passes a point when it comes within [`VIA_REACH`] success thresholds of it, and
+/// turns there when one of its corners (Ramer-Douglas-Peucker waypoints at twice the tolerance) is as near.
+///
+/// Every episode's corners are candidates; each is moved to the median of the nearest points of the paths that pass
+/// it, so no one noisy path decides where it lies; those passed by the most episodes, nearest, are kept first, one
+/// per place. Positions only, and from two episodes on.
 pub(crate) fn via_points(cx: &Context<'_>) -> Vec<Keyframe> {
     let mut found: Vec<Keyframe> = Vec::new();
     if cx.episodes.len() < 2 {
@@ -142,42 +148,95 @@ pub(crate) fn via_points(cx: &Context<'_>) -> Vec<Keyframe> {
     for c in (0..cx.components.len()).filter(|&c| cx.width(c) >= 2) {
         let spans: Vec<Option<(usize, usize)>> =
             cx.tracks[c].iter().map(|t| t.moved.filter(|&m| m < t.settle).map(|m| (m, t.settle))).collect();
-        // The first episode that moves it proposes the waypoints; a via-point needs every episode.
-        if let Some((source, Some((from, to)))) = spans.iter().enumerate().find(|(_, s)| s.is_some()) {
-            let (source, from, to) = (source, *from, *to);
-            let path: Vec<&[f32]> = (from..=to).map(|t| cx.goal(source, t, c)).collect();
-            let inner = waypoints(&path, 2.0 * cx.tol);
-            // The endpoints are where it starts to move and where it settles: the other keyframes' business.
-            for &index in inner.iter().filter(|&&i| i != 0 && i != path.len() - 1) {
-                let point = path[index].to_vec();
-                let times: Vec<Option<usize>> = spans
-                    .iter()
-                    .enumerate()
-                    .map(|(e, span)| {
-                        let (from, to) = (*span)?;
-                        let (t, d) = (from..=to)
-                            .map(|t| (t, distance(cx.goal(e, t, c), &point)))
-                            .fold((from, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best });
-                        let at_start = distance(cx.goal(e, 0, c), &point) <= 2.0 * cx.tol;
-                        let at_final = distance(cx.final_of(e, c), &point) <= 2.0 * cx.tol;
-                        (d <= cx.tol && !at_start && !at_final).then_some(t)
-                    })
-                    .collect();
-                let shares = cx.shares(&times);
-                let spread = shares.iter().copied().fold(0.0, f64::max) - shares.iter().copied().fold(1.0, f64::min);
-                if times.iter().any(Option::is_none) || spread > VIA_SPREAD {
-                    continue;
-                }
-                let positions: Vec<Vec<f32>> =
-                    Context::showing(&times).into_iter().map(|(e, t)| cx.goal(e, t, c).to_vec()).collect();
-                let point = rounded(&median_vector(&positions));
-                let known = found.iter().any(|k| matches!(&k.relation, Relation::Via { c: kc, point: p } if *kc == c && distance(p, &point) <= 2.0 * cx.tol));
-                if !known {
-                    let what = format!("{} passes {:?}", cx.components[c].name, point);
-                    found.push(Keyframe { times, relation: Relation::Via { c, point }, what });
-                }
+        let corners: Vec<Vec<&[f32]>> = spans.iter().enumerate().map(|(e, span)| corners(cx, e, c, *span)).collect();
+        let paths = Paths { cx, c, spans: &spans, corners: &corners };
+        let mut candidates: Vec<(Passage, Vec<f32>)> = Vec::new();
+        for corner in corners.iter().flatten() {
+            let first = paths.passage(corner);
+            if !cx.quorate(&first.times) {
+                continue;
+            }
+            let nearest: Vec<Vec<f32>> =
+                Context::showing(&first.times).into_iter().map(|(e, t)| cx.goal(e, t, c).to_vec()).collect();
+            let point = rounded(&median_vector(&nearest));
+            let passage = paths.passage(&point);
+            let shares = cx.shares(&passage.times);
+            let spread = shares.iter().copied().fold(0.0, f64::max) - shares.iter().copied().fold(1.0, f64::min);
+            if cx.quorate_by(&passage.times, VIA_QUORUM) && cx.quorate(&passage.turns) && spread <= VIA_SPREAD {
+                candidates.push((passage, point));
+            }
+        }
+        candidates.sort_by(|a, b| b.0.shown().cmp(&a.0.shown()).then(a.0.mean().total_cmp(&b.0.mean())));
+        for (passage, point) in candidates {
+            let near = |k: &Keyframe| matches!(&k.relation, Relation::Via { c: kc, point: p } if *kc == c && distance(p, &point) <= 2.0 * cx.threshold);
+            if !found.iter().any(near) {
+                let what = format!("{} passes {:?}", cx.components[c].name, point);
+                found.push(Keyframe { times: passage.times, relation: Relation::Via { c, point }, what });
             }
         }
     }
     found
+}
+
+/// The inner Ramer-Douglas-Peucker waypoints (at twice the tolerance) of episode `e`'s path of component `c` over
+/// its moving `span`: where the path turns. The endpoints are where it starts to move and where it settles, the
+/// other keyframes' business.
+fn corners<'a>(cx: &'a Context<'_>, e: usize, c: usize, span: Option<(usize, usize)>) -> Vec<&'a [f32]> {
+    let Some((from, to)) = span else { return Vec::new() };
+    let path: Vec<&[f32]> = (from..=to).map(|t| cx.goal(e, t, c)).collect();
+    let inner = waypoints(&path, 2.0 * cx.tol);
+    inner.iter().filter(|&&i| i != 0 && i != path.len() - 1).map(|&i| path[i]).collect()
+}
+
+/// Every episode's path of one component over its moving span, with its corners.
+struct Paths<'a, 'c> {
+    cx: &'a Context<'c>,
+    c: usize,
+    spans: &'a [Option<(usize, usize)>],
+    corners: &'a [Vec<&'a [f32]>],
+}
+
+/// How the paths pass one point.
+struct Passage {
+    /// Per episode, the state nearest the point where the path passes it.
+    times: Vec<Option<usize>>,
+    /// Per episode, the same where the path also turns there.
+    turns: Vec<Option<usize>>,
+    /// The sum of the passing paths' nearest distances.
+    total: f64,
+}
+
+impl Passage {
+    fn shown(&self) -> usize {
+        self.times.iter().flatten().count()
+    }
+
+    fn mean(&self) -> f64 {
+        self.total / self.shown().max(1) as f64
+    }
+}
+
+impl Paths<'_, '_> {
+    /// Where each path passes `point`: its nearest state, within [`VIA_REACH`] success thresholds, the point neither
+    /// the episode's start nor its final value.
+    fn passage(&self, point: &[f32]) -> Passage {
+        let (cx, c) = (self.cx, self.c);
+        let reach = VIA_REACH * cx.threshold;
+        let mut passage = Passage { times: Vec::new(), turns: Vec::new(), total: 0.0 };
+        for (e, span) in self.spans.iter().enumerate() {
+            let passed = span.and_then(|(from, to)| {
+                let (t, d) = (from..=to)
+                    .map(|t| (t, distance(cx.goal(e, t, c), point)))
+                    .fold((from, f64::INFINITY), |best, x| if x.1 < best.1 { x } else { best });
+                let at_start = distance(cx.goal(e, 0, c), point) <= cx.threshold;
+                let at_final = distance(cx.final_of(e, c), point) <= cx.threshold;
+                (d <= reach && !at_start && !at_final).then_some((t, d))
+            });
+            let turns = passed.filter(|_| self.corners[e].iter().any(|corner| distance(corner, point) <= reach));
+            passage.total += passed.map_or(0.0, |(_, d)| d);
+            passage.times.push(passed.map(|(t, _)| t));
+            passage.turns.push(turns.map(|(t, _)| t));
+        }
+        passage
+    }
 }

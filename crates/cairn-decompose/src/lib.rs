@@ -5,7 +5,7 @@
 //! env's layouts and success threshold: [`Episodes`]) [`infer`] writes a [`cairn_demo::Decomposition`] in the
 //! existing language, whose last subgoal is the final task: the order in which goal components settle at their
 //! final values, contacts before an object moves (`{ now = "block", offset = [..] }`), references to observation
-//! entries (`{ observation = "key" }`), via-points every episode passes (`{ constant = [..] }`) and values held
+//! entries (`{ observation = "key" }`), via-points nearly every episode passes (`{ constant = [..] }`) and values held
 //! during a stage (a closed gripper's width). [`to_toml`] writes it with each subgoal's evidence as a comment.
 //! Inference is deterministic: the same episodes give the same file. The episodes come from a task's scripted
 //! solver ([`record`], clean or noisy) or from a file of recorded episodes ([`Episodes::read_file`], JSON lines).

@@ -29,3 +29,29 @@ fn every_shipped_task_gets_a_decomposition_that_binds() {
         }
     }
 }
+
+/// ChestPick from three noisy episodes (noise 0.1): the hand-written four stages (open the lid, grasp, carry over
+/// the chest, release) are all there, the carry within the success threshold of the hand-written point, though
+/// the noisy carries pass over the chest 4 cm apart in height and one sets the block down 2 cm off the centre.
+#[test]
+fn noisy_chest_pick_episodes_keep_the_carry_over_the_chest() {
+    let task = cairn_tasks::find("chest-pick").unwrap();
+    let episodes = record(&task, &RecordOptions { episodes: 3, noise: 0.1, ..RecordOptions::default() }).unwrap();
+    let (inferred, text) = decompose(&episodes).unwrap();
+    let subgoals = &inferred.decomposition.subgoals;
+    let carry: Vec<&Vec<f32>> = subgoals
+        .iter()
+        .filter_map(|s| match &s.goal["block"].origin {
+            cairn_demo::Origin::Constant(point) => Some(point),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(carry.len(), 1, "one carry point:\n{text}");
+    let hand_written = [-0.65, 0.0, 0.30];
+    let off = carry[0].iter().zip(hand_written).map(|(a, b)| (a - b).powi(2)).sum::<f32>().sqrt();
+    assert!(off <= episodes.success_threshold, "carry at {:?}:\n{text}", carry[0]);
+    assert!(text.contains("gripper at block as it moves: in 3 of 3"), "the grasp in every episode:\n{text}");
+    // The release: the block and the finger settle together, at about the same time in every episode.
+    let release = inferred.evidence.iter().find(|e| e.what.contains("block settle")).expect(&text);
+    assert!(release.spread <= 0.15, "settling spread {}:\n{text}", release.spread);
+}

@@ -430,7 +430,11 @@ impl TrainConfig {
             return bad("schedule.success_hold_steps", "0".into(), ">= 1");
         }
         if s.early_stop_tests > MAX_COUNT {
-            return bad("schedule.early_stop_tests", s.early_stop_tests.to_string(), &format!("0 (never) to {MAX_COUNT}"));
+            return bad(
+                "schedule.early_stop_tests",
+                s.early_stop_tests.to_string(),
+                &format!("0 (never) to {MAX_COUNT}"),
+            );
         }
         if !(0.0..=1.0).contains(&s.early_stop_success) {
             return bad("schedule.early_stop_success", s.early_stop_success.to_string(), "0 to 1");
