@@ -206,6 +206,7 @@ fn a_run_killed_before_its_first_checkpoint_starts_afresh() {
         epochs_planned: 2,
         epochs_done: 0,
         finished: false,
+        stopped_early: false,
         final_success: 0.0,
         best_success: 0.0,
         episodes: 0,

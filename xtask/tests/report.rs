@@ -114,6 +114,7 @@ fn summary_json(spec: &Spec<'_>) -> String {
         epochs_planned: spec.epochs_planned as usize,
         epochs_done: spec.epochs_done as usize,
         finished: spec.epochs_done == spec.epochs_planned,
+        stopped_early: false,
         final_success: last as f32,
         best_success: last as f32,
         episodes: u64::from(spec.epochs_done) * u64::from(EPISODES_PER_EPOCH),

@@ -7,11 +7,16 @@
 //! - A row of `metrics.csv` is an [`EpochMetrics`], its header [`metrics_header`], as written; [`parse_metrics`]
 //!   reads the file back, tolerant of what a live or resumed run leaves (a cut last line, repeated epochs).
 //! - The file names: [`CONFIG`], [`METRICS`], [`EVENTS`], [`SUMMARY`], [`CHECKPOINTS`].
+//! - Writing: every write goes through a [`Disk`], durable steps in order and counted (the crash test aborts, or
+//!   cuts the power, before each in turn); the checkpoints are numbered directories with manifests of checksums
+//!   and one pointer ([`checkpoints`]); a [`RunLock`] keeps one writer.
+//! - The one decision on a directory, [`RunDir::state`]: fresh, resume from checkpoint N, finished, or refused
+//!   with a typed [`Refusal`], weighing every file that shows how far the run got ([`Evidence`]).
 //!
-//! It depends on serde only, so tools that read runs build without the learners.
+//! It depends on serde and a checksum only, so tools that read runs build without the learners.
 //!
 //! ```
-//! use cairn_run_dir::{RunName, parse_metrics};
+//! use cairn_run_dir::{Fallback, RunDir, RunName, State, parse_metrics};
 //!
 //! let name: RunName = "chest-pick__ddpg__ad__11".parse()?;
 //! assert_eq!((name.task.as_str(), name.seed), ("chest-pick", 11));
@@ -23,15 +28,32 @@
 //! )?;
 //! assert_eq!(metrics.rows[0].final_success, 0.25);
 //! assert!(notes.is_empty());
-//! # Ok::<(), cairn_run_dir::RunDirError>(())
+//!
+//! let dir = tempfile::tempdir()?;
+//! let run = RunDir::new(dir.path().join("chest-pick__ddpg__ad__11"));
+//! assert_eq!(run.state(Fallback::Refuse)?, State::Fresh, "no run yet");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 #![warn(missing_docs)]
 
+pub mod checkpoints;
+mod disk;
 mod metrics;
 mod name;
+#[cfg(feature = "fault-injection")]
+mod powerloss;
 mod provenance;
+mod run_dir;
+mod state;
 mod summary;
+
+use std::path::{Path, PathBuf};
+
+pub use checkpoints::Committed;
+pub use disk::Disk;
+pub use run_dir::{RunDir, RunLock};
+pub use state::{Evidence, Fallback, Refusal, State};
 
 pub use metrics::{
     EpochMetrics, ExplorationColumns, Metrics, Row, TrainingEpisodes, WALL_CLOCK_COLUMNS, metrics_header,
@@ -52,9 +74,33 @@ pub const SUMMARY: &str = "summary.json";
 /// The checkpoints; `latest/` is the one a resume starts from.
 pub const CHECKPOINTS: &str = "checkpoints";
 
-/// What can go wrong reading a run directory's files.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+/// What can go wrong reading or writing a run directory's files.
+#[derive(Debug, thiserror::Error)]
 pub enum RunDirError {
+    /// Writing (or reading, while writing) a file or directory failed.
+    #[error("{path}: {source}")]
+    File {
+        /// The file or directory.
+        path: PathBuf,
+        /// What the operating system said.
+        source: std::io::Error,
+    },
+    /// Another process trains the run (it holds the directory's lock).
+    #[error("{path} is being trained by another process (pid {holder}); wait for it or stop it first")]
+    Busy {
+        /// The run directory.
+        path: PathBuf,
+        /// The process id the lock file names.
+        holder: String,
+    },
+    /// The run directory cannot be opened as it is; nothing was changed.
+    #[error("cannot resume {path}: {refusal}")]
+    Refused {
+        /// The run directory.
+        path: PathBuf,
+        /// Why.
+        refusal: Refusal,
+    },
     /// A file could not be read.
     #[error("{path}: {message}")]
     Io {
@@ -83,4 +129,10 @@ pub enum RunDirError {
         /// The column.
         column: &'static str,
     },
+}
+
+impl RunDirError {
+    pub(crate) fn file(path: &Path, source: impl Into<std::io::Error>) -> Self {
+        Self::File { path: path.to_path_buf(), source: source.into() }
+    }
 }

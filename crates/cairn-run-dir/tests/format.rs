@@ -144,6 +144,6 @@ fn what_is_not_a_run_directory_is_named_in_the_error() {
     let missing = Summary::read(root.path()).unwrap_err();
     assert!(matches!(missing, RunDirError::Io { .. }) && missing.to_string().contains(SUMMARY), "{missing}");
     let error = parse_metrics("epoch,episodes,env_steps,final_success\n1,2,3,0.5\n").unwrap_err();
-    assert_eq!(error, RunDirError::MissingColumn { column: "wall_seconds" });
+    assert!(matches!(error, RunDirError::MissingColumn { column: "wall_seconds" }), "{error}");
     assert_eq!(error.to_string(), "metrics.csv header has no `wall_seconds` column");
 }

@@ -569,6 +569,19 @@ fn is_agent_key(path: &str) -> bool {
     path.split_once('.').is_some_and(|(section, _)| !SECTIONS.contains(&section))
 }
 
+/// The resolved configuration of the run in `dir` (its `config.toml`): how a caller learns which task to hand
+/// [`Trainer::resume`](crate::Trainer::resume) or [`Trainer::open`](crate::Trainer::open).
+///
+/// # Errors
+/// [`TrainError::Resume`] ([`Refusal::Config`](cairn_run_dir::Refusal::Config)) when `dir` has no readable or valid
+/// `config.toml`.
+pub fn read_config(dir: &std::path::Path) -> Result<TrainConfig, TrainError> {
+    let refuse = |detail: String| TrainError::refused(dir, cairn_run_dir::Refusal::Config { detail });
+    let text =
+        std::fs::read_to_string(dir.join(cairn_run_dir::CONFIG)).map_err(|e| refuse(format!("config.toml: {e}")))?;
+    TrainConfig::from_toml(&text).map_err(|e| refuse(e.to_string()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -159,13 +159,15 @@ pub enum TrainError {
         /// What the operating system said.
         source: std::io::Error,
     },
-    /// A checkpoint or run directory cannot be used (corrupt, truncated, another configuration).
+    /// A checkpoint or run directory cannot be used (corrupt, truncated, lost, another configuration); nothing
+    /// was changed.
     #[error("cannot resume {path}: {reason}")]
     Resume {
         /// The run directory.
         path: PathBuf,
-        /// Why.
-        reason: String,
+        /// Why, typed: [`Refusal::Damaged`](cairn_run_dir::Refusal::Damaged) names the checkpoint a fallback would
+        /// use.
+        reason: cairn_run_dir::Refusal,
     },
     /// Another process is training this run directory (it holds the directory's lock).
     #[error("{path} is being trained by another process (pid {holder}); wait for it or stop it first")]
@@ -256,9 +258,29 @@ pub enum TrainError {
     /// A learner failed (bad input, divergence, checkpoint).
     #[error(transparent)]
     Agent(#[from] cairn_agents::AgentError),
+    /// A run directory's file is not what its format says (a summary that does not parse, a metrics header).
+    #[error(transparent)]
+    RunDir(cairn_run_dir::RunDirError),
+}
+
+impl From<cairn_run_dir::RunDirError> for TrainError {
+    fn from(error: cairn_run_dir::RunDirError) -> Self {
+        use cairn_run_dir::RunDirError;
+        match error {
+            RunDirError::File { path, source } => Self::Io { path, source },
+            RunDirError::Busy { path, holder } => Self::Busy { path, holder },
+            RunDirError::Refused { path, refusal } => Self::Resume { path, reason: refusal },
+            other => Self::RunDir(other),
+        }
+    }
 }
 
 impl TrainError {
+    /// A refusal to open the run in `path` for `reason`.
+    pub(crate) fn refused(path: &std::path::Path, reason: cairn_run_dir::Refusal) -> Self {
+        Self::Resume { path: path.to_path_buf(), reason }
+    }
+
     pub(crate) fn io(path: impl Into<PathBuf>, error: impl Into<std::io::Error>) -> Self {
         Self::Io { path: path.into(), source: error.into() }
     }

@@ -63,24 +63,22 @@
 #![warn(missing_docs)]
 
 pub mod agent;
-mod checkpoints;
 mod config;
-mod disk;
 mod error;
 mod exploration;
 mod memory;
 mod profile;
-pub mod run_dir;
 mod trainer;
 
 pub use agent::{Actions, Agent, AgentConfig, LearnerInputs, Networks};
 pub use cairn_agents::FloatMode;
 pub use cairn_demo::Task;
 pub use cairn_explore::Exploration;
-pub use cairn_run_dir::{EpochMetrics, Summary};
-pub use config::{Algo, LearnerSection, MAX_TEST_EPISODES, RunConfig, ScheduleConfig, TrainConfig, Variant};
+pub use cairn_run_dir::{EpochMetrics, Fallback, Refusal, Summary};
+pub use config::{
+    Algo, LearnerSection, MAX_TEST_EPISODES, RunConfig, ScheduleConfig, TrainConfig, Variant, read_config,
+};
 pub use error::TrainError;
 pub use exploration::{ExplorationInputs, ExplorationTable, OwnExploration};
 pub use profile::{Profile, resolve, resolve_for};
-pub use run_dir::read_config;
 pub use trainer::{Observer, Progress, Quiet, Setup, Trainer, run_dir};

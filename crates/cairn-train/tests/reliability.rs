@@ -67,7 +67,7 @@ fn a_run_that_had_a_checkpoint_never_opens_as_a_fresh_run() {
     let pointer = dir.join("checkpoints/LATEST");
     let text = std::fs::read(&pointer).unwrap();
     std::fs::remove_file(&pointer).unwrap();
-    refused(&dir, &["summary.json says 2 epochs were done", "LATEST is missing", "nothing was changed"]);
+    refused(&dir, &["summary.json says the run finished 2 epochs", "LATEST is missing", "nothing was changed"]);
     // A pointer to a checkpoint that is gone: refused.
     std::fs::write(&pointer, "ckpt-000099\n").unwrap();
     refused(&dir, &["ckpt-000099", "does not exist"]);
@@ -82,6 +82,69 @@ fn a_run_that_had_a_checkpoint_never_opens_as_a_fresh_run() {
     refused(&dir, &["network.bpk is damaged", "CRC-32"]);
     std::fs::write(&weights, &original).unwrap();
     assert_eq!(resume(&dir).unwrap().progress().epoch, 2);
+}
+
+/// The metrics rows of a run without the wall clock.
+fn rows(dir: &Path) -> Vec<String> {
+    cairn_run_dir::without_wall_clock(&std::fs::read_to_string(dir.join("metrics.csv")).unwrap())
+}
+
+fn events(dir: &Path, event: &str) -> Vec<serde_json::Value> {
+    let text = std::fs::read_to_string(dir.join("events.jsonl")).unwrap();
+    text.lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|e| e["event"] == event)
+        .collect()
+}
+
+#[test]
+fn a_lost_pointer_and_summary_are_refused_not_restarted_and_the_fallback_resumes_the_newest_checkpoint() {
+    let out = tempfile::tempdir().unwrap();
+    let reference = trained(out.path(), 3);
+    let reference_rows = rows(&reference);
+    let other = tempfile::tempdir().unwrap();
+    let dir = trained(other.path(), 2);
+    // `checkpoints/LATEST` and `summary.json` both gone: the manifests, the metrics rows and the events still show
+    // two committed epochs, which a fresh start would have cut and deleted.
+    std::fs::remove_file(dir.join("checkpoints/LATEST")).unwrap();
+    std::fs::remove_file(dir.join("summary.json")).unwrap();
+    refused(&dir, &["events.jsonl logs", "metrics.csv has 2 rows", "checkpoint 2 verifies", "--fallback"]);
+    let err = resume(&dir).err().unwrap();
+    assert!(matches!(&err, TrainError::Resume { reason: cairn_train::Refusal::Lost { newest: Some(2), .. }, .. }));
+    // Asked for, the fallback resumes from checkpoint 2, points LATEST at it and logs it.
+    let mut resumed = Trainer::resume_falling_back(task(&cairn_train::read_config(&dir).unwrap()), &dir).unwrap();
+    assert_eq!(resumed.progress().epoch, 2);
+    resumed.set_epochs(3).unwrap();
+    resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert_eq!(rows(&dir), reference_rows, "the run goes on as if nothing was lost");
+    let fallback = events(&dir, "fallback");
+    assert_eq!(fallback.len(), 1);
+    assert_eq!(fallback[0]["checkpoint"], 2);
+}
+
+#[test]
+fn a_damaged_latest_checkpoint_offers_the_one_before_and_the_fallback_trains_on_from_it() {
+    let out = tempfile::tempdir().unwrap();
+    let reference = trained(out.path(), 2);
+    let reference_rows = rows(&reference);
+    let other = tempfile::tempdir().unwrap();
+    let dir = trained(other.path(), 2);
+    let state = committed(&dir).join("state.json");
+    let mut bytes = std::fs::read(&state).unwrap();
+    let last = bytes.len() - 3;
+    bytes[last] ^= 1;
+    std::fs::write(&state, bytes).unwrap();
+    // Refused, naming the verified checkpoint before it; nothing is deleted.
+    refused(&dir, &["state.json is damaged", "checkpoint 1 before it verifies", "--fallback"]);
+    let mut resumed = Trainer::resume_falling_back(task(&cairn_train::read_config(&dir).unwrap()), &dir).unwrap();
+    assert_eq!(resumed.progress().epoch, 1, "from the checkpoint before the damaged one");
+    assert!(!resumed.is_finished());
+    resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert_eq!(rows(&dir), reference_rows, "epoch 2 trained again, to the same metrics");
+    assert_eq!(events(&dir, "fallback")[0]["checkpoint"], 1);
+    // The damaged checkpoint was replaced; the run resumes plainly now.
+    drop(resumed);
+    assert!(resume(&dir).unwrap().is_finished());
 }
 
 #[test]

@@ -7,9 +7,10 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, bail};
+use cairn_run_dir::{RunDir, State};
 use cairn_train::{
-    Algo, EpochMetrics, MAX_TEST_EPISODES, Observer, Profile, Progress, RunConfig, TrainError, Trainer, Variant,
-    read_config, resolve, run_dir::has_checkpoint,
+    Algo, EpochMetrics, Fallback, MAX_TEST_EPISODES, Observer, Profile, Progress, RunConfig, TrainConfig, TrainError,
+    Trainer, Variant, read_config, resolve,
 };
 use clap::{Args, Parser, Subcommand};
 use serde::Serialize;
@@ -94,10 +95,19 @@ struct TrainArgs {
     /// A decomposition file to use instead of the task's own.
     #[arg(long)]
     decomposition: Option<PathBuf>,
-    /// Continue the killed, interrupted or finished run in this directory from its last checkpoint (only --epochs
-    /// and --quiet go with it).
-    #[arg(long, conflicts_with_all = ["task", "algo", "variant", "seed", "profile", "config", "sets", "out", "decomposition"])]
+    /// Continue the killed, interrupted or finished run in this directory from its last checkpoint (only --epochs,
+    /// --fallback and --quiet go with it).
+    #[arg(long, conflicts_with_all = ["task", "algo", "variant", "seed", "profile", "config", "sets", "out", "decomposition", "continue_run"])]
     resume: Option<PathBuf>,
+    /// Create the run the other options describe, or continue it if its directory holds it (the same
+    /// configuration; a finished one is left as it is unless --epochs asks for more): what a queue or a Slurm job
+    /// that may run twice calls. The run directory's files decide (fresh, resume, finished or refused).
+    #[arg(long = "continue")]
+    continue_run: bool,
+    /// With --resume or --continue: if the latest checkpoint is damaged, or its pointer lost, train on from the
+    /// newest older checkpoint whose files all verify (logged as a `fallback` event) instead of refusing.
+    #[arg(long)]
+    fallback: bool,
     /// Print only errors (no progress bar, no per-epoch lines).
     #[arg(long)]
     quiet: bool,
@@ -226,6 +236,35 @@ fn task_of(dir: &std::path::Path) -> Result<cairn_train::Task> {
     Ok(cairn_tasks::find(&read_config(dir)?.run.task)?)
 }
 
+/// The task and resolved configuration the options of a new run describe.
+fn described_run(args: &TrainArgs) -> Result<(cairn_train::Task, TrainConfig)> {
+    let task = cairn_tasks::find(args.task.as_deref().context("--task is required")?)?;
+    let algo = args.algo.as_deref().context("--algo is required")?.parse::<Algo>()?;
+    let mut run = RunConfig::new(task.name(), algo, args.variant.parse::<Variant>()?, args.seed, &args.profile);
+    if let Some(path) = &args.decomposition {
+        run = run.with_decomposition(path.display().to_string());
+    }
+    let profile = Profile::load(&args.profile)?.with_budget_of(&task);
+    let config = resolve(run, &profile, args.config.as_deref(), &args.sets, args.epochs)?;
+    Ok((task, config))
+}
+
+/// Refuses to continue a run in `dir` made with another configuration than `config` (the epoch budget aside, which
+/// `--epochs` may raise).
+fn same_configuration(dir: &std::path::Path, config: &TrainConfig) -> Result<()> {
+    let mut existing = read_config(dir)?;
+    existing.run.epochs = config.run.epochs;
+    if existing != *config {
+        bail!(
+            "{} holds a run made with another configuration than these options describe (its config.toml); \
+             continue it with `cairn train --resume {}`, or give another --out",
+            dir.display(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
 fn train(args: TrainArgs) -> Result<()> {
     // Signals are caught from the start: one that comes while a run loads (a large replay takes seconds) stops it
     // before it trains, with its checkpoint as it was, and the exit status 130 that the Slurm script requeues.
@@ -240,25 +279,33 @@ fn train(args: TrainArgs) -> Result<()> {
     if stop.load(Ordering::SeqCst) {
         interrupted_early();
     }
-    let mut trainer = match &args.resume {
-        Some(dir) => {
-            let mut trainer = Trainer::resume(task_of(dir)?, dir)?;
-            if let Some(epochs) = args.epochs {
-                trainer.set_epochs(epochs)?;
-            }
-            trainer
+    let fallback = if args.fallback { Fallback::Previous } else { Fallback::Refuse };
+    let resume = |dir: &std::path::Path| -> Result<Trainer> {
+        let task = task_of(dir)?;
+        let mut trainer = match fallback {
+            Fallback::Previous => Trainer::resume_falling_back(task, dir)?,
+            Fallback::Refuse => Trainer::resume(task, dir)?,
+        };
+        if let Some(epochs) = args.epochs.filter(|&e| args.resume.is_some() || e > trainer.config().run.epochs) {
+            trainer.set_epochs(epochs)?;
         }
+        Ok(trainer)
+    };
+    let mut trainer = match &args.resume {
+        Some(dir) => resume(dir)?,
         None => {
-            let task = cairn_tasks::find(args.task.as_deref().context("--task is required")?)?;
-            let algo = args.algo.as_deref().context("--algo is required")?.parse::<Algo>()?;
-            let mut run = RunConfig::new(task.name(), algo, args.variant.parse::<Variant>()?, args.seed, &args.profile);
-            if let Some(path) = &args.decomposition {
-                run = run.with_decomposition(path.display().to_string());
+            let (task, config) = described_run(&args)?;
+            let dir = cairn_train::run_dir(&config, &args.out);
+            let state = if args.continue_run { RunDir::new(&dir).state(fallback)? } else { State::Fresh };
+            match state {
+                // The directory may exist holding only the runner's log, or what a run killed before its first
+                // checkpoint left; anything more is refused by `create`.
+                State::Fresh => Trainer::create(task, config, &args.out)?,
+                State::Refused(_) | State::Resume { .. } | State::Finished { .. } => {
+                    same_configuration(&dir, &config)?;
+                    resume(&dir)?
+                }
             }
-            let profile = Profile::load(&args.profile)?.with_budget_of(&task);
-            let config = resolve(run, &profile, args.config.as_deref(), &args.sets, args.epochs)?;
-            // The directory may exist holding only the runner's log; anything more is refused by `create`.
-            Trainer::create(task, config, &args.out)?
         }
     };
     if trainer.is_finished() {
@@ -324,7 +371,7 @@ struct EvalRow {
 
 fn eval(args: EvalArgs) -> Result<()> {
     set_threads()?;
-    if !has_checkpoint(&args.run)? {
+    if !RunDir::new(&args.run).has_checkpoint()? {
         bail!("{} has no checkpoint yet (checkpoints/LATEST); train it first", args.run.display());
     }
     let mut trainer = Trainer::open_policy(task_of(&args.run)?, &args.run)?;
@@ -359,7 +406,7 @@ fn render(args: RenderArgs) -> Result<()> {
         (Some(_), true) => bail!("give either a run directory or --scripted, not both"),
         (Some(dir), false) => {
             set_threads()?;
-            if !has_checkpoint(dir)? {
+            if !RunDir::new(dir).has_checkpoint()? {
                 bail!("{} has no checkpoint yet (checkpoints/LATEST); train it first", dir.display());
             }
             let task = task_of(dir)?;

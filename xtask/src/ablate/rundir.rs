@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use anyhow::{Result, bail};
-use cairn_run_dir::{CHECKPOINTS, CONFIG, Summary};
+use cairn_run_dir::{CONFIG, Fallback, RunDir, State, Summary};
 
 /// What to do with a cell, judged from its run directory.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -19,28 +19,33 @@ pub enum CellState {
 }
 
 /// The state of the cell whose run directory is `run_dir` (which need not exist), when `epochs` (`--epochs`, if
-/// given) are asked for. A `summary.json` that cannot be read (absent, or cut short by a kill) is no finished run;
-/// a finished one with fewer epochs than asked for is extended from its checkpoint.
+/// given) are asked for: [`RunDir::state`], the one decision the trainer makes too. A finished run with fewer
+/// epochs than asked for is extended from its checkpoint (one that stopped early stays finished).
 ///
 /// # Errors
 ///
-/// A run finished with fewer epochs than asked for whose checkpoint is gone: it can be neither extended nor, without
-/// losing it, started afresh.
+/// A run directory the trainer would refuse (files that show committed epochs without a checkpoint), or a finished
+/// run with fewer epochs than asked for whose checkpoint is gone: it can be neither extended nor, without losing
+/// it, started afresh.
 pub fn state(run_dir: &Path, epochs: Option<u32>) -> Result<CellState> {
-    let has_checkpoint = run_dir.join(CHECKPOINTS).is_dir();
-    if let Some(s) = Summary::read(run_dir).ok().filter(|s| s.finished) {
-        match epochs.filter(|&e| s.epochs_done < e as usize) {
-            None => return Ok(CellState::Finished(Some(f64::from(s.final_success)))),
-            Some(e) if !has_checkpoint => bail!(
-                "{} finished {} epochs and holds no checkpoint to train it to {e} from: leave --epochs out, or remove \
-                 the directory to start it afresh",
-                run_dir.display(),
-                s.epochs_done
-            ),
-            Some(_) => return Ok(CellState::Resume),
+    Ok(match RunDir::new(run_dir).state(Fallback::Refuse)? {
+        State::Fresh => CellState::Fresh,
+        State::Resume { .. } => CellState::Resume,
+        State::Finished { checkpoint, summary } => {
+            let short = epochs.filter(|&e| summary.epochs_done < e as usize && !summary.stopped_early);
+            match (short, checkpoint) {
+                (None, _) => CellState::Finished(Some(f64::from(summary.final_success))),
+                (Some(_), Some(_)) => CellState::Resume,
+                (Some(e), None) => bail!(
+                    "{} finished {} epochs and holds no checkpoint to train it to {e} from: leave --epochs out, or \
+                     remove the directory to start it afresh",
+                    run_dir.display(),
+                    summary.epochs_done
+                ),
+            }
         }
-    }
-    Ok(if has_checkpoint { CellState::Resume } else { CellState::Fresh })
+        State::Refused(refusal) => bail!("{}: {refusal}", run_dir.display()),
+    })
 }
 
 /// The profile the run in `run_dir` was made with, from `summary.json` or else `config.toml`'s `[run]` table.
@@ -105,6 +110,7 @@ mod tests {
             epochs_planned: 2,
             epochs_done: if finished { 2 } else { 1 },
             finished,
+            stopped_early: false,
             final_success,
             best_success: final_success,
             episodes: 10,
@@ -118,6 +124,14 @@ mod tests {
         std::fs::write(run_dir.join(SUMMARY), summary.to_json()).unwrap();
     }
 
+    /// Commits a checkpoint as the trainer does (its content does not matter here).
+    fn commit_checkpoint(run: &Path) {
+        let disk = cairn_run_dir::Disk::new();
+        let pending = cairn_run_dir::checkpoints::begin(&disk, &run.join("checkpoints")).unwrap();
+        std::fs::write(pending.dir.join("state.json"), "{}").unwrap();
+        pending.commit(&disk).unwrap();
+    }
+
     #[test]
     fn states_from_directory_contents() {
         let dir = tempfile::tempdir().unwrap();
@@ -126,10 +140,12 @@ mod tests {
         assert_eq!(state(None), CellState::Fresh);
         std::fs::create_dir_all(&run).unwrap();
         std::fs::write(run.join("train.log"), "x").unwrap();
-        assert_eq!(state(None), CellState::Fresh);
-        write_summary(&run, false, "smoke", 0.0);
-        assert_eq!(state(None), CellState::Fresh);
+        // An empty checkpoints directory is no checkpoint.
         std::fs::create_dir(run.join("checkpoints")).unwrap();
+        assert_eq!(state(None), CellState::Fresh);
+        commit_checkpoint(&run);
+        assert_eq!(state(None), CellState::Resume);
+        write_summary(&run, false, "smoke", 0.0);
         assert_eq!(state(None), CellState::Resume);
         write_summary(&run, true, "smoke", 0.5);
         assert_eq!(state(None), CellState::Finished(Some(0.5)));
@@ -140,6 +156,14 @@ mod tests {
         // A half-written summary is not a finished one.
         std::fs::write(run.join("summary.json"), r#"{"finished": tr"#).unwrap();
         assert_eq!(state(None), CellState::Resume);
+    }
+
+    #[test]
+    fn files_that_show_committed_epochs_without_a_checkpoint_are_refused_not_restarted() {
+        let dir = tempfile::tempdir().unwrap();
+        write_summary(dir.path(), false, "smoke", 0.0);
+        let err = state(dir.path(), None).unwrap_err().to_string();
+        assert!(err.contains("summary.json counts 1 epochs") && err.contains("nothing was changed"), "{err}");
     }
 
     #[test]

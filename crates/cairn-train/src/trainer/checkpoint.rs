@@ -12,8 +12,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
+use cairn_run_dir::{Committed, Refusal, checkpoints};
+
 use super::{Progress, Trainer};
-use crate::checkpoints::{self, Committed};
 use crate::{TrainConfig, TrainError};
 
 const STATE_FORMAT: u32 = 1;
@@ -50,7 +51,7 @@ impl Trainer {
     pub(super) fn save_checkpoint(&mut self) -> Result<(), TrainError> {
         let pending = checkpoints::begin(&self.disk, &self.paths.checkpoints())?;
         let learner_dir = pending.dir.join(LEARNER);
-        self.disk.external("save the learner", &learner_dir, || {
+        self.disk.external::<TrainError>("save the learner", &learner_dir, || {
             self.learner.save(&learner_dir).map_err(|error| match error {
                 cairn_agents::AgentError::NonFiniteWeights { .. } => TrainError::NonFiniteWeights {
                     path: self.paths.dir.clone(),
@@ -62,7 +63,7 @@ impl Trainer {
             })
         })?;
         let replay = pending.dir.join(REPLAY);
-        self.disk.external("save the replay", &pending.dir, || self.buffer.save(&replay))?;
+        self.disk.external::<TrainError>("save the replay", &pending.dir, || Ok(self.buffer.save(&replay)?))?;
         let mut progress = self.progress.clone();
         progress.wall_seconds = self.wall_seconds();
         let state = TrainerState {
@@ -83,7 +84,8 @@ impl Trainer {
             self.wall_seconds(),
             "checkpoint",
             serde_json::json!({ "epoch": self.progress.epoch, "cycle": self.progress.cycle }),
-        )
+        )?;
+        Ok(())
     }
 
     /// Loads `checkpoint` (its files verified against its manifest first), refusing one of another configuration,
@@ -95,7 +97,7 @@ impl Trainer {
         config_text: &str,
         with_replay: bool,
     ) -> Result<(), TrainError> {
-        let refuse = |reason: String| TrainError::Resume { path: self.paths.dir.clone(), reason };
+        let refuse = |detail: String| TrainError::refused(&self.paths.dir, Refusal::Mismatch { detail });
         checkpoints::verify(checkpoint, if with_replay { &[] } else { &[REPLAY] })?;
         let dir = &checkpoint.dir;
         let text = std::fs::read_to_string(dir.join(STATE)).map_err(|e| refuse(format!("checkpoint state: {e}")))?;
@@ -187,14 +189,15 @@ impl Trainer {
         let previous = std::mem::replace(&mut self.config, config);
         if let Err(error) = self.disk.write_atomic(&self.paths.config(), self.config_text()?.as_bytes()) {
             self.config = previous;
-            return Err(error);
+            return Err(error.into());
         }
         self.progress.epochs = epochs;
         if self.progress.epoch > 0 {
             // `summary.json` exists once an epoch is done; it now says how far the new budget is from done.
             self.write_summary()?;
         }
-        self.paths.event(&self.disk, self.wall_seconds(), "epochs", serde_json::json!({ "from": from, "to": epochs }))
+        let fields = serde_json::json!({ "from": from, "to": epochs });
+        Ok(self.paths.event(&self.disk, self.wall_seconds(), "epochs", fields)?)
     }
 }
 

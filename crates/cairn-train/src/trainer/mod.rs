@@ -17,13 +17,11 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use cairn_run_dir::{
-    EpochMetrics, ExplorationColumns, FinalEvaluation, Provenance, Summary, TrainingEpisodes, metrics_header_with,
+    Committed, Disk, EpochMetrics, ExplorationColumns, Fallback, FinalEvaluation, Provenance, Refusal, RunDir, RunLock,
+    State, Summary, TrainingEpisodes, checkpoints, metrics_header_with,
 };
 
 use crate::agent::Agent;
-use crate::checkpoints;
-use crate::disk::Disk;
-use crate::run_dir::{RunLock, RunPaths};
 use crate::{ExplorationInputs, TrainConfig, TrainError};
 
 mod checkpoint;
@@ -95,7 +93,7 @@ pub struct Progress {
 pub struct Trainer {
     task: Task,
     config: TrainConfig,
-    paths: RunPaths,
+    paths: RunDir,
     spec: EnvSpec,
     demonstrator: Demonstrator,
     train_envs: Vec<Box<dyn GoalEnv>>,
@@ -119,6 +117,8 @@ pub struct Trainer {
     disk: Disk,
     /// The columns of the run's `metrics.csv`, which it keeps (another version's header included).
     metrics_columns: Vec<String>,
+    /// The checkpoint the run was loaded from, and the damaged or lost one a fallback passed over for it.
+    loaded: Option<(Committed, Option<String>)>,
 }
 
 /// The provenance of this process taking a run over in `role` after `epoch` epochs: this crate's version and the
@@ -179,7 +179,7 @@ impl Trainer {
             disk.create_dir(&dir)?;
         }
         let lock = RunLock::acquire(&dir)?;
-        let paths = RunPaths { dir };
+        let paths = RunDir::new(dir);
         clear_unstarted(&disk, &paths)?;
         let mut trainer = Self::build(task, agent, config, paths, true)?;
         trainer.disk = disk;
@@ -199,22 +199,37 @@ impl Trainer {
     /// against the checkpoint's. [`read_config`](crate::run_dir::read_config) gives the task's name first.
     ///
     /// # Errors
-    /// A missing or malformed `config.toml`, a corrupt checkpoint, a checkpoint of another configuration, or
-    /// another task; the run directory is left as it was.
+    /// A missing or malformed `config.toml`, a corrupt checkpoint, a lost one (files that show committed epochs
+    /// without a checkpoint pointer), a checkpoint of another configuration, or another task; the run directory is
+    /// left as it was. [`TrainError::Resume`]'s [`Refusal`] says which, and names the checkpoint
+    /// [`Trainer::resume_falling_back`] would use.
     pub fn resume(task: Task, dir: &Path) -> Result<Self, TrainError> {
         Self::resume_with(task, Parts::default(), dir)
     }
 
+    /// Continues the run of `task` in `dir` as [`Trainer::resume`] does, except that a damaged latest checkpoint,
+    /// or a lost pointer, falls back to the newest older checkpoint whose files all verify: the pointer is moved
+    /// to it and a `fallback` event names what was passed over; the epochs after it are trained again.
+    ///
+    /// # Errors
+    /// As [`Trainer::resume`], where no checkpoint verifies.
+    pub fn resume_falling_back(task: Task, dir: &Path) -> Result<Self, TrainError> {
+        Self::resume_with(task, Parts { fallback: Fallback::Previous, ..Parts::default() }, dir)
+    }
+
     pub(super) fn resume_with(task: Task, parts: Parts, dir: &Path) -> Result<Self, TrainError> {
         if !dir.join("config.toml").is_file() {
-            return Err(TrainError::Resume {
-                path: dir.to_path_buf(),
-                reason: "config.toml: no such file (not a run directory)".into(),
-            });
+            let detail = "config.toml: no such file (not a run directory)".to_string();
+            return Err(TrainError::refused(dir, Refusal::Config { detail }));
         }
         let lock = RunLock::acquire(dir)?;
         let mut trainer = Self::load(task, parts, dir, true)?;
         trainer.lock = Some(lock);
+        if let Some((checkpoint, Some(passed_over))) = trainer.loaded.clone() {
+            checkpoints::point_to(&trainer.disk, &checkpoint)?;
+            let fields = serde_json::json!({ "checkpoint": checkpoint.number, "passed_over": passed_over });
+            trainer.paths.event(&trainer.disk, trainer.progress.wall_seconds, "fallback", fields)?;
+        }
         trainer.provenance.push(this_process("resumed", trainer.progress.epoch));
         let header = trainer.metrics_columns.join(",");
         trainer.metrics_columns = trainer.paths.settle_metrics(&trainer.disk, trainer.progress.epoch, &header)?;
@@ -248,7 +263,7 @@ impl Trainer {
 
     pub(super) fn open_policy_with(task: Task, parts: Parts, dir: &Path) -> Result<Self, TrainError> {
         const ATTEMPTS: usize = 3;
-        let checkpoints = RunPaths { dir: dir.to_path_buf() }.checkpoints();
+        let checkpoints = RunDir::new(dir).checkpoints();
         let committed_dir = || checkpoints::committed(&checkpoints).ok().flatten().map(|c| c.dir);
         let mut attempt = 1;
         loop {
@@ -260,29 +275,54 @@ impl Trainer {
         }
     }
 
-    /// Opens the run in `dir` at its committed checkpoint (with or without its replay), or at its start when it
-    /// has none, refusing a run whose files say it had one. Without an `agent`, the shipped one of `run.algo`.
+    /// Opens the run in `dir` at the checkpoint [`RunDir::state`] decides on (with or without its replay), or at
+    /// its start when it has none, refusing a run whose files show one was committed. Without an `agent`, the
+    /// shipped one of `run.algo`.
     pub(super) fn load(task: Task, parts: Parts, dir: &Path, with_replay: bool) -> Result<Self, TrainError> {
-        let paths = RunPaths { dir: dir.to_path_buf() };
-        let refuse = |reason: String| TrainError::Resume { path: dir.to_path_buf(), reason };
-        let text = std::fs::read_to_string(paths.config()).map_err(|e| refuse(format!("config.toml: {e}")))?;
-        let config = TrainConfig::from_toml(&text).map_err(|e| refuse(e.to_string()))?;
+        let paths = RunDir::new(dir);
+        let config_error = |detail: String| TrainError::refused(dir, Refusal::Config { detail });
+        let text = std::fs::read_to_string(paths.config()).map_err(|e| config_error(format!("config.toml: {e}")))?;
+        let config = TrainConfig::from_toml(&text).map_err(|e| config_error(e.to_string()))?;
         let agent = match parts.agent {
             Some(agent) => agent,
-            None => crate::agent::find(&config.run.algo).map_err(|e| refuse(e.to_string()))?,
+            None => crate::agent::find(&config.run.algo).map_err(|e| config_error(e.to_string()))?,
         };
-        config.validate_for(&agent).map_err(|e| refuse(e.to_string()))?;
+        config.validate_for(&agent).map_err(|e| config_error(e.to_string()))?;
         check_task(&task, &config, dir)?;
-        let checkpoint = checkpoints::committed(&paths.checkpoints())?;
-        if checkpoint.is_none() {
-            refuse_lost_checkpoint(&paths)?;
-        }
+        let (checkpoint, mut passed_over) = match paths.state(parts.fallback)? {
+            State::Fresh => (None, None),
+            State::Resume { checkpoint, fallback_from } => (Some(checkpoint), fallback_from),
+            State::Finished { checkpoint: Some(checkpoint), .. } => (Some(checkpoint), None),
+            State::Finished { checkpoint: None, summary } => {
+                let evidence = format!("summary.json says the run finished {} epochs", summary.epochs_done);
+                let newest = checkpoints::fallback(&paths.checkpoints(), u64::MAX).map(|c| c.number);
+                return Err(TrainError::refused(dir, Refusal::Lost { evidence, newest }));
+            }
+            State::Refused(refusal) => return Err(TrainError::refused(dir, refusal)),
+        };
         let mut trainer = Self::build(task, agent, config, paths, with_replay)?;
-        if let Some(checkpoint) = checkpoint {
-            trainer.load_checkpoint(&checkpoint, &text, with_replay).map_err(|e| match e {
-                TrainError::Resume { .. } | TrainError::TaskMismatch { .. } => e,
-                other => refuse(format!("checkpoint {}: {other}", checkpoint.dir.display())),
-            })?;
+        if let Some(mut checkpoint) = checkpoint {
+            let mismatch = |other: TrainError, at: &Committed| {
+                let detail = format!("checkpoint {}: {other}", at.dir.display());
+                TrainError::refused(dir, Refusal::Mismatch { detail })
+            };
+            match trainer.load_checkpoint(&checkpoint, &text, with_replay) {
+                Err(TrainError::Resume { reason: reason @ Refusal::Damaged { previous: Some(_), .. }, .. })
+                    if parts.fallback == Fallback::Previous =>
+                {
+                    checkpoint = checkpoints::fallback(&trainer.paths.checkpoints(), checkpoint.number)
+                        .ok_or_else(|| TrainError::refused(dir, reason.clone()))?;
+                    passed_over = Some(reason.to_string());
+                    trainer.load_checkpoint(&checkpoint, &text, with_replay).map_err(|e| match e {
+                        TrainError::Resume { .. } | TrainError::TaskMismatch { .. } => e,
+                        other => mismatch(other, &checkpoint),
+                    })?;
+                }
+                Err(e @ (TrainError::Resume { .. } | TrainError::TaskMismatch { .. })) => return Err(e),
+                Err(other) => return Err(mismatch(other, &checkpoint)),
+                Ok(()) => {}
+            }
+            trainer.loaded = Some((checkpoint, passed_over));
         }
         // A process that wrote the run after its last checkpoint without checkpointing itself (it changed the
         // budget, then stopped) is in `summary.json`'s list, which extends the checkpoint's.
@@ -301,7 +341,7 @@ impl Trainer {
         task: Task,
         agent: Agent,
         config: TrainConfig,
-        paths: RunPaths,
+        paths: RunDir,
         with_replay: bool,
     ) -> Result<Self, TrainError> {
         let task = match &config.run.decomposition {
@@ -372,6 +412,7 @@ impl Trainer {
             final_evaluation: None,
             disk: Disk::new(),
             metrics_columns,
+            loaded: None,
         })
     }
 
@@ -611,35 +652,18 @@ impl Trainer {
 
 /// Clears what a run killed before its first checkpoint left in its directory (under the run's lock): nothing
 /// there can be resumed, and a fresh start trains the same epochs again. Refuses a directory that holds a run with
-/// a checkpoint, or one whose files say it had one.
-fn clear_unstarted(disk: &Disk, paths: &RunPaths) -> Result<(), TrainError> {
+/// a checkpoint, or one whose files show it had one ([`RunDir::state`]).
+fn clear_unstarted(disk: &Disk, paths: &RunDir) -> Result<(), TrainError> {
     let holds_run = |reason: &'static str| TrainError::HoldsRun { path: paths.dir.clone(), reason };
-    if checkpoints::committed(&paths.checkpoints())?.is_some() {
-        return Err(holds_run("it has a checkpoint"));
+    match paths.state(Fallback::Refuse)? {
+        State::Fresh => {}
+        State::Resume { .. } | State::Finished { .. } => return Err(holds_run("it has a checkpoint")),
+        State::Refused(_) => return Err(holds_run("its files show a committed checkpoint")),
     }
-    refuse_lost_checkpoint(paths).map_err(|_| holds_run("its summary.json counts finished epochs"))?;
     for file in [paths.config(), paths.metrics(), paths.summary()] {
         disk.remove_file(&file)?;
     }
     Ok(())
-}
-
-/// Refuses a run without a committed checkpoint whose `summary.json` says epochs were done: its checkpoint was
-/// lost (removed by hand, or a disk's fault), and opening it at its start would silently train it again.
-fn refuse_lost_checkpoint(paths: &RunPaths) -> Result<(), TrainError> {
-    match Summary::read(&paths.dir) {
-        Ok(summary) if summary.epochs_done > 0 => Err(TrainError::Resume {
-            path: paths.dir.clone(),
-            reason: format!(
-                "summary.json says {} epochs were done, but {} holds no checkpoint ({} is missing); nothing was \
-                 changed or deleted: restore the checkpoint, or remove the directory to train the run again",
-                summary.epochs_done,
-                paths.checkpoints().display(),
-                paths.pointer().display()
-            ),
-        }),
-        _ => Ok(()),
-    }
 }
 
 /// Refuses a task whose name is not the run's.

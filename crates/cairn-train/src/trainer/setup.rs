@@ -32,10 +32,12 @@ pub(super) fn make_learner(
     agent.learner(&config.agent_table(), &inputs)
 }
 
-/// What a run is made of besides its task; `None`: the shipped agent of `run.algo`.
+/// What a run is made of besides its task (`agent: None`: the shipped agent of `run.algo`), and whether a resume
+/// may fall back to an older checkpoint.
 #[derive(Clone, Default)]
 pub(crate) struct Parts {
     pub(crate) agent: Option<Agent>,
+    pub(crate) fallback: cairn_run_dir::Fallback,
 }
 
 /// A task and the agent that learns it, before a run is made or opened: [`Trainer::setup`]. The shorthands
@@ -45,6 +47,7 @@ pub(crate) struct Parts {
 pub struct Setup {
     task: Task,
     agent: Agent,
+    fallback: cairn_run_dir::Fallback,
 }
 
 impl std::fmt::Debug for Setup {
@@ -55,11 +58,19 @@ impl std::fmt::Debug for Setup {
 
 impl Setup {
     pub(super) fn new(task: Task, agent: Agent) -> Self {
-        Self { task, agent }
+        Self { task, agent, fallback: cairn_run_dir::Fallback::Refuse }
+    }
+
+    /// Whether [`resume`](Self::resume) falls back to an older checkpoint when the latest is damaged or its
+    /// pointer lost (as [`Trainer::resume_falling_back`]); refused by default.
+    #[must_use]
+    pub fn fallback(mut self, fallback: cairn_run_dir::Fallback) -> Self {
+        self.fallback = fallback;
+        self
     }
 
     fn parts(&self) -> Parts {
-        Parts { agent: Some(self.agent.clone()) }
+        Parts { agent: Some(self.agent.clone()), fallback: self.fallback }
     }
 
     /// Sets up a new run in `out/<run name>/`, as [`Trainer::create`], with this setup's agent (the

@@ -9,11 +9,14 @@
 //!   ckpt-000011/        the one before, kept until the next save so a reader that is loading it can finish
 //! ```
 //!
-//! A save writes `ckpt-N` whole and fsyncs every file and directory in it, writes its manifest, then replaces
-//! `LATEST` (a temporary file, fsynced, renamed, the directory fsynced). A directory `LATEST` does not name was never
-//! committed: a crash left it, and the next save removes it. `LATEST` is never removed, so a run whose
-//! `checkpoints/` has no `LATEST` has never committed a checkpoint, unless the layout is the one before it
-//! (`checkpoints/latest/`, read as a legacy checkpoint without checksums).
+//! A save writes `ckpt-N` whole and fsyncs every file and directory in it, writes its manifest (the checksums read
+//! back from the files written), then replaces `LATEST` (a temporary file, fsynced, renamed, the directory
+//! fsynced). A directory numbered above the one `LATEST` names was never committed: a crash left it, and the next
+//! save removes it. Older ones are removed only once a newer one is committed, and the one before the latest is
+//! kept: a reader loading it can finish, and a damaged latest has a fallback ([`fallback`]). `LATEST` is never
+//! removed, so a run whose `checkpoints/` has no `LATEST` has never committed a checkpoint, unless the layout is the
+//! one before it (`checkpoints/latest/`, read as a legacy checkpoint without checksums) or the pointer was lost
+//! ([`crate::RunDir::state`] weighs the other files).
 
 use std::fs;
 use std::io::Read;
@@ -21,8 +24,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::TrainError;
 use crate::disk::Disk;
+use crate::{Refusal, RunDirError};
 
 /// The pointer file's name.
 pub const POINTER: &str = "LATEST";
@@ -38,13 +41,13 @@ const MANIFEST_FORMAT: u32 = 1;
 
 /// A checkpoint directory that can be loaded.
 #[derive(Debug, Clone, PartialEq, Eq)]
-pub(crate) struct Committed {
+pub struct Committed {
     /// The directory.
-    pub(crate) dir: PathBuf,
+    pub dir: PathBuf,
     /// Its sequence number (0 for a legacy checkpoint).
-    pub(crate) number: u64,
+    pub number: u64,
     /// A legacy checkpoint: no manifest to verify.
-    pub(crate) legacy: bool,
+    pub legacy: bool,
 }
 
 /// `manifest.json`: every file of a checkpoint with its size and CRC-32.
@@ -62,30 +65,39 @@ struct FileEntry {
     crc32: u32,
 }
 
-fn refuse(checkpoints: &Path, reason: String) -> TrainError {
-    let run = checkpoints.parent().unwrap_or(checkpoints).to_path_buf();
-    TrainError::Resume { path: run, reason: format!("{reason}; nothing was changed or deleted") }
+fn refuse(checkpoints: &Path, refusal: Refusal) -> RunDirError {
+    RunDirError::Refused { path: checkpoints.parent().unwrap_or(checkpoints).to_path_buf(), refusal }
+}
+
+fn bad_pointer(checkpoints: &Path, detail: String) -> RunDirError {
+    refuse(checkpoints, Refusal::Pointer { detail })
+}
+
+fn damaged(checkpoint: &Committed, detail: String) -> RunDirError {
+    let checkpoints = checkpoint.dir.parent().unwrap_or(&checkpoint.dir);
+    let previous = fallback(checkpoints, checkpoint.number).map(|c| c.number);
+    refuse(checkpoints, Refusal::Damaged { checkpoint: checkpoint.number, detail, previous })
 }
 
 /// The committed checkpoint under `checkpoints` (the run's `checkpoints/` directory), if there is one.
 ///
 /// # Errors
-/// [`TrainError::Resume`] when `LATEST` cannot be read, names no checkpoint directory, or names one that is
-/// missing; the directory is left as it is.
-pub(crate) fn committed(checkpoints: &Path) -> Result<Option<Committed>, TrainError> {
+/// [`RunDirError::Refused`] ([`Refusal::Pointer`]) when `LATEST` cannot be read, names no checkpoint directory, or
+/// names one that is missing; the directory is left as it is.
+pub fn committed(checkpoints: &Path) -> Result<Option<Committed>, RunDirError> {
     let pointer = checkpoints.join(POINTER);
     match fs::read_to_string(&pointer) {
         Ok(text) => {
             let name = text.trim();
             let number = parse_name(name).ok_or_else(|| {
-                refuse(
+                bad_pointer(
                     checkpoints,
                     format!("{} names `{name}`, which is not a checkpoint directory", pointer.display()),
                 )
             })?;
             let dir = checkpoints.join(name);
             if !dir.is_dir() {
-                return Err(refuse(
+                return Err(bad_pointer(
                     checkpoints,
                     format!("{} names {}, which does not exist", pointer.display(), dir.display()),
                 ));
@@ -93,8 +105,40 @@ pub(crate) fn committed(checkpoints: &Path) -> Result<Option<Committed>, TrainEr
             Ok(Some(Committed { dir, number, legacy: false }))
         }
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(legacy(checkpoints)),
-        Err(e) => Err(refuse(checkpoints, format!("{}: {e}", pointer.display()))),
+        Err(e) => Err(bad_pointer(checkpoints, format!("{}: {e}", pointer.display()))),
     }
+}
+
+/// The numbers of the sealed checkpoint directories under `checkpoints` (those holding a manifest: written whole,
+/// committed or not), in order.
+#[must_use]
+pub fn sealed(checkpoints: &Path) -> Vec<u64> {
+    let Ok(entries) = fs::read_dir(checkpoints) else { return Vec::new() };
+    let mut numbers: Vec<u64> = entries
+        .flatten()
+        .filter_map(|e| parse_name(&e.file_name().to_string_lossy()).filter(|_| e.path().join(MANIFEST).is_file()))
+        .collect();
+    numbers.sort_unstable();
+    numbers
+}
+
+/// The newest sealed checkpoint numbered below `below` whose files all match its manifest: where a run whose
+/// latest checkpoint is damaged or lost can resume from. `u64::MAX` looks at every one.
+#[must_use]
+pub fn fallback(checkpoints: &Path, below: u64) -> Option<Committed> {
+    sealed(checkpoints).into_iter().rev().filter(|&n| n < below).find_map(|number| {
+        let candidate = Committed { dir: checkpoints.join(dir_name(number)), number, legacy: false };
+        check(&candidate, &[]).is_ok().then_some(candidate)
+    })
+}
+
+/// Points `LATEST` at `checkpoint` (a fallback's), in one atomic write.
+///
+/// # Errors
+/// [`RunDirError::File`].
+pub fn point_to(disk: &Disk, checkpoint: &Committed) -> Result<(), RunDirError> {
+    let checkpoints = checkpoint.dir.parent().unwrap_or(&checkpoint.dir);
+    disk.write_atomic(&checkpoints.join(POINTER), format!("{}\n", dir_name(checkpoint.number)).as_bytes())
 }
 
 /// A checkpoint of the layout before numbered ones: `latest/`, or `.old/` where that layout's save crashed
@@ -120,36 +164,34 @@ fn dir_name(number: u64) -> String {
 /// CRC-32.
 ///
 /// # Errors
-/// [`TrainError::Resume`] naming the file: a missing or malformed manifest, a missing file, another size, another
-/// checksum.
-pub(crate) fn verify(checkpoint: &Committed, skip: &[&str]) -> Result<(), TrainError> {
+/// [`RunDirError::Refused`] ([`Refusal::Damaged`], naming the file and the verified checkpoint before it, if any):
+/// a missing or malformed manifest, a missing file, another size, another checksum.
+pub fn verify(checkpoint: &Committed, skip: &[&str]) -> Result<(), RunDirError> {
+    check(checkpoint, skip).map_err(|detail| damaged(checkpoint, detail))
+}
+
+/// What is wrong with a checkpoint's files, if anything.
+fn check(checkpoint: &Committed, skip: &[&str]) -> Result<(), String> {
     if checkpoint.legacy {
         return Ok(());
     }
     let dir = &checkpoint.dir;
-    let checkpoints = dir.parent().unwrap_or(dir);
     let path = dir.join(MANIFEST);
-    let text = fs::read_to_string(&path).map_err(|e| refuse(checkpoints, format!("{}: {e}", path.display())))?;
-    let manifest: Manifest = serde_json::from_str(&text)
-        .map_err(|e| refuse(checkpoints, format!("{} is malformed: {e}", path.display())))?;
+    let text = fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let manifest: Manifest =
+        serde_json::from_str(&text).map_err(|e| format!("{} is malformed: {e}", path.display()))?;
     if manifest.format != MANIFEST_FORMAT {
-        return Err(refuse(
-            checkpoints,
-            format!("{}: format {} is not {MANIFEST_FORMAT}", path.display(), manifest.format),
-        ));
+        return Err(format!("{}: format {} is not {MANIFEST_FORMAT}", path.display(), manifest.format));
     }
     for entry in manifest.files.iter().filter(|e| !skip.contains(&e.path.as_str())) {
         let file = dir.join(&entry.path);
-        let (bytes, crc32) = checksum(&file).map_err(|e| refuse(checkpoints, format!("{}: {e}", file.display())))?;
+        let (bytes, crc32) = checksum(&file).map_err(|e| format!("{}: {e}", file.display()))?;
         if bytes != entry.bytes || crc32 != entry.crc32 {
-            return Err(refuse(
-                checkpoints,
-                format!(
-                    "{} is damaged: {bytes} bytes with CRC-32 {crc32:08x}, the manifest says {} bytes with {:08x}",
-                    file.display(),
-                    entry.bytes,
-                    entry.crc32
-                ),
+            return Err(format!(
+                "{} is damaged: {bytes} bytes with CRC-32 {crc32:08x}, the manifest says {} bytes with {:08x}",
+                file.display(),
+                entry.bytes,
+                entry.crc32
             ));
         }
     }
@@ -188,35 +230,45 @@ fn files_under(dir: &Path, prefix: &str, out: &mut Vec<String>) -> std::io::Resu
 }
 
 /// A checkpoint being written: `begin` makes its directory, the caller fills it, `commit` seals and switches.
-pub(crate) struct Pending {
-    pub(crate) dir: PathBuf,
+#[derive(Debug)]
+pub struct Pending {
+    /// The checkpoint's directory, to fill.
+    pub dir: PathBuf,
     checkpoints: PathBuf,
     number: u64,
+    /// The committed checkpoint when the save began, kept as the one before the new one.
+    previous: Option<u64>,
 }
 
-/// Starts the next checkpoint under `checkpoints`: removes what no reader can be using (directories `LATEST` does
-/// not name, from crashed saves or before the last), then creates `ckpt-(N+1)`.
+/// The names in `checkpoints`, sorted.
+fn entries(checkpoints: &Path) -> Result<Vec<String>, RunDirError> {
+    let entries = fs::read_dir(checkpoints).map_err(|e| RunDirError::file(checkpoints, e))?;
+    let mut names: Vec<String> = entries
+        .map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect::<Result<_, _>>()
+        .map_err(|e| RunDirError::file(checkpoints, e))?;
+    names.sort();
+    Ok(names)
+}
+
+/// Starts the next checkpoint under `checkpoints`: removes what was never committed (directories numbered above the
+/// one `LATEST` names, from crashed saves or a damaged latest a fallback passed over), keeps every older one until
+/// the new one is committed, then creates `ckpt-(highest + 1)`.
 ///
 /// # Errors
 /// I/O errors; a `LATEST` that cannot be read (nothing is removed then).
-pub(crate) fn begin(disk: &Disk, checkpoints: &Path) -> Result<Pending, TrainError> {
+pub fn begin(disk: &Disk, checkpoints: &Path) -> Result<Pending, RunDirError> {
     if !checkpoints.is_dir() {
         disk.create_dir(checkpoints)?;
     }
     let current = committed(checkpoints)?;
-    let mut highest = current.as_ref().map_or(0, |c| c.number);
-    let entries = fs::read_dir(checkpoints).map_err(|e| TrainError::io(checkpoints, e))?;
-    let mut names: Vec<String> = entries
-        .map(|e| e.map(|e| e.file_name().to_string_lossy().into_owned()))
-        .collect::<Result<_, _>>()
-        .map_err(|e| TrainError::io(checkpoints, e))?;
-    names.sort();
-    for name in names {
+    let current_number = current.as_ref().filter(|c| !c.legacy).map(|c| c.number);
+    let mut highest = current_number.unwrap_or(0);
+    for name in entries(checkpoints)? {
         let path = checkpoints.join(&name);
-        let keep = current.as_ref().is_some_and(|c| c.dir == path);
         if let Some(number) = parse_name(&name) {
             highest = highest.max(number);
-            if !keep && path.is_dir() {
+            if current_number.is_none_or(|c| number > c) && path.is_dir() {
                 disk.remove_dir(&path)?;
             }
         } else if name == format!("{POINTER}.tmp") {
@@ -226,29 +278,38 @@ pub(crate) fn begin(disk: &Disk, checkpoints: &Path) -> Result<Pending, TrainErr
     let number = highest + 1;
     let dir = checkpoints.join(dir_name(number));
     disk.create_dir(&dir)?;
-    Ok(Pending { dir, checkpoints: checkpoints.to_path_buf(), number })
+    Ok(Pending { dir, checkpoints: checkpoints.to_path_buf(), number, previous: current_number })
 }
 
 impl Pending {
-    /// Seals the checkpoint (every file fsynced, the manifest written and fsynced, the directory fsynced), then
-    /// switches `LATEST` to it in one rename, and removes a legacy checkpoint it replaces.
+    /// Seals the checkpoint (every file fsynced, the manifest of checksums read back from them written and
+    /// fsynced, the directory fsynced), then switches `LATEST` to it in one rename; then removes the checkpoints
+    /// older than the one before it, and a legacy checkpoint it replaces.
     ///
     /// # Errors
     /// I/O errors; `LATEST` still names the checkpoint before then.
-    pub(crate) fn commit(self, disk: &Disk) -> Result<u64, TrainError> {
+    pub fn commit(self, disk: &Disk) -> Result<u64, RunDirError> {
         let mut names = Vec::new();
-        files_under(&self.dir, "", &mut names).map_err(|e| TrainError::io(&self.dir, e))?;
+        files_under(&self.dir, "", &mut names).map_err(|e| RunDirError::file(&self.dir, e))?;
         let mut files = Vec::with_capacity(names.len());
         for name in names.into_iter().filter(|n| n != MANIFEST) {
             let path = self.dir.join(&name);
-            let (bytes, crc32) = checksum(&path).map_err(|e| TrainError::io(&path, e))?;
+            let (bytes, crc32) = checksum(&path).map_err(|e| RunDirError::file(&path, e))?;
             files.push(FileEntry { path: name, bytes, crc32 });
         }
         let manifest = Manifest { format: MANIFEST_FORMAT, files };
-        let text = serde_json::to_string_pretty(&manifest).map_err(|e| TrainError::io(&self.dir, e))?;
+        let text = serde_json::to_string_pretty(&manifest).map_err(|e| RunDirError::file(&self.dir, e))?;
         disk.write_new(&self.dir.join(MANIFEST), text.as_bytes())?;
         disk.sync_dir(&self.dir)?;
-        disk.write_atomic(&self.checkpoints.join(POINTER), format!("{}\n", dir_name(self.number)).as_bytes())?;
+        let committed = Committed { dir: self.dir.clone(), number: self.number, legacy: false };
+        point_to(disk, &committed)?;
+        let keep = self.previous.unwrap_or(self.number);
+        for name in entries(&self.checkpoints)? {
+            let path = self.checkpoints.join(&name);
+            if parse_name(&name).is_some_and(|n| n < keep) && path.is_dir() {
+                disk.remove_dir(&path)?;
+            }
+        }
         for name in [LEGACY, LEGACY_OLD, ".partial"] {
             let path = self.checkpoints.join(name);
             if path.is_dir() {
@@ -284,8 +345,39 @@ mod tests {
         assert_eq!((latest.number, latest.dir.file_name().unwrap().to_str()), (3, Some("ckpt-000003")));
         assert_eq!(fs::read_to_string(latest.dir.join("state.json")).unwrap(), "three");
         verify(&latest, &[]).unwrap();
-        // The one before stays for a reader; older ones are gone.
+        // The one before stays for a reader and as a fallback; older ones are gone.
         assert!(checkpoints.join("ckpt-000002").is_dir() && !checkpoints.join("ckpt-000001").exists());
+        // While the next is written, both stay: none is removed before a newer one is committed.
+        let pending = begin(&disk, &checkpoints).unwrap();
+        assert!(checkpoints.join("ckpt-000002").is_dir() && checkpoints.join("ckpt-000003").is_dir());
+        drop(pending);
+    }
+
+    #[test]
+    fn a_damaged_latest_names_the_verified_one_before_it_and_the_fallback_finds_it() {
+        let root = tempfile::tempdir().unwrap();
+        let checkpoints = root.path().join("checkpoints");
+        let disk = Disk::new();
+        save(&disk, &checkpoints, "one");
+        save(&disk, &checkpoints, "two");
+        let latest = committed(&checkpoints).unwrap().unwrap();
+        fs::write(latest.dir.join("state.json"), "TWO").unwrap();
+        let err = verify(&latest, &[]).unwrap_err();
+        assert!(
+            matches!(
+                &err,
+                RunDirError::Refused { refusal: Refusal::Damaged { checkpoint: 2, previous: Some(1), .. }, .. }
+            ),
+            "{err:?}"
+        );
+        assert!(err.to_string().contains("--fallback"), "{err}");
+        let previous = fallback(&checkpoints, latest.number).unwrap();
+        assert_eq!(previous.number, 1);
+        point_to(&disk, &previous).unwrap();
+        // The next save replaces the damaged one and keeps the good one before it.
+        assert_eq!(save(&disk, &checkpoints, "three"), 3);
+        assert!(!checkpoints.join("ckpt-000002").exists() && checkpoints.join("ckpt-000001").is_dir());
+        assert_eq!(sealed(&checkpoints), [1, 3]);
     }
 
     #[test]
@@ -305,7 +397,7 @@ mod tests {
         assert!(err.contains("meta.json"), "{err}");
         fs::write(checkpoints.join(POINTER), "ckpt-000009\n").unwrap();
         let err = committed(&checkpoints).unwrap_err().to_string();
-        assert!(err.contains("does not exist"), "{err}");
+        assert!(err.contains("does not exist") && err.contains("nothing was changed"), "{err}");
         fs::write(checkpoints.join(POINTER), "../elsewhere\n").unwrap();
         assert!(committed(&checkpoints).unwrap_err().to_string().contains("not a checkpoint directory"));
         // A save refuses too, and removes nothing.

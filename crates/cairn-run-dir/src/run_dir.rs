@@ -1,0 +1,191 @@
+//! One run directory: its paths, its writer's lock, and the writes its trainer makes besides checkpoints (events,
+//! the settling of `metrics.csv` and `events.jsonl` on resume).
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::checkpoints::POINTER;
+use crate::disk::Disk;
+use crate::{CHECKPOINTS, CONFIG, EVENTS, METRICS, Refusal, RunDirError, SUMMARY};
+
+/// A run directory (`docs/run-directory.md`), which need not exist yet.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RunDir {
+    /// The directory.
+    pub dir: PathBuf,
+}
+
+impl RunDir {
+    /// The run directory `dir`.
+    #[must_use]
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        Self { dir: dir.into() }
+    }
+
+    /// `config.toml`.
+    #[must_use]
+    pub fn config(&self) -> PathBuf {
+        self.dir.join(CONFIG)
+    }
+    /// `metrics.csv`.
+    #[must_use]
+    pub fn metrics(&self) -> PathBuf {
+        self.dir.join(METRICS)
+    }
+    /// `events.jsonl`.
+    #[must_use]
+    pub fn events(&self) -> PathBuf {
+        self.dir.join(EVENTS)
+    }
+    /// `summary.json`.
+    #[must_use]
+    pub fn summary(&self) -> PathBuf {
+        self.dir.join(SUMMARY)
+    }
+    /// `checkpoints/`.
+    #[must_use]
+    pub fn checkpoints(&self) -> PathBuf {
+        self.dir.join(CHECKPOINTS)
+    }
+    /// `checkpoints/LATEST`, the pointer to the checkpoint a resume starts from; a run has a checkpoint once it
+    /// exists.
+    #[must_use]
+    pub fn pointer(&self) -> PathBuf {
+        self.checkpoints().join(POINTER)
+    }
+
+    /// Whether the run has a committed checkpoint to resume, evaluate or render from (`checkpoints/LATEST`, or the
+    /// layout before it, `checkpoints/latest/`).
+    ///
+    /// # Errors
+    /// [`RunDirError::Refused`] when `checkpoints/LATEST` exists but cannot be used.
+    pub fn has_checkpoint(&self) -> Result<bool, RunDirError> {
+        Ok(crate::checkpoints::committed(&self.checkpoints())?.is_some())
+    }
+
+    /// Appends an event to `events.jsonl`.
+    ///
+    /// # Errors
+    /// [`RunDirError::File`].
+    pub fn event(&self, disk: &Disk, time: f64, event: &str, fields: serde_json::Value) -> Result<(), RunDirError> {
+        let mut object = serde_json::json!({ "time": (time * 1000.0).round() / 1000.0, "event": event });
+        if let (Some(map), serde_json::Value::Object(extra)) = (object.as_object_mut(), fields) {
+            map.extend(extra);
+        }
+        disk.append_line(&self.events(), &object.to_string())
+    }
+
+    /// Makes `metrics.csv` hold its header and exactly the first `epochs` rows, the rows a resume from a checkpoint
+    /// after `epochs` epochs keeps (rows written after it, and half a row a crash left, are written again).
+    ///
+    /// Returns the file's header, which the run keeps: `header` (the trainer's) for a new file, else the one on
+    /// disk, even where it differs from `header` (written by another version of Cairn).
+    ///
+    /// # Errors
+    /// [`RunDirError::Refused`] ([`Refusal::Metrics`]) naming the file, which is left as it is: it cannot be read,
+    /// its header lacks a column every reader needs, or it has fewer than `epochs` rows (or is missing while
+    /// `epochs` > 0): rows were lost.
+    pub fn settle_metrics(&self, disk: &Disk, epochs: usize, header: &str) -> Result<Vec<String>, RunDirError> {
+        let path = self.metrics();
+        let refuse = |detail: String| RunDirError::Refused {
+            path: self.dir.clone(),
+            refusal: Refusal::Metrics { detail: format!("{}: {detail}", path.display()) },
+        };
+        let text = match fs::read(&path) {
+            Ok(bytes) => String::from_utf8(bytes).map_err(|e| refuse(format!("not UTF-8 text ({e})")))?,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound && epochs == 0 => String::new(),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                return Err(refuse(format!("missing, but the checkpoint has {epochs} epochs of rows")));
+            }
+            Err(e) => return Err(refuse(e.to_string())),
+        };
+        // Only whole lines count: a crash may have cut the last one.
+        let whole = match text.rfind('\n') {
+            Some(end) => &text[..=end],
+            None => "",
+        };
+        let mut lines: Vec<&str> = whole.lines().collect();
+        match lines.first() {
+            None if epochs == 0 => lines.push(header),
+            None => return Err(refuse(format!("empty, but the checkpoint has {epochs} epochs of rows"))),
+            Some(found) => {
+                if let Err(e) = crate::parse_metrics(found) {
+                    return Err(refuse(format!("its header cannot be read back ({e}):\n  found: {found}")));
+                }
+            }
+        }
+        let columns = lines[0].split(',').map(str::to_string).collect();
+        let rows = lines.len() - 1;
+        if rows < epochs {
+            return Err(refuse(format!("it has {rows} rows, but the checkpoint has {epochs} epochs: rows were lost")));
+        }
+        lines.truncate(epochs + 1);
+        let mut out = lines.join("\n");
+        out.push('\n');
+        if out != text {
+            disk.write_atomic(&path, out.as_bytes())?;
+        }
+        Ok(columns)
+    }
+
+    /// Drops the half line a crash may have left at the end of `events.jsonl`, so that every line is one event.
+    ///
+    /// # Errors
+    /// [`RunDirError::File`].
+    pub fn settle_events(&self, disk: &Disk) -> Result<(), RunDirError> {
+        let path = self.events();
+        let text = match fs::read(&path) {
+            Ok(text) => text,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+            Err(e) => return Err(RunDirError::file(&path, e)),
+        };
+        if text.last().is_some_and(|&b| b != b'\n') {
+            let whole = text.iter().rposition(|&b| b == b'\n').map_or(0, |end| end + 1);
+            disk.write_atomic(&path, &text[..whole])?;
+        }
+        Ok(())
+    }
+}
+
+/// An exclusive OS lock on a run directory (`.lock`), held while a process trains it. The kernel drops it with its
+/// process, so a kill -9 never leaves a stale lock; the file keeps the holder's process id for the refusal message.
+#[derive(Debug)]
+pub struct RunLock {
+    _file: fs::File,
+}
+
+impl RunLock {
+    /// Takes the lock of `dir`.
+    ///
+    /// # Errors
+    /// [`RunDirError::Busy`] naming the process that holds it; [`RunDirError::File`].
+    pub fn acquire(dir: &Path) -> Result<Self, RunDirError> {
+        use std::io::{Read, Seek};
+        let path = dir.join(".lock");
+        let mut file = fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .read(true)
+            .write(true)
+            .open(&path)
+            .map_err(|e| RunDirError::file(&path, e))?;
+        match file.try_lock() {
+            Ok(()) => {
+                let pid = std::process::id().to_string();
+                file.set_len(0)
+                    .and_then(|()| file.seek(std::io::SeekFrom::Start(0)))
+                    .and_then(|_| file.write_all(pid.as_bytes()))
+                    .and_then(|()| file.flush())
+                    .map_err(|e| RunDirError::file(&path, e))?;
+                Ok(Self { _file: file })
+            }
+            Err(fs::TryLockError::WouldBlock) => {
+                let mut holder = String::new();
+                let _ = file.read_to_string(&mut holder);
+                Err(RunDirError::Busy { path: dir.to_path_buf(), holder: holder.trim().to_string() })
+            }
+            Err(fs::TryLockError::Error(e)) => Err(RunDirError::file(&path, e)),
+        }
+    }
+}

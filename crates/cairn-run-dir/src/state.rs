@@ -1,0 +1,219 @@
+//! The one decision on a run directory: start it fresh, resume it from a checkpoint, leave it finished, or refuse
+//! it, weighing every file that shows how far it got. The trainer, the `cairn` command, `cargo xtask ablate`, the
+//! Slurm script (through `cairn train --continue`) and Python all go through [`RunDir::state`].
+
+use std::fmt;
+use std::path::PathBuf;
+
+use crate::checkpoints::{self, Committed};
+use crate::{RunDir, RunDirError, Summary};
+
+/// Why a run directory cannot be opened as it is. Every refusal leaves the directory as it was.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Refusal {
+    /// `config.toml` is missing or is no valid configuration.
+    Config {
+        /// What is wrong, in words.
+        detail: String,
+    },
+    /// `checkpoints/LATEST` cannot be read, names no checkpoint directory, or names one that is missing.
+    Pointer {
+        /// What is wrong, in words.
+        detail: String,
+    },
+    /// A file of the latest checkpoint is missing, or has another size or checksum than its manifest says.
+    Damaged {
+        /// The damaged checkpoint's number.
+        checkpoint: u64,
+        /// The file and how it differs.
+        detail: String,
+        /// The newest older checkpoint whose files all verify, which `--fallback` resumes from.
+        previous: Option<u64>,
+    },
+    /// The files show committed epochs but no checkpoint is committed: `checkpoints/LATEST` was lost, and with it
+    /// the way back into the run.
+    Lost {
+        /// What shows the committed epochs, in words.
+        evidence: String,
+        /// The newest sealed checkpoint whose files all verify, which `--fallback` resumes from.
+        newest: Option<u64>,
+    },
+    /// `metrics.csv` does not hold the rows the checkpoint counts.
+    Metrics {
+        /// What is wrong, in words.
+        detail: String,
+    },
+    /// The checkpoint is not this run's: another configuration, decomposition or format.
+    Mismatch {
+        /// What differs, in words.
+        detail: String,
+    },
+}
+
+const UNCHANGED: &str = "nothing was changed or deleted";
+
+impl fmt::Display for Refusal {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Config { detail } | Self::Pointer { detail } | Self::Mismatch { detail } => {
+                write!(f, "{detail}; {UNCHANGED}")
+            }
+            Self::Metrics { detail } => write!(f, "{detail}; {UNCHANGED}"),
+            Self::Damaged { checkpoint, detail, previous } => {
+                write!(f, "checkpoint {checkpoint}: {detail}; {UNCHANGED}")?;
+                match previous {
+                    Some(n) => {
+                        write!(f, " (checkpoint {n} before it verifies: resume with --fallback to train on from it)")
+                    }
+                    None => write!(f, " (no older checkpoint verifies)"),
+                }
+            }
+            Self::Lost { evidence, newest } => {
+                write!(f, "{evidence}, but no checkpoint is committed (checkpoints/LATEST is missing); {UNCHANGED}")?;
+                match newest {
+                    Some(n) => write!(f, " (checkpoint {n} verifies: resume with --fallback to train on from it)"),
+                    None => write!(f, ": restore the checkpoint, or remove the directory to train the run again"),
+                }
+            }
+        }
+    }
+}
+
+/// Whether a resume may fall back to an older checkpoint when the latest is damaged or its pointer lost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Fallback {
+    /// Refuse, naming the checkpoint a fallback would use (the default: nothing is trained again unasked).
+    #[default]
+    Refuse,
+    /// Resume from the newest older checkpoint whose files all verify (`--fallback`); the trainer logs a
+    /// `fallback` event.
+    Previous,
+}
+
+/// What a run directory's files show of how far it got, each read on its own (a missing or unreadable file shows
+/// nothing).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Evidence {
+    /// `config.toml` exists.
+    pub config: bool,
+    /// The checkpoint `checkpoints/LATEST` names, when it can be read.
+    pub pointer: Option<u64>,
+    /// The sealed checkpoint directories (written whole, with a manifest), in order.
+    pub sealed: Vec<u64>,
+    /// `summary.json`'s completed epochs, when it can be read.
+    pub summary_epochs: Option<usize>,
+    /// Whole rows of `metrics.csv`.
+    pub metrics_rows: usize,
+    /// `checkpoint` events in `events.jsonl`.
+    pub checkpoint_events: usize,
+}
+
+impl Evidence {
+    /// Reads what `run` shows.
+    #[must_use]
+    pub fn read(run: &RunDir) -> Self {
+        let lines = |path: PathBuf| std::fs::read_to_string(path).unwrap_or_default();
+        let metrics = lines(run.metrics());
+        let whole = metrics.rfind('\n').map_or("", |end| &metrics[..end]);
+        let checkpoint_events = lines(run.events())
+            .lines()
+            .filter_map(|line| serde_json::from_str::<serde_json::Value>(line).ok())
+            .filter(|event| event["event"] == "checkpoint")
+            .count();
+        Self {
+            config: run.config().is_file(),
+            pointer: checkpoints::committed(&run.checkpoints()).ok().flatten().map(|c| c.number),
+            sealed: checkpoints::sealed(&run.checkpoints()),
+            summary_epochs: Summary::read(&run.dir).ok().map(|s| s.epochs_done),
+            metrics_rows: whole.lines().count().saturating_sub(1),
+            checkpoint_events,
+        }
+    }
+
+    /// What shows that a checkpoint was committed, in words; `None` when nothing does. `summary.json` with epochs
+    /// done, a `checkpoint` event and a second metrics row are written after a commit; two sealed checkpoints mean
+    /// the older was committed when the newer was begun. (One metrics row, or one sealed checkpoint alone, can be
+    /// what a crash before the first commit left.)
+    #[must_use]
+    pub fn commits(&self) -> Option<String> {
+        let mut shown = Vec::new();
+        if let Some(epochs) = self.summary_epochs.filter(|&e| e > 0) {
+            shown.push(format!("summary.json counts {epochs} epochs"));
+        }
+        if self.checkpoint_events > 0 {
+            shown.push(format!("events.jsonl logs {} checkpoints", self.checkpoint_events));
+        }
+        if self.metrics_rows >= 2 {
+            shown.push(format!("metrics.csv has {} rows", self.metrics_rows));
+        }
+        if self.sealed.len() >= 2 {
+            shown.push(format!("{} sealed checkpoints remain", self.sealed.len()));
+        }
+        (!shown.is_empty()).then(|| shown.join(", "))
+    }
+}
+
+/// What to do with a run directory.
+#[derive(Debug, Clone, PartialEq)]
+pub enum State {
+    /// No run, or one killed before its first checkpoint: train from the start (what such a run left is cleared
+    /// under the lock).
+    Fresh,
+    /// Resume from this committed checkpoint (or, with [`Fallback::Previous`], the one the fallback chose:
+    /// `fallback_from` names the checkpoint passed over, `None` for the pointer's own).
+    Resume {
+        /// The checkpoint to load.
+        checkpoint: Committed,
+        /// The damaged or lost checkpoint the fallback passed over.
+        fallback_from: Option<String>,
+    },
+    /// `summary.json` says finished: leave it (or extend it from its checkpoint, when it has one; finished runs
+    /// whose `checkpoints/` was removed to save space have none, and cannot be extended).
+    Finished {
+        /// The checkpoint to load, for an extension.
+        checkpoint: Option<Committed>,
+        /// The finished run's summary.
+        summary: Box<Summary>,
+    },
+    /// It cannot be opened as it is.
+    Refused(Refusal),
+}
+
+impl RunDir {
+    /// The one decision on this run directory, from every file that shows how far it got; it never opens as fresh
+    /// a directory whose files show a committed checkpoint. The latest checkpoint's files are verified by the
+    /// loader, not here (a [`Refusal::Damaged`] comes from [`checkpoints::verify`]).
+    ///
+    /// # Errors
+    /// An I/O error reading the checkpoints directory (a [`State::Refused`] is no error).
+    pub fn state(&self, fallback: Fallback) -> Result<State, RunDirError> {
+        let checkpoints = self.checkpoints();
+        let lost = |refusal: Refusal| match fallback {
+            Fallback::Previous => match checkpoints::fallback(&checkpoints, u64::MAX) {
+                Some(checkpoint) => State::Resume { checkpoint, fallback_from: Some(refusal.to_string()) },
+                None => State::Refused(refusal),
+            },
+            Fallback::Refuse => State::Refused(refusal),
+        };
+        let finished = Summary::read(&self.dir).ok().filter(|s| s.finished && s.epochs_done > 0).map(Box::new);
+        match checkpoints::committed(&checkpoints) {
+            Ok(Some(checkpoint)) => Ok(match finished {
+                Some(summary) => State::Finished { checkpoint: Some(checkpoint), summary },
+                None => State::Resume { checkpoint, fallback_from: None },
+            }),
+            Ok(None) if let Some(summary) = finished => Ok(State::Finished { checkpoint: None, summary }),
+            Ok(None) => {
+                let evidence = Evidence::read(self);
+                Ok(match evidence.commits() {
+                    None => State::Fresh,
+                    Some(evidence) => {
+                        let newest = checkpoints::fallback(&checkpoints, u64::MAX).map(|c| c.number);
+                        lost(Refusal::Lost { evidence, newest })
+                    }
+                })
+            }
+            Err(RunDirError::Refused { refusal, .. }) => Ok(lost(refusal)),
+            Err(other) => Err(other),
+        }
+    }
+}
