@@ -56,13 +56,22 @@ fn child_trains_the_run() {
 
 /// Runs the child in `out`, crashing before step `crash_at` if given, tracing its steps to `trace` if given.
 fn child(out: &Path, epochs: usize, crash_at: Option<usize>, trace: Option<&Path>) -> Output {
+    child_with(out, epochs, crash_at, trace, false)
+}
+
+/// As [`child`]; with `power_loss`, the crash is a power cut that first loses every change not yet fsynced.
+fn child_with(out: &Path, epochs: usize, crash_at: Option<usize>, trace: Option<&Path>, power_loss: bool) -> Output {
     let mut command = Command::new(std::env::current_exe().unwrap());
     command
         .args(["--exact", "child_trains_the_run", "--test-threads=1", "--nocapture"])
         .env(CHILD_OUT, out)
         .env(CHILD_EPOCHS, epochs.to_string())
         .env_remove("CAIRN_FAULT_CRASH_AT")
-        .env_remove("CAIRN_FAULT_TRACE");
+        .env_remove("CAIRN_FAULT_TRACE")
+        .env_remove("CAIRN_FAULT_POWER_LOSS");
+    if power_loss {
+        command.env("CAIRN_FAULT_POWER_LOSS", "1");
+    }
     if let Some(n) = crash_at {
         command.env("CAIRN_FAULT_CRASH_AT", n.to_string());
     }
@@ -124,6 +133,19 @@ fn committed_epochs_before(labels: &[String], n: usize) -> usize {
     labels[..n - 1].iter().filter(|l| l.as_str() == "rename checkpoints/LATEST.tmp to checkpoints/LATEST").count()
 }
 
+/// The epochs of the checkpoint made durable before step `n`: a rename of `LATEST` survives a power cut once the
+/// fsync of `checkpoints/` after it has run.
+fn durable_epochs_before(labels: &[String], n: usize) -> usize {
+    let done = &labels[..n - 1];
+    done.iter()
+        .enumerate()
+        .filter(|(i, l)| {
+            l.as_str() == "rename checkpoints/LATEST.tmp to checkpoints/LATEST"
+                && done[i + 1..].iter().any(|later| later.starts_with("fsync ") && later.ends_with("/checkpoints/"))
+        })
+        .count()
+}
+
 /// The epochs of every `resume` event of the run, in order.
 fn resumed_at(dir: &Path) -> Vec<usize> {
     let text = std::fs::read_to_string(dir.join(cairn_run_dir::EVENTS)).unwrap();
@@ -169,6 +191,42 @@ fn a_crash_at_every_step_resumes_to_the_metrics_of_an_uninterrupted_run() {
         }
     }
     eprintln!("{} crash points tried, each resumed to the uninterrupted run's metrics", labels.len());
+}
+
+#[test]
+fn a_power_cut_at_every_step_resumes_to_the_metrics_of_an_uninterrupted_run() {
+    if std::env::var_os(CHILD_OUT).is_some() {
+        return;
+    }
+    let epochs = 2;
+    let (reference, labels) = reference(epochs);
+    let mut lost_changes = 0;
+    for n in 1..=labels.len() {
+        let what = format!("power cut before step {n} ({})", labels[n - 1]);
+        let out = tempfile::tempdir().unwrap();
+        let crashed = child_with(out.path(), epochs, Some(n), None, true);
+        assert_crashed(&crashed, &what);
+        let stderr = String::from_utf8_lossy(&crashed.stderr);
+        assert!(stderr.contains("fault injection: power cut"), "{what}: {stderr}");
+        if !stderr.contains(": 0 changes lost") {
+            lost_changes += 1;
+        }
+        let dir = out.path().join(config(epochs).run_name());
+        let had_config = dir.join("config.toml").is_file();
+        assert_finished(&child(out.path(), epochs, None, None), &what);
+        assert_eq!(outcome(&dir), reference, "{what}");
+        let expected = durable_epochs_before(&labels, n);
+        if had_config {
+            assert_eq!(resumed_at(&dir), [expected], "{what}: resumed from the last durable checkpoint");
+        } else {
+            assert_eq!(expected, 0, "{what}: a run whose config.toml was lost has no durable checkpoint");
+        }
+    }
+    eprintln!(
+        "{} power cuts tried ({lost_changes} of them lost changes not yet fsynced), each resumed to the \
+         uninterrupted run's metrics",
+        labels.len()
+    );
 }
 
 #[test]
