@@ -127,7 +127,7 @@ fn ctrl_c_checkpoints_the_children_and_the_next_run_resumes() {
         .unwrap();
     // Wait until both running cells have a checkpoint.
     let start = Instant::now();
-    while !SMOKE_CELLS[..2].iter().all(|n| out.join(n).join("checkpoints/epoch").exists()) {
+    while !SMOKE_CELLS[..2].iter().all(|n| out.join(n).join("checkpoints/LATEST").exists()) {
         assert!(start.elapsed() < Duration::from_secs(20), "no checkpoints appeared");
         std::thread::sleep(Duration::from_millis(50));
     }
@@ -314,8 +314,11 @@ fn emitted_sbatch_script_runs_each_cell() {
         let log = read(&out.join(name).join("train.log"));
         assert!(log.contains("==> slurm job") && log.contains("RAYON_NUM_THREADS=1 "), "{log}");
     }
+    // What `cairn train --continue` (the stand-in) said, from the cell's log.
+    let log_of = |i: usize| read(&out.join(SMOKE_CELLS[i]).join("train.log"));
     let (ok, text) = run(&mut task(1));
-    assert!(ok && text.contains("door-key-15__dqn__ad__11 skipped (finished)"), "{text}");
+    assert!(ok && text.contains("--continue"), "{text}");
+    assert!(log_of(1).ends_with("door-key-15__dqn__ad__11 already finished; nothing to train\n"), "{}", log_of(1));
     let (ok, text) = run(&mut task(3));
     assert!(!ok && text.contains("no cell for array task 3"), "{text}");
 
@@ -323,7 +326,7 @@ fn emitted_sbatch_script_runs_each_cell() {
     std::fs::remove_dir_all(out.join(SMOKE_CELLS[0])).unwrap();
     let mut shell = task(0).env("FAKE_CAIRN_SLEEP", "0.2").env("FAKE_CAIRN_EPOCHS", "50").spawn().unwrap();
     let start = Instant::now();
-    while !out.join(SMOKE_CELLS[0]).join("checkpoints/epoch").exists() {
+    while !out.join(SMOKE_CELLS[0]).join("checkpoints/LATEST").exists() {
         assert!(start.elapsed() < Duration::from_secs(20), "no checkpoint appeared");
         std::thread::sleep(Duration::from_millis(50));
     }
@@ -333,23 +336,24 @@ fn emitted_sbatch_script_runs_each_cell() {
     assert!(read(&out.join(SMOKE_CELLS[0]).join("events.jsonl")).contains("\"interrupted\""));
     let (ok, text) = run(task(0).env("FAKE_CAIRN_EPOCHS", "50"));
     assert!(ok, "{text}");
-    assert!(text.contains("train --resume"), "{text}");
+    assert!(log_of(0).contains("fake-cairn: resume door-key-15__dqn__vanilla__11"), "{}", log_of(0));
     assert_eq!(summary(&out.join(SMOKE_CELLS[0])).epochs_done, 50);
 
     // Emitted again with more epochs: a cell finished with fewer is trained further, one with as many is skipped.
     let (ok, text) = run(ablate(&out, "smoke").args(["--emit", "slurm", "--epochs", "3"]));
     assert!(ok, "{text}");
     let (ok, text) = run(&mut task(1));
-    assert!(ok && text.contains("train --resume") && text.contains("--epochs 3"), "{text}");
+    assert!(ok && text.contains("--continue --epochs 3"), "{text}");
+    assert!(log_of(1).contains("fake-cairn: resume door-key-15__dqn__ad__11"), "{}", log_of(1));
     assert_eq!(summary(&out.join(SMOKE_CELLS[1])).epochs_done, 3);
     assert_eq!(read(&out.join(SMOKE_CELLS[1]).join("metrics.csv")).lines().count(), 4);
-    let (ok, text) = run(&mut task(0));
-    assert!(ok && text.contains("skipped (finished)"), "{text}");
+    let (ok, _) = run(&mut task(0));
+    assert!(ok && log_of(0).ends_with("already finished; nothing to train\n"), "{}", log_of(0));
     // A cell finished with fewer epochs whose checkpoint is gone is refused, not started afresh.
     let (ok, text) = run(ablate(&out, "smoke").args(["--emit", "slurm", "--epochs", "4"]));
     assert!(ok, "{text}");
     std::fs::remove_dir_all(out.join(SMOKE_CELLS[1]).join("checkpoints")).unwrap();
-    let (ok, text) = run(&mut task(1));
-    assert!(!ok && text.contains("holds no checkpoint"), "{text}");
+    let (ok, _) = run(&mut task(1));
+    assert!(!ok && log_of(1).contains("no checkpoint is committed"), "{}", log_of(1));
     assert_eq!(summary(&out.join(SMOKE_CELLS[1])).epochs_done, 3);
 }

@@ -112,11 +112,12 @@ fn emitted_array_runs_on_slurm() {
     check_array(&out, &[("FAKE_CAIRN_SLEEP", "0"), ("FAKE_CAIRN_FAIL", "")]);
     // Resubmitted, the finished cells are skipped.
     check_array(&out, &[("FAKE_CAIRN_FAIL", "")]);
-    let logs: String = std::fs::read_dir(out.join("slurm/logs"))
+    // `cairn train --continue` (the stand-in) left each finished cell as it was, saying so in the cell's log.
+    let logs: String = std::fs::read_dir(&out)
         .unwrap()
-        .filter_map(|e| std::fs::read_to_string(e.ok()?.path()).ok())
+        .filter_map(|e| std::fs::read_to_string(e.ok()?.path().join("train.log")).ok())
         .collect();
-    assert_eq!(logs.matches("skipped (finished)").count(), 3, "{logs}");
+    assert_eq!(logs.matches("already finished; nothing to train").count(), 3, "{logs}");
 }
 
 /// The real smoke matrix through the real `cairn` (the one `cargo test --workspace` built) on Slurm.

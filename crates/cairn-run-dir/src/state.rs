@@ -201,7 +201,18 @@ impl RunDir {
                 Some(summary) => State::Finished { checkpoint: Some(checkpoint), summary },
                 None => State::Resume { checkpoint, fallback_from: None },
             }),
-            Ok(None) if let Some(summary) = finished => Ok(State::Finished { checkpoint: None, summary }),
+            Ok(None) if let Some(summary) = finished => {
+                Ok(match (fallback, checkpoints::fallback(&checkpoints, u64::MAX)) {
+                    (Fallback::Previous, Some(checkpoint)) => {
+                        let lost = format!(
+                            "checkpoints/LATEST is missing, summary.json says the run finished {} epochs",
+                            summary.epochs_done
+                        );
+                        State::Resume { checkpoint, fallback_from: Some(lost) }
+                    }
+                    _ => State::Finished { checkpoint: None, summary },
+                })
+            }
             Ok(None) => {
                 let evidence = Evidence::read(self);
                 Ok(match evidence.commits() {

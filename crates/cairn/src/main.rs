@@ -286,7 +286,9 @@ fn train(args: TrainArgs) -> Result<()> {
             Fallback::Previous => Trainer::resume_falling_back(task, dir)?,
             Fallback::Refuse => Trainer::resume(task, dir)?,
         };
-        if let Some(epochs) = args.epochs.filter(|&e| args.resume.is_some() || e > trainer.config().run.epochs) {
+        // --continue leaves a finished run with the epochs asked for as it is; --resume sets the budget it is given.
+        let done = |e: usize| trainer.is_finished() && trainer.progress().epoch >= e;
+        if let Some(epochs) = args.epochs.filter(|&e| args.resume.is_some() || !done(e)) {
             trainer.set_epochs(epochs)?;
         }
         Ok(trainer)
@@ -301,6 +303,18 @@ fn train(args: TrainArgs) -> Result<()> {
                 // The directory may exist holding only the runner's log, or what a run killed before its first
                 // checkpoint left; anything more is refused by `create`.
                 State::Fresh => Trainer::create(task, config, &args.out)?,
+                // Finished, its checkpoints removed: nothing to train unless more epochs are asked for (refused).
+                State::Finished { checkpoint: None, summary }
+                    if args.epochs.is_none_or(|e| summary.epochs_done >= e) =>
+                {
+                    if !args.quiet {
+                        println!(
+                            "{}: already finished its {} epochs; nothing to train",
+                            summary.name, summary.epochs_done
+                        );
+                    }
+                    return Ok(());
+                }
                 State::Refused(_) | State::Resume { .. } | State::Finished { .. } => {
                     same_configuration(&dir, &config)?;
                     resume(&dir)?

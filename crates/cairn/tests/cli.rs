@@ -119,6 +119,47 @@ fn train_writes_a_finished_run_directory() {
     assert!(String::from_utf8_lossy(&refused.stderr).contains("cannot be used with"), "{refused:?}");
 }
 
+#[test]
+fn train_continue_creates_resumes_or_leaves_a_run_as_its_directory_says() {
+    let out = tempfile::tempdir().unwrap();
+    let args = |epochs: &str, extra: &[&str]| {
+        let mut args = vec!["train"];
+        args.extend(smoke_with_epochs(epochs));
+        args.extend_from_slice(&["--out", out.path().to_str().unwrap(), "--continue"]);
+        args.extend_from_slice(extra);
+        args.into_iter().map(str::to_string).collect::<Vec<_>>()
+    };
+    let run = |args: Vec<String>| Command::new(env!("CARGO_BIN_EXE_cairn")).args(&args).output().unwrap();
+    let dir = out.path().join("door-key-15__dqn__adae__11");
+    // New: created and trained.
+    let first = run(args("2", &[]));
+    assert!(first.status.success(), "{}", String::from_utf8_lossy(&first.stderr));
+    assert_eq!(metrics_without_wall_time(&dir).len(), 3, "a header and 2 rows");
+    // Again, finished with the epochs asked for: left as it is (a requeued job, a queue run twice).
+    let before = std::fs::read(dir.join("summary.json")).unwrap();
+    assert!(run(args("2", &[])).status.success());
+    assert!(run(args("1", &[])).status.success());
+    assert_eq!(std::fs::read(dir.join("summary.json")).unwrap(), before);
+    // More epochs: resumed from its checkpoint, keeping the epochs it has.
+    let more = run(args("3", &[]));
+    assert!(more.status.success(), "{}", String::from_utf8_lossy(&more.stderr));
+    assert_eq!(metrics_without_wall_time(&dir).len(), 4);
+    // Another configuration in the same place: refused, nothing changed.
+    let before = std::fs::read(dir.join("metrics.csv")).unwrap();
+    let other = run(args("3", &["--set", "schedule.batch_size=64"]));
+    assert!(!other.status.success());
+    assert!(String::from_utf8_lossy(&other.stderr).contains("another configuration"), "{other:?}");
+    // Its pointer lost: refused, naming the fallback, which then resumes it.
+    std::fs::remove_file(dir.join("checkpoints/LATEST")).unwrap();
+    let lost = run(args("4", &[]));
+    assert!(!lost.status.success() && String::from_utf8_lossy(&lost.stderr).contains("--fallback"), "{lost:?}");
+    assert_eq!(std::fs::read(dir.join("metrics.csv")).unwrap(), before);
+    let fallback = run(args("4", &["--fallback"]));
+    assert!(fallback.status.success(), "{}", String::from_utf8_lossy(&fallback.stderr));
+    assert_eq!(metrics_without_wall_time(&dir).len(), 5);
+    assert!(std::fs::read_to_string(dir.join("events.jsonl")).unwrap().contains("\"fallback\""));
+}
+
 /// Kill -9 at several points, resume each time: the finished metrics equal an uninterrupted run's.
 /// When to kill a training process.
 #[derive(Debug, Clone, Copy)]

@@ -1,9 +1,10 @@
 //! `--emit slurm`: the matrix as a Slurm job array.
 //!
 //! Writes, under `OUT/slurm/`:
-//! - `ablate.sbatch`: `#SBATCH --array=0-(N-1)`; array task `i` reads line `i + 1` of `cells.tsv`, skips its cell
-//!   when `summary.json` says finished, resumes it (`cairn train --resume RUN_DIR`) when it has `checkpoints/`, and
-//!   otherwise starts it, appending the trainer's output to `RUN_DIR/train.log`. Resubmitting the same script after
+//! - `ablate.sbatch`: `#SBATCH --array=0-(N-1)`; array task `i` reads line `i + 1` of `cells.tsv` and runs `cairn
+//!   train ... --continue` for its cell, which starts it, resumes it or leaves it finished as its run directory's
+//!   files say (`cairn_run_dir::RunDir::state`), appending the trainer's output to `RUN_DIR/train.log`. The script's
+//!   body is `ablate.sbatch.sh` beside this file. Resubmitting the same script after
 //!   a time-out or failure therefore continues the matrix. SIGINT or SIGTERM to the batch shell (`scancel`, or
 //!   Slurm's `--signal=B:INT@120` two minutes before the time limit) is forwarded to the trainer as SIGINT, so it
 //!   checkpoints.
@@ -62,6 +63,9 @@ pub fn cells_tsv(cells: &[Cell]) -> String {
     cells.iter().map(|c| format!("{}\t{}\t{}\t{}\t{}\n", c.name(), c.task, c.algo, c.variant, c.seed)).collect()
 }
 
+/// The body of `ablate.sbatch` after its `#SBATCH` lines, with `@NAME@` words to fill in.
+const BODY: &str = include_str!("ablate.sbatch.sh");
+
 /// The text of `ablate.sbatch` for `n` cells.
 #[must_use]
 pub fn sbatch_text(n: usize, inv: &Invocation, opts: &SlurmOptions) -> String {
@@ -79,101 +83,22 @@ pub fn sbatch_text(n: usize, inv: &Invocation, opts: &SlurmOptions) -> String {
             let _ = writeln!(s, "#SBATCH --{key}={v}");
         }
     }
-    let epochs = inv.epochs.map_or_else(String::new, |e| format!("--epochs {e}"));
-    let epochs_n = inv.epochs.map_or_else(String::new, |e| e.to_string());
-    let _ = write!(
-        s,
-        r#"#
-# The Cairn ablation matrix, profile {profile}: {n} cells, one array task each. Written by
-# `cargo xtask ablate --emit slurm`; submit with `sbatch {sbatch}`. Resubmitting is safe: finished cells are
-# skipped and interrupted ones resume from their checkpoints. Cells: {tsv} (line i + 1 = array task i).
-set -euo pipefail
-
-cairn={cairn}
-out={out}
-workdir={workdir}
-profile={profile_q}
-extra=({epochs})
-epochs={epochs_n}
-max_requeues={max_requeues}
-
-: "${{SLURM_ARRAY_TASK_ID:?run this script with sbatch (or set SLURM_ARRAY_TASK_ID)}}"
-line=$(sed -n "$((SLURM_ARRAY_TASK_ID + 1))p" "$out/slurm/cells.tsv")
-if [[ -z $line ]]; then
-    echo "no cell for array task $SLURM_ARRAY_TASK_ID in $out/slurm/cells.tsv" >&2
-    exit 2
-fi
-IFS=$'\t' read -r name task algo variant seed <<<"$line"
-run_dir=$out/$name
-
-summary_finished() {{ grep -Eq '"finished"[[:space:]]*:[[:space:]]*true' "$run_dir/summary.json" 2>/dev/null; }}
-# Finished, with at least the epochs asked for (a finished run with fewer is trained further from its checkpoint).
-finished() {{
-    summary_finished || return 1
-    [[ -z $epochs ]] && return 0
-    local epochs_done
-    epochs_done=$(grep -Eo '"epochs_done"[[:space:]]*:[[:space:]]*[0-9]+' "$run_dir/summary.json" | grep -Eo '[0-9]+$')
-    [[ ${{epochs_done:-0}} -ge $epochs ]]
-}}
-if finished; then
-    echo "$name skipped (finished)"
-    exit 0
-fi
-mkdir -p "$run_dir"
-if [[ -d $run_dir/checkpoints ]]; then
-    args=(train --resume "$run_dir" "${{extra[@]}}")
-elif summary_finished; then
-    echo "$name finished fewer epochs than $epochs and holds no checkpoint to train it further from" >&2
-    exit 2
-else
-    # New, or killed before its first checkpoint: `cairn train` clears what such a run left, under the run's lock
-    # (a duplicate submission of a live cell is refused there, and removes nothing).
-    args=(train --task "$task" --algo "$algo" --variant "$variant" --seed "$seed" --profile "$profile" --out "$out" "${{extra[@]}}")
-fi
-echo "==> slurm job ${{SLURM_ARRAY_JOB_ID:-?}}_${{SLURM_ARRAY_TASK_ID}} on $(hostname): $cairn ${{args[*]}}" | tee -a "$run_dir/train.log"
-
-cd "$workdir"
-export RAYON_NUM_THREADS=${{SLURM_CPUS_PER_TASK:-1}}
-# Job control on: the trainer runs in its own process group and does not inherit an ignored SIGINT; a signal to
-# this shell is forwarded to it as SIGINT (the trainer checkpoints and exits), then we wait for it to end.
-set -m +e
-"$cairn" "${{args[@]}}" >>"$run_dir/train.log" 2>&1 &
-child=$!
-trap 'got_signal=1; kill -INT "$child" 2>/dev/null' INT TERM
-while :; do
-    # A trapped signal interrupts `wait` (status > 128): wait again for the trainer's own exit status.
-    got_signal=0
-    wait "$child"
-    status=$?
-    [[ $got_signal -eq 1 ]] || break
-done
-# 130: the trainer was interrupted (the time limit's signal) and wrote a checkpoint: requeue this array task, which
-# resumes the cell, up to max_requeues times; after that (or when run outside Slurm), resubmitting resumes it.
-if [[ $status -eq 130 && -n ${{SLURM_ARRAY_JOB_ID:-}} ]]; then
-    restarts=${{SLURM_RESTART_COUNT:-0}}
-    if [[ $restarts -lt $max_requeues ]]; then
-        echo "$name: interrupted with a checkpoint; requeueing array task ${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}} (restart $((restarts + 1)) of $max_requeues)" | tee -a "$run_dir/train.log"
-        scontrol requeue "${{SLURM_ARRAY_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}"
-        exit 0
-    fi
-    echo "$name: interrupted with a checkpoint after $restarts requeues; resubmit the array to resume it" | tee -a "$run_dir/train.log"
-fi
-if [[ $status -eq 0 ]] && ! finished; then
-    echo "$name: cairn exited 0 but $run_dir/summary.json does not say finished" | tee -a "$run_dir/train.log" >&2
-    status=1
-fi
-echo "$name: cairn ended with status $status"
-exit "$status"
-"#,
-        profile = inv.profile,
-        sbatch = slurm_dir.join("ablate.sbatch").display(),
-        tsv = slurm_dir.join("cells.tsv").display(),
-        cairn = sh_quote(&inv.cairn.display().to_string()),
-        out = sh_quote(&inv.out.display().to_string()),
-        workdir = sh_quote(&inv.workdir.display().to_string()),
-        profile_q = sh_quote(&inv.profile),
-        max_requeues = opts.max_requeues,
-    );
+    let extra = inv.epochs.map_or_else(String::new, |e| format!("--epochs {e}"));
+    // The body is a script of its own (checked by shellcheck in CI); its `@NAME@` words are filled in here. Its
+    // first line (the shebang) is this file's.
+    let body = BODY.split_once('\n').map_or(BODY, |(_, rest)| rest);
+    let filled = [
+        ("@PROFILE_NAME@", inv.profile.clone()),
+        ("@CAIRN@", sh_quote(&inv.cairn.display().to_string())),
+        ("@OUT@", sh_quote(&inv.out.display().to_string())),
+        ("@WORKDIR@", sh_quote(&inv.workdir.display().to_string())),
+        ("@PROFILE@", sh_quote(&inv.profile)),
+        ("@EXTRA@", extra),
+        ("@MAX_REQUEUES@", opts.max_requeues.to_string()),
+    ]
+    .iter()
+    .fold(body.to_string(), |text, (word, value)| text.replace(word, value));
+    s.push_str(&filled);
     s
 }
 
@@ -306,13 +231,29 @@ mod tests {
         ] {
             assert!(text.lines().any(|l| l == line), "missing `{line}` in:\n{text}");
         }
-        assert!(text.contains(r#"args=(train --resume "$run_dir" "${extra[@]}")"#));
-        assert!(text.lines().any(|l| l == "epochs=2"), "{text}");
+        assert!(text.contains(r#"--continue "${extra[@]}")"#), "{text}");
+        let words = ["@PROFILE_NAME@", "@CAIRN@", "@OUT@", "@WORKDIR@", "@PROFILE@", "@EXTRA@", "@MAX_REQUEUES@"];
+        assert!(words.iter().all(|w| BODY.contains(w) && !text.contains(w)), "every word filled in:\n{text}");
         assert!(text.contains(r#"scontrol requeue "${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID}""#));
         assert!(text.contains(r#""$run_dir/train.log""#));
         // The #SBATCH lines must all come before the first command, or sbatch ignores them.
         let first_command = text.lines().position(|l| l.starts_with("set ")).unwrap();
         assert!(text.lines().skip(first_command).all(|l| !l.starts_with("#SBATCH")));
+    }
+
+    #[test]
+    fn the_written_script_passes_shellcheck_where_it_is_installed() {
+        let Ok(version) = std::process::Command::new("shellcheck").arg("--version").output() else {
+            eprintln!("shellcheck is not installed; skipped (CI installs it)");
+            return;
+        };
+        assert!(version.status.success());
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("ablate.sbatch");
+        std::fs::write(&path, sbatch_text(3, &inv(), &SlurmOptions { cpus_per_task: 1, ..Default::default() }))
+            .unwrap();
+        let out = std::process::Command::new("shellcheck").arg(&path).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
     }
 
     #[test]
