@@ -83,3 +83,81 @@ impl BindingError {
         Self::Env { index, source }
     }
 }
+
+/// The kind of a [`BindingError`], named after its Python class in `cairn_rl.errors`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// `ConfigError` (a `ValueError`).
+    Config,
+    /// `InputError` (a `ValueError`).
+    Input,
+    /// `RunFileError` (an `OSError`).
+    RunFile,
+    /// `RunBusy` (an `OSError`).
+    RunBusy,
+    /// `RunExists` (a `FileExistsError`).
+    RunExists,
+    /// `ResumeRefused` (a `ValueError`).
+    ResumeRefused,
+    /// `Diverged` (a `FloatingPointError`).
+    Diverged,
+    /// `OutOfMemory` (a `MemoryError`).
+    OutOfMemory,
+}
+
+impl Kind {
+    /// The class name in `cairn_rl.errors`.
+    #[must_use]
+    pub fn class(self) -> &'static str {
+        match self {
+            Self::Config => "ConfigError",
+            Self::Input => "InputError",
+            Self::RunFile => "RunFileError",
+            Self::RunBusy => "RunBusy",
+            Self::RunExists => "RunExists",
+            Self::ResumeRefused => "ResumeRefused",
+            Self::Diverged => "Diverged",
+            Self::OutOfMemory => "OutOfMemory",
+        }
+    }
+
+    /// Whether the builtin it also is, is `OSError`.
+    #[must_use]
+    pub fn is_os(self) -> bool {
+        matches!(self, Self::RunFile | Self::RunBusy | Self::RunExists)
+    }
+}
+
+impl BindingError {
+    /// Which Python exception it becomes.
+    #[must_use]
+    pub fn kind(&self) -> Kind {
+        match self {
+            Self::Io { .. } | Self::RunDir(RunDirError::File { .. } | RunDirError::Io { .. }) => Kind::RunFile,
+            Self::RunDir(RunDirError::Busy { .. }) => Kind::RunBusy,
+            Self::RunDir(RunDirError::Refused { .. }) => Kind::ResumeRefused,
+            Self::UnknownTask(_) => Kind::Config,
+            Self::Train(error) => train_kind(error),
+            _ => Kind::Input,
+        }
+    }
+}
+
+fn train_kind(error: &TrainError) -> Kind {
+    match error {
+        TrainError::Io { .. } => Kind::RunFile,
+        TrainError::Busy { .. } => Kind::RunBusy,
+        TrainError::HoldsRun { .. } => Kind::RunExists,
+        TrainError::Resume { .. } | TrainError::TaskMismatch { .. } | TrainError::ReadOnly { .. } => {
+            Kind::ResumeRefused
+        }
+        TrainError::Diverged { .. } | TrainError::NonFiniteWeights { .. } | TrainError::NonFiniteObservation { .. } => {
+            Kind::Diverged
+        }
+        TrainError::OutOfMemory { .. } => Kind::OutOfMemory,
+        TrainError::RunDir(RunDirError::File { .. } | RunDirError::Io { .. }) => Kind::RunFile,
+        TrainError::Env(_) | TrainError::Her(_) | TrainError::Explore(_) => Kind::Input,
+        _ => Kind::Config,
+    }
+}
+

@@ -23,13 +23,24 @@ use crate::{BindingError, EnvHandle, Observations, VecEnv};
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-/// A Rust error as the Python exception a caller can catch: `OSError` for files, `ValueError` for everything a
-/// caller passed wrong.
+/// A Rust error as the Python exception a caller can catch: the class of `cairn_rl.errors` its kind names
+/// ([`BindingError::kind`]), each a `CairnError` and the right builtin (`OSError`, `ValueError`, `MemoryError`,
+/// `FloatingPointError`); a refused resume carries its reason. Where the module cannot be imported (the extension
+/// used on its own), the builtin.
 fn to_py(error: BindingError) -> PyErr {
-    match &error {
-        BindingError::Io { .. } | BindingError::Train(TrainError::Io { .. }) => PyOSError::new_err(error.to_string()),
-        _ => PyValueError::new_err(error.to_string()),
-    }
+    let (kind, message) = (error.kind(), error.to_string());
+    let reason = match &error {
+        BindingError::Train(TrainError::Resume { reason, .. }) => Some(reason.kind()),
+        _ => None,
+    };
+    Python::attach(|py| {
+        let class = py.import("cairn_rl.errors").and_then(|m| m.getattr(kind.class())).ok();
+        match class.and_then(|c| c.cast_into::<pyo3::types::PyType>().ok()) {
+            Some(class) => PyErr::from_type(class, (message, reason)),
+            None if kind.is_os() => PyOSError::new_err(message),
+            None => PyValueError::new_err(message),
+        }
+    })
 }
 
 /// The entries of a 1-D float32 array, which must be contiguous (the Python layer makes it so).
@@ -393,14 +404,15 @@ fn train(
 
 /// A run resumed from its last checkpoint, as `cairn train --resume` (see `cairn_rl.resume`).
 #[pyfunction]
-#[pyo3(signature = (dir, epochs, quiet))]
+#[pyo3(signature = (dir, epochs, quiet, fallback=false))]
 fn resume(
     py: Python<'_>,
     dir: PathBuf,
     epochs: Option<usize>,
     quiet: bool,
+    fallback: bool,
 ) -> PyResult<(String, Option<String>, bool)> {
-    let trainer = py.detach(|| training::resume(&dir, epochs)).map_err(to_py)?;
+    let trainer = py.detach(|| training::resume(&dir, epochs, fallback)).map_err(to_py)?;
     drive(py, trainer, quiet)
 }
 

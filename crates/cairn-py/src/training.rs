@@ -54,13 +54,14 @@ pub fn create(options: &TrainOptions) -> Result<Trainer, BindingError> {
     Ok(Trainer::create(task, config, &options.out)?)
 }
 
-/// A run of a shipped task reopened from its last checkpoint, as `cairn train --resume DIR [--epochs N]`.
+/// A run of a shipped task reopened from its last checkpoint, as `cairn train --resume DIR [--epochs N]
+/// [--fallback]`.
 ///
 /// # Errors
 /// A directory that holds no run, a checkpoint that cannot be used, another process training it.
-pub fn resume(dir: &Path, epochs: Option<usize>) -> Result<Trainer, BindingError> {
+pub fn resume(dir: &Path, epochs: Option<usize>, fallback: bool) -> Result<Trainer, BindingError> {
     let task = cairn_tasks::find(&read_config(dir)?.run.task)?;
-    let mut trainer = Trainer::resume(task, dir)?;
+    let mut trainer = if fallback { Trainer::resume_falling_back(task, dir)? } else { Trainer::resume(task, dir)? };
     if let Some(epochs) = epochs {
         trainer.set_epochs(epochs)?;
     }

@@ -52,6 +52,21 @@ pub enum Refusal {
 
 const UNCHANGED: &str = "nothing was changed or deleted";
 
+impl Refusal {
+    /// The refusal's kind in one word: `config`, `pointer`, `damaged`, `lost`, `metrics` or `mismatch`.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Config { .. } => "config",
+            Self::Pointer { .. } => "pointer",
+            Self::Damaged { .. } => "damaged",
+            Self::Lost { .. } => "lost",
+            Self::Metrics { .. } => "metrics",
+            Self::Mismatch { .. } => "mismatch",
+        }
+    }
+}
+
 impl fmt::Display for Refusal {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {

@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import gymnasium
 
-from . import _native
+from . import _native, errors
 from .envs import CairnGoalEnv, task_name
+from .errors import CairnError
 from .decompose import decompose
 from .report import report
 from .training import Interrupted, Run, read_metrics, resume, train
@@ -31,11 +32,13 @@ from .vector import CairnVectorEnv
 __version__ = _native.__version__
 
 __all__ = [
+    "CairnError",
     "CairnGoalEnv",
     "CairnVectorEnv",
     "Interrupted",
     "Run",
     "decompose",
+    "errors",
     "read_metrics",
     "report",
     "resume",

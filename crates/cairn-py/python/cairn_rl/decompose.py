@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Optional, Union
 
 from . import _native
+from .errors import InputError
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -30,9 +31,9 @@ def decompose(
     that does not parse, neither a task nor a file.
     """
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
-        raise ValueError(f"episodes must be a positive integer, not {episodes!r}")
+        raise InputError(f"episodes must be a positive integer, not {episodes!r}")
     if not 0.0 <= float(noise) <= 1.0:
-        raise ValueError(f"noise must be in [0, 1], not {noise!r}")
+        raise InputError(f"noise must be in [0, 1], not {noise!r}")
     source = None if from_file is None else os.fspath(from_file)
     target = None if out is None else os.fspath(out)
     text = _native.decompose(task, episodes, float(noise), int(seed), source, target)

@@ -10,6 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from . import _native
+from .errors import InputError
 
 # The largest episode seed drawn from the env's generator (Cairn's reset takes an unsigned 64-bit seed).
 _SEED_BOUND = 2**63
@@ -23,14 +24,14 @@ def task_name(task: str, blocks: int | None = None) -> str:
     if blocks is None:
         return task
     if task not in ("block-stack", "block-stack-3"):
-        raise ValueError(f"blocks={blocks!r} applies to BlockStack only, not to task {task!r}")
+        raise InputError(f"blocks={blocks!r} applies to BlockStack only, not to task {task!r}")
     if isinstance(blocks, bool) or not isinstance(blocks, (int, np.integer)):
         raise TypeError(f"blocks must be an int, not {type(blocks).__name__}")
     if blocks == 2:
         return "block-stack"
     if blocks == 3:
         return "block-stack-3"
-    raise ValueError(f"blocks={blocks} is not a BlockStack Cairn ships: 2 or 3 blocks")
+    raise InputError(f"blocks={blocks} is not a BlockStack Cairn ships: 2 or 3 blocks")
 
 
 def _episode_seed(options: dict | None) -> int | None:
@@ -41,7 +42,7 @@ def _episode_seed(options: dict | None) -> int | None:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise TypeError(f"options['episode_seed'] must be an int, not {type(value).__name__}")
     if not 0 <= int(value) < 2**64:
-        raise ValueError(f"options['episode_seed'] is from 0 to 2**64 - 1, got {value}")
+        raise InputError(f"options['episode_seed'] is from 0 to 2**64 - 1, got {value}")
     return int(value)
 
 
@@ -84,15 +85,15 @@ def as_actions(values: Any, action_space: spaces.Space, rows: int | None) -> np.
     if isinstance(action_space, spaces.Discrete):
         expected: tuple[int, ...] = (rows,) if rows is not None else ()
         if array.shape != expected and not (rows is None and array.shape == (1,)):
-            raise ValueError(f"a discrete action has shape {expected}, got {array.shape}")
+            raise InputError(f"a discrete action has shape {expected}, got {array.shape}")
         if array.dtype.kind == "f" and not np.all(np.isfinite(array) & (array == np.round(array))):
-            raise ValueError(f"a discrete action is a whole number from 0 to {action_space.n - 1}, got {array}")
+            raise InputError(f"a discrete action is a whole number from 0 to {action_space.n - 1}, got {array}")
         if np.any((array < 0) | (array >= action_space.n)):
-            raise ValueError(f"a discrete action is from 0 to {action_space.n - 1}, got {array}")
+            raise InputError(f"a discrete action is from 0 to {action_space.n - 1}, got {array}")
         return np.ascontiguousarray(array.reshape(-1, 1) if rows is not None else array.reshape(1), np.float32)
     expected = (rows, *action_space.shape) if rows is not None else action_space.shape
     if array.shape != expected:
-        raise ValueError(f"actions have shape {expected}, got {array.shape}")
+        raise InputError(f"actions have shape {expected}, got {array.shape}")
     return np.ascontiguousarray(array, dtype=np.float32)
 
 
@@ -121,7 +122,7 @@ class CairnGoalEnv(gymnasium.Env):
         try:
             self._native = _native.Env(self.task, view)
         except ValueError as error:
-            raise ValueError(f"Cairn task {self.task!r}: {error}") from None
+            raise InputError(f"Cairn task {self.task!r}: {error}") from None
         about = json.loads(self._native.spec_json())
         self.cairn_spec: dict = about["spec"]
         self.description: str = about["description"]
@@ -133,7 +134,7 @@ class CairnGoalEnv(gymnasium.Env):
             "render_fps": 4 if drawn == "ansi" else 25,
         }
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
+            raise InputError(
                 f"render_mode={render_mode!r}: task {self.task!r} renders {self.metadata['render_modes'] or 'nothing'}"
             )
         self.render_mode = render_mode
@@ -192,7 +193,7 @@ class CairnGoalEnv(gymnasium.Env):
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
             raise TypeError(f"k must be a subgoal index (int), not {type(k).__name__}")
         if not 0 <= k < len(self.subgoal_names):
-            raise ValueError(f"subgoal {k} is out of range: the task has {len(self.subgoal_names)} subgoals")
+            raise InputError(f"subgoal {k} is out of range: the task has {len(self.subgoal_names)} subgoals")
         achieved = as_goals(obs["achieved_goal"], "achieved_goal")
         return self._native.subgoal(int(k), achieved, as_goals(obs["observation"], "observation"))
 

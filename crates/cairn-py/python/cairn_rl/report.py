@@ -7,6 +7,7 @@ import os
 from typing import Any, Iterable, Union
 
 from . import _native
+from .errors import InputError
 
 PathLike = Union[str, "os.PathLike[str]"]
 
@@ -30,5 +31,5 @@ def report(dirs: Union[PathLike, Iterable[PathLike]], smoothing: int = 5) -> dic
         dirs = [dirs]
     paths = [os.fspath(d) for d in dirs]
     if isinstance(smoothing, bool) or not isinstance(smoothing, int) or smoothing < 1:
-        raise ValueError(f"smoothing must be an integer of at least 1 (epochs), not {smoothing!r}")
+        raise InputError(f"smoothing must be an integer of at least 1 (epochs), not {smoothing!r}")
     return json.loads(_native.report(paths, smoothing))

@@ -35,6 +35,7 @@ is ``terminated or truncated``; ``infos[i]["terminal_observation"]`` holds the l
 
 from __future__ import annotations
 
+import inspect
 from typing import Any
 
 import numpy as np
@@ -43,7 +44,17 @@ from stable_baselines3 import HerReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from .envs import _episode_seed
+from .errors import InputError
 from .vector import CairnVectorEnv
+
+
+def _episode_seed_of(options: dict | None) -> int | None:
+    """An env's reset options as SB3 holds them: ``episode_seed`` (checked), nothing else."""
+    unknown = sorted(set(options or {}) - {"episode_seed"})
+    if unknown:
+        raise InputError(f"unknown reset option(s) {unknown}: CairnSb3VecEnv takes episode_seed")
+    return _episode_seed(options)
 
 
 class CairnSb3VecEnv(VecEnv):
@@ -57,12 +68,22 @@ class CairnSb3VecEnv(VecEnv):
         self._actions: np.ndarray | None = None
 
     def reset(self):
+        """Resets every env, with the seeds of ``seed()`` and the options of ``set_options()``: per env,
+        ``{"episode_seed": n}`` starts Cairn's episode ``n`` itself (as ``CairnGoalEnv.reset`` takes it); an
+        unknown option is an error, not ignored."""
         seeds = [None if s is None else int(s) for s in self._seeds]
         if all(s is None for s in seeds):
             seed_arg: Any = None
         else:
             seed_arg = seeds
+        episode_seeds = [_episode_seed_of(options) for options in self._options]
         obs, info = self.vector.reset(seed=seed_arg)
+        given = [i for i, s in enumerate(episode_seeds) if s is not None]
+        if given:
+            fresh = self.vector.reset_at(given, [episode_seeds[i] for i in given])
+            for key in obs:
+                obs[key][given] = fresh[key][given]
+            info["is_success"][given] = self.vector._successes(fresh)[given]
         self._reset_seeds()
         self._reset_options()
         self.reset_infos = [{"is_success": bool(info["is_success"][i])} for i in range(self.num_envs)]
@@ -91,22 +112,35 @@ class CairnSb3VecEnv(VecEnv):
         pass
 
     def _indices(self, indices) -> list[int]:
+        """The env indices SB3 names (``None``: all; an int; a sequence), each checked to be one of the envs."""
         if indices is None:
             return list(range(self.num_envs))
-        if isinstance(indices, int):
-            return [indices]
-        return list(indices)
+        chosen = [indices] if isinstance(indices, (int, np.integer)) else list(indices)
+        for i in chosen:
+            if isinstance(i, bool) or not isinstance(i, (int, np.integer)) or not 0 <= i < self.num_envs:
+                raise InputError(f"env index {i!r} is out of range for {self.num_envs} envs")
+        return [int(i) for i in chosen]
 
     def get_attr(self, attr_name: str, indices=None) -> list[Any]:
+        """An attribute of the envs, one entry per index (the envs of one task share their attributes)."""
         return [getattr(self.vector, attr_name) for _ in self._indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        """Sets an attribute the envs share: only for all of them at once (``indices`` of every env, or ``None``);
+        setting it for some would set it for all, so that is refused."""
+        if sorted(set(self._indices(indices))) != list(range(self.num_envs)):
+            raise InputError(f"the envs share `{attr_name}`: set it for all {self.num_envs} envs, not for some")
         setattr(self.vector, attr_name, value)
 
     def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs) -> list[Any]:
-        """``compute_reward`` (and the other goal-env methods), as the envs share one reward function."""
+        """A goal-env method, one result per index: one that takes an env's ``index`` first (``subgoal``) is called
+        for each env named; the others (``compute_reward``) are the envs' shared one."""
         method = getattr(self.vector, method_name)
-        return [method(*method_args, **method_kwargs) for _ in self._indices(indices)]
+        chosen = self._indices(indices)
+        parameters = list(inspect.signature(method).parameters)
+        if parameters and parameters[0] == "index":
+            return [method(i, *method_args, **method_kwargs) for i in chosen]
+        return [method(*method_args, **method_kwargs) for _ in chosen]
 
     def env_is_wrapped(self, wrapper_class, indices=None) -> list[bool]:
         return [False for _ in self._indices(indices)]
@@ -124,7 +158,7 @@ class GoalVecNormalize(VecNormalize):
     def __init__(self, venv: VecEnv, **kwargs):
         kwargs.setdefault("norm_obs_keys", ["observation", "achieved_goal"])
         if "desired_goal" in kwargs["norm_obs_keys"]:
-            raise ValueError("desired_goal is normalised by the achieved goals' statistics: leave it out of norm_obs_keys")
+            raise InputError("desired_goal is normalised by the achieved goals' statistics: leave it out of norm_obs_keys")
         super().__init__(venv, **kwargs)
 
     def normalize_obs(self, obs):
@@ -163,10 +197,10 @@ def clip_targets(model, low: float | None = None, high: float = 0.0):
     if critic_target is None:
         raise TypeError(f"{type(model).__name__} has no target critics (clip_targets is for TD3, DDPG and SAC)")
     if getattr(critic_target, "_cairn_clipped", False):
-        raise ValueError("clip_targets was already applied to this model")
+        raise InputError("clip_targets was already applied to this model")
     low = -1.0 / (1.0 - model.gamma) if low is None else float(low)
     if not low < high:
-        raise ValueError(f"clip_targets needs low < high, got [{low}, {high}]")
+        raise InputError(f"clip_targets needs low < high, got [{low}, {high}]")
     forward = critic_target.forward
     critic_target.forward = lambda obs, actions: tuple(q.clamp(low, high) for q in forward(obs, actions))
     critic_target._cairn_clipped = True

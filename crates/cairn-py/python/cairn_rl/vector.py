@@ -11,6 +11,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _native
+from .errors import InputError
 from .envs import _SEED_BOUND, as_actions, as_goals, spaces_of, task_name
 
 
@@ -56,14 +57,14 @@ class CairnVectorEnv(VectorEnv):
         try:
             self._native = _native.VecEnv(self.task, int(num_envs), int(threads))
         except (ValueError, OverflowError) as error:
-            raise ValueError(f"Cairn task {self.task!r}, {num_envs} envs, {threads} threads: {error}") from None
+            raise InputError(f"Cairn task {self.task!r}, {num_envs} envs, {threads} threads: {error}") from None
         self.threads: int = self._native.threads
         self.autoreset_mode = AutoresetMode(autoreset_mode)
         about = json.loads(self._native.spec_json())
         self.cairn_spec: dict = about["spec"]
         steps = self.cairn_spec["max_episode_steps"]
         if max_episode_steps is not None and max_episode_steps != steps:
-            raise ValueError(f"max_episode_steps={max_episode_steps}: task {self.task!r} has episodes of {steps} steps")
+            raise InputError(f"max_episode_steps={max_episode_steps}: task {self.task!r} has episodes of {steps} steps")
         self.subgoal_names: tuple[str, ...] = tuple(about["subgoals"])
         self.num_envs = int(num_envs)
         self.single_observation_space, self.single_action_space = spaces_of(self.cairn_spec)
@@ -72,13 +73,13 @@ class CairnVectorEnv(VectorEnv):
         drawn = about["render_mode"]
         self.metadata = {"autoreset_mode": self.autoreset_mode, "render_modes": [drawn] if drawn else []}
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
+            raise InputError(
                 f"render_mode={render_mode!r}: task {self.task!r} renders {self.metadata['render_modes'] or 'nothing'}"
             )
         self.render_mode = render_mode
         self._generators: list[np.random.Generator | None] = [None] * self.num_envs
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
-        self._seeds = np.zeros(self.num_envs, dtype=np.int64)
+        self._seeds = np.zeros(self.num_envs, dtype=np.uint64)
 
     # -- seeds --------------------------------------------------------------------------------------------------
 
@@ -104,6 +105,19 @@ class CairnVectorEnv(VectorEnv):
         self._seeds[indices] = seeds
         return self._dict(self._native.reset([int(i) for i in indices], seeds))
 
+    def reset_at(self, indices: list[int], episode_seeds: list[int]) -> dict[str, np.ndarray]:
+        """Starts Cairn's episode ``episode_seeds[j]`` in env ``indices[j]`` (as ``CairnGoalEnv.reset`` with
+        ``options={"episode_seed": n}``); returns every env's observation (the others' as they were)."""
+        if len(indices) != len(episode_seeds):
+            raise InputError(f"{len(indices)} envs for {len(episode_seeds)} episode seeds")
+        for i in indices:
+            if not 0 <= int(i) < self.num_envs:
+                raise InputError(f"env index {i} is out of range for {self.num_envs} envs")
+        seeds = [int(s) for s in episode_seeds]
+        self._seeds[list(indices)] = seeds
+        self._autoreset[list(indices)] = False
+        return self._dict(self._native.reset([int(i) for i in indices], seeds))
+
     # -- the VectorEnv API --------------------------------------------------------------------------------------
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict | None = None):
@@ -115,12 +129,12 @@ class CairnVectorEnv(VectorEnv):
         else:
             seeds = list(seed)
             if len(seeds) != self.num_envs:
-                raise ValueError(f"{len(seeds)} seeds for {self.num_envs} envs")
+                raise InputError(f"{len(seeds)} seeds for {self.num_envs} envs")
         mask = np.ones(self.num_envs, dtype=bool)
         if options and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"], dtype=bool)
             if mask.shape != (self.num_envs,):
-                raise ValueError(f"reset_mask has shape {mask.shape}, expected ({self.num_envs},)")
+                raise InputError(f"reset_mask has shape {mask.shape}, expected ({self.num_envs},)")
         for i, s in enumerate(seeds):
             if s is not None and mask[i]:
                 self._generators[i], _ = seeding.np_random(s)
@@ -139,7 +153,7 @@ class CairnVectorEnv(VectorEnv):
         actions = as_actions(actions, self.single_action_space, self.num_envs)
         if self.autoreset_mode == AutoresetMode.DISABLED and self._autoreset.any():
             ended = np.flatnonzero(self._autoreset).tolist()
-            raise ValueError(f"envs {ended} ended their episodes: reset them first (autoreset is disabled)")
+            raise InputError(f"envs {ended} ended their episodes: reset them first (autoreset is disabled)")
         resetting = self._autoreset if self.autoreset_mode == AutoresetMode.NEXT_STEP else None
         active = None if resetting is None or not resetting.any() else (~resetting).tolist()
         triple, reward, terminated, truncated, success = self._native.step(actions, active)

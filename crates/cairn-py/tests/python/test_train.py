@@ -86,6 +86,64 @@ SCRIPT = textwrap.dedent(
 )
 
 
+TERM_SCRIPT = textwrap.dedent(
+    """
+    import sys
+    import cairn_rl
+    try:
+        cairn_rl.train("door-key-15", "dqn", "ad", 22, "smoke", sys.argv[1], epochs=10_000, quiet=False)
+    except cairn_rl.Interrupted as stop:
+        print("INTERRUPTED", stop.signal, stop.dir, flush=True)
+        sys.exit(130)
+    """
+)
+
+
+def test_sigterm_ends_in_a_checkpoint_too(tmp_path):
+    # A scheduler's stop (Slurm's SIGTERM): without a handler it would kill the interpreter with no checkpoint.
+    child = subprocess.Popen(
+        [sys.executable, "-c", TERM_SCRIPT, str(tmp_path)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ, RAYON_NUM_THREADS="1"),
+    )
+    line = child.stderr.readline()
+    assert "epoch" in line, line
+    time.sleep(0.5)
+    child.send_signal(signal.SIGTERM)
+    out, err = child.communicate(timeout=120)
+    assert child.returncode == 130, err
+    assert f"INTERRUPTED SIGTERM {tmp_path / NAME}" in out
+    assert (tmp_path / NAME / "checkpoints" / "LATEST").is_file()
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL, "this interpreter's own handler is untouched"
+
+
+def test_failures_are_cairn_errors_and_the_right_builtins(tmp_path):
+    from cairn_rl import errors
+
+    with pytest.raises(errors.ConfigError, match="schedule.batch_sise") as caught:
+        cairn_rl.train(**RUN, out=tmp_path, overrides=["schedule.batch_sise=3"])
+    assert isinstance(caught.value, ValueError) and isinstance(caught.value, cairn_rl.CairnError)
+    with pytest.raises(errors.OutOfMemory, match="her.capacity") as caught:
+        cairn_rl.train(**RUN, out=tmp_path, overrides={"her.capacity": 4_000_000_000})
+    assert isinstance(caught.value, MemoryError)
+    with pytest.raises(errors.Diverged) as caught:
+        cairn_rl.train(**RUN, out=tmp_path / "diverged", overrides={"dqn.learner.learning_rate": 1e38})
+    assert isinstance(caught.value, FloatingPointError)
+    run = cairn_rl.train(**RUN, out=tmp_path / "twice", epochs=2)
+    with pytest.raises(errors.RunExists) as caught:
+        cairn_rl.train(**RUN, out=tmp_path / "twice", epochs=2)
+    assert isinstance(caught.value, FileExistsError) and isinstance(caught.value, OSError)
+    # The pointer and the summary lost: refused with its reason, nothing changed; the fallback resumes it.
+    (run.dir / "checkpoints" / "LATEST").unlink()
+    (run.dir / "summary.json").unlink()
+    metrics = (run.dir / "metrics.csv").read_bytes()
+    with pytest.raises(errors.ResumeRefused, match="--fallback") as caught:
+        cairn_rl.resume(run.dir)
+    assert caught.value.reason == "lost" and isinstance(caught.value, ValueError)
+    assert (run.dir / "metrics.csv").read_bytes() == metrics
+    resumed = cairn_rl.resume(run.dir, epochs=3, fallback=True)
+    assert resumed.summary["epochs_done"] == 3
+
+
 def test_ctrl_c_ends_in_a_checkpoint_and_the_run_resumes(tmp_path):
     child = subprocess.Popen(
         [sys.executable, "-c", SCRIPT, str(tmp_path)],

@@ -141,3 +141,40 @@ def test_clip_targets_clamps_the_target_critics_only():
         clip_targets(model)
     with pytest.raises(TypeError, match="no target critics"):
         clip_targets(object())
+
+
+def test_the_adapter_honours_indices_and_reset_options():
+    from cairn_rl.errors import InputError
+
+    env = CairnSb3VecEnv("point-reach", 3)
+    env.seed(3)
+    env.set_options({"episode_seed": 42})
+    obs = env.reset()
+    # Every env started Cairn's episode 42, as the single env does with the same option.
+    single = cairn_rl.CairnGoalEnv("point-reach")
+    first, _ = single.reset(options={"episode_seed": 42})
+    for key in first:
+        for i in range(3):
+            np.testing.assert_array_equal(obs[key][i], first[key])
+    # Options are used once: the next reset draws from the seeds again.
+    again = env.reset()
+    assert not np.array_equal(again["desired_goal"][0], first["desired_goal"])
+    env.set_options([None, {"episode_seed": 42}, None])
+    obs = env.reset()
+    np.testing.assert_array_equal(obs["desired_goal"][1], first["desired_goal"])
+    env.set_options({"colour": "red"})
+    with pytest.raises(InputError, match="colour"):
+        env.reset()
+    # Indices: checked, and a method of one env is that env's.
+    assert len(env.get_attr("single_action_space", indices=[0, 2])) == 2
+    with pytest.raises(InputError, match="out of range"):
+        env.get_attr("single_action_space", indices=[3])
+    with pytest.raises(InputError, match="for all 3 envs"):
+        env.set_attr("render_mode", None, indices=[1])
+    env.set_attr("render_mode", None)
+    obs = env.reset()
+    row = {key: value[2] for key, value in obs.items()}
+    [subgoal] = env.env_method("subgoal", 0, row, indices=[2])
+    np.testing.assert_array_equal(subgoal, env.vector.subgoal(2, 0, row))
+    rewards = env.env_method("compute_reward", obs["achieved_goal"], obs["desired_goal"], None, indices=[0, 1])
+    assert len(rewards) == 2
