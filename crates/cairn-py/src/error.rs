@@ -160,4 +160,3 @@ fn train_kind(error: &TrainError) -> Kind {
         _ => Kind::Config,
     }
 }
-

@@ -1,7 +1,7 @@
 """Builds the extension as maturin does (`cargo rustc -p cairn-py --features python`) and checks that it reused
 the test build's artifacts: after `cargo test --workspace`, it may compile only what the test build does not have
-(PyO3, NumPy's bindings) and the two crates whose features differ on purpose (cairn-train's test-only
-`fault-injection`, cairn-py's `python`). If it compiled anything else (burn, say, 20 minutes on CI's two cores),
+(PyO3, NumPy's bindings), the crates whose features differ on purpose (cairn-run-dir's and cairn-train's test-only
+`fault-injection`, cairn-py's `python`) and cairn-report, which depends on cairn-run-dir (seconds, all of them). If it compiled anything else (burn, say, 20 minutes on CI's two cores),
 the feature-alignment lists of crates/cairn-py/Cargo.toml have drifted: it names what was rebuilt and exits 1.
 
 Run from the repository root after `cargo test --workspace`: `python3 crates/cairn-py/tests/check_features.py`.
@@ -17,7 +17,7 @@ EXTENSION_BUILD = [
     "cargo", "rustc", "--features", "python", "--features", "pyo3/extension-module",
     "--manifest-path", "crates/cairn-py/Cargo.toml", "--lib", "--crate-type", "cdylib",
 ]
-REBUILT_ON_PURPOSE = {"cairn-py", "cairn-train"}
+REBUILT_ON_PURPOSE = {"cairn-py", "cairn-train", "cairn-run-dir", "cairn-report"}
 
 
 def workspace_packages() -> set[str]:

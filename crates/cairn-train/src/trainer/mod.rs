@@ -525,20 +525,16 @@ impl Trainer {
                 self.progress.cycle += 1;
                 observer.cycle(&self.progress);
                 if stop.load(Ordering::SeqCst) {
-                    self.save_checkpoint()?;
-                    self.paths.event(
-                        &self.disk,
-                        self.wall_seconds(),
-                        "interrupted",
-                        serde_json::json!({ "epoch": self.progress.epoch, "cycle": self.progress.cycle }),
-                    )?;
-                    return Err(self.interrupted());
+                    return Err(self.interrupt()?);
                 }
             }
-            let metrics = self.finish_epoch()?;
+            let metrics = match self.finish_epoch(stop) {
+                Err(TrainError::Interrupted { .. }) => return Err(self.interrupt()?),
+                other => other?,
+            };
             observer.epoch(&metrics);
         }
-        self.final_evaluation = self.final_evaluation()?;
+        self.final_evaluation = self.final_evaluation(stop)?;
         let summary = self.write_summary()?;
         self.paths.event(
             &self.disk,
@@ -547,6 +543,14 @@ impl Trainer {
             serde_json::json!({ "final_success": summary.final_success }),
         )?;
         Ok(summary)
+    }
+
+    /// Stops the run where it stands: a checkpoint, an `interrupted` event, and the error to return.
+    fn interrupt(&mut self) -> Result<TrainError, TrainError> {
+        self.save_checkpoint()?;
+        let fields = serde_json::json!({ "epoch": self.progress.epoch, "cycle": self.progress.cycle });
+        self.paths.event(&self.disk, self.wall_seconds(), "interrupted", fields)?;
+        Ok(self.interrupted())
     }
 
     /// The interruption error of the run as it stands.
@@ -566,7 +570,7 @@ impl Trainer {
             profile: r.profile.clone(),
             epochs_planned: r.epochs,
             epochs_done: self.progress.epoch,
-            finished: self.progress.epoch >= r.epochs || self.stopped_early(),
+            finished: (self.progress.epoch >= r.epochs || self.stopped_early()) && self.evaluated(),
             stopped_early: self.progress.epoch < r.epochs && self.stopped_early(),
             final_success: self.progress.last_success,
             best_success: self.progress.best_success,
@@ -583,8 +587,14 @@ impl Trainer {
         Ok(summary)
     }
 
-    fn finish_epoch(&mut self) -> Result<EpochMetrics, TrainError> {
-        let tests = self.epoch_tests()?;
+    /// Whether the final evaluation the schedule asks for (if any) was made at the epoch the run stands at.
+    fn evaluated(&self) -> bool {
+        self.config.schedule.final_test_episodes == 0
+            || self.final_evaluation.as_ref().is_some_and(|e| e.epoch == self.progress.epoch)
+    }
+
+    fn finish_epoch(&mut self, stop: &AtomicBool) -> Result<EpochMetrics, TrainError> {
+        let tests = self.epoch_tests(stop)?;
         let k_count = self.subgoal_names.len();
         // Parameters in force during the epoch, then the adaptive record moves (chained tests feed it).
         let values =
