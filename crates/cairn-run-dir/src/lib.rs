@@ -39,6 +39,7 @@
 
 pub mod checkpoints;
 mod disk;
+pub mod lease;
 mod metrics;
 mod name;
 #[cfg(feature = "fault-injection")]
@@ -52,6 +53,7 @@ use std::path::{Path, PathBuf};
 
 pub use checkpoints::Committed;
 pub use disk::Disk;
+pub use lease::{Holder, Lease};
 pub use run_dir::{RunDir, RunLock};
 pub use state::{Evidence, Fallback, Refusal, State};
 

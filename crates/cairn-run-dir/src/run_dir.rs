@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::checkpoints::POINTER;
 use crate::disk::Disk;
+use crate::lease::Lease;
 use crate::{CHECKPOINTS, CONFIG, EVENTS, METRICS, Refusal, RunDirError, SUMMARY};
 
 /// A run directory (`docs/run-directory.md`), which need not exist yet.
@@ -148,19 +149,48 @@ impl RunDir {
     }
 }
 
-/// An exclusive OS lock on a run directory (`.lock`), held while a process trains it. The kernel drops it with its
-/// process, so a kill -9 never leaves a stale lock; the file keeps the holder's process id for the refusal message.
+/// The one writer's hold on a run directory, while a process trains it: an exclusive OS lock (`.lock`; the
+/// kernel drops it with its process, so a kill -9 never leaves a stale lock; the file keeps the holder's process
+/// id for the refusal message) and a [`Lease`] (`.lease`: host, pid, heartbeat), which keeps out a writer on
+/// another node where the filesystem does not share the lock (Lustre, some NFS setups; `docs/reliability.md`).
 #[derive(Debug)]
 pub struct RunLock {
-    _file: fs::File,
+    _file: Option<fs::File>,
+    lease: Lease,
 }
 
 impl RunLock {
-    /// Takes the lock of `dir`.
+    /// Takes the lock and the lease of `dir`.
     ///
     /// # Errors
-    /// [`RunDirError::Busy`] naming the process that holds it; [`RunDirError::File`].
+    /// [`RunDirError::Busy`] naming the process (and host) that holds either; [`RunDirError::File`].
     pub fn acquire(dir: &Path) -> Result<Self, RunDirError> {
+        let file = if cfg!(feature = "fault-injection") && std::env::var_os("CAIRN_FAULT_NO_FLOCK").is_some() {
+            None // tests only: a filesystem whose lock another node does not see
+        } else {
+            Some(Self::flock(dir)?)
+        };
+        Ok(Self { _file: file, lease: Lease::acquire(dir)? })
+    }
+
+    /// Renews the lease (at most every [`lease::RENEW`](crate::lease::RENEW)), after checking it is still this
+    /// process's.
+    ///
+    /// # Errors
+    /// [`RunDirError::Busy`] when another process took the lease over (this one must stop writing).
+    pub fn renew(&mut self) -> Result<(), RunDirError> {
+        self.lease.renew()
+    }
+
+    /// Checks that the lease is still this process's, before a write that removes files.
+    ///
+    /// # Errors
+    /// As [`RunLock::renew`].
+    pub fn check(&self) -> Result<(), RunDirError> {
+        self.lease.check()
+    }
+
+    fn flock(dir: &Path) -> Result<fs::File, RunDirError> {
         use std::io::{Read, Seek};
         let path = dir.join(".lock");
         let mut file = fs::OpenOptions::new()
@@ -178,7 +208,7 @@ impl RunLock {
                     .and_then(|_| file.write_all(pid.as_bytes()))
                     .and_then(|()| file.flush())
                     .map_err(|e| RunDirError::file(&path, e))?;
-                Ok(Self { _file: file })
+                Ok(file)
             }
             Err(fs::TryLockError::WouldBlock) => {
                 let mut holder = String::new();

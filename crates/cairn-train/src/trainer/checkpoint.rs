@@ -49,6 +49,10 @@ impl Trainer {
     /// Writes the next checkpoint and switches `checkpoints/LATEST` to it (the `checkpoints` module): every file
     /// fsynced and listed with its checksum before the one rename that commits it.
     pub(super) fn save_checkpoint(&mut self) -> Result<(), TrainError> {
+        // A save removes checkpoints: only while this process still holds the run's lease.
+        if let Some(lock) = &self.lock {
+            lock.check()?;
+        }
         let pending = checkpoints::begin(&self.disk, &self.paths.checkpoints())?;
         let learner_dir = pending.dir.join(LEARNER);
         self.disk.external::<TrainError>("save the learner", &learner_dir, || {

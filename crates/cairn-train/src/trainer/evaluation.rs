@@ -42,6 +42,7 @@ impl Trainer {
             if stop.load(Ordering::SeqCst) {
                 return Err(self.interrupted());
             }
+            self.renew_lease()?;
         }
         let needed = if self.spec.terminates_on_success { 1 } else { self.config.schedule.success_hold_steps };
         let successes = slots.iter().filter(|s| s.hits >= needed).count();

@@ -352,9 +352,12 @@ impl Trainer {
         let subgoal_names = bound.labels();
         let subgoal_count = subgoal_names.len();
         let demonstrator = Demonstrator::new(config.demonstrator, bound)?;
+        let before = crate::memory::resident_bytes();
         let first = task.make_env();
+        let env_bytes =
+            crate::memory::resident_bytes().zip(before).map_or(0, |(after, before)| after.saturating_sub(before));
         let spec = first.spec().clone();
-        crate::memory::check(&config, &agent, &spec, with_replay)?;
+        crate::memory::check(&config, &agent, &spec, with_replay, env_bytes)?;
         let train_envs: Vec<_> =
             std::iter::once(first).chain((1..config.schedule.lockstep).map(|_| task.make_env())).collect();
         let test_envs: Vec<_> = (0..config.schedule.test_episodes).map(|_| task.make_env()).collect();
@@ -523,6 +526,7 @@ impl Trainer {
             while self.progress.cycle < self.config.schedule.cycles_per_epoch {
                 self.train_cycle()?;
                 self.progress.cycle += 1;
+                self.renew_lease()?;
                 observer.cycle(&self.progress);
                 if stop.load(Ordering::SeqCst) {
                     return Err(self.interrupt()?);
@@ -543,6 +547,15 @@ impl Trainer {
             serde_json::json!({ "final_success": summary.final_success }),
         )?;
         Ok(summary)
+    }
+
+    /// Renews the writer's lease on the run directory (throttled), refusing to go on where another process took
+    /// it over.
+    pub(super) fn renew_lease(&mut self) -> Result<(), TrainError> {
+        match &mut self.lock {
+            Some(lock) => Ok(lock.renew()?),
+            None => Ok(()),
+        }
     }
 
     /// Stops the run where it stands: a checkpoint, an `interrupted` event, and the error to return.
