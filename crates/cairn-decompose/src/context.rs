@@ -4,8 +4,12 @@
 use std::ops::Range;
 
 use crate::RecordedEpisode;
-use crate::infer::QUORUM;
 
+/// Keyframes (and settlings) closer than this share of an episode are one.
+pub const MERGE: f64 = 0.05;
+/// The share of the episodes that must show a keyframe (two of three, seven of ten; one of one): a consensus
+/// that one odd demonstration (a detour, a slip) does not break.
+pub const QUORUM: f64 = 2.0 / 3.0;
 /// Steps from a keyframe on that a component must keep its value to count as held there.
 pub(crate) const HOLD: usize = 2;
 /// The widest spread of a via-point's time over the episodes (as a share of the episode): a point passed at

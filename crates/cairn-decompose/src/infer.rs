@@ -33,11 +33,7 @@ use crate::context::{
 use crate::keyframes::{contacts, observation_references, settlings, via_points};
 use crate::{DecomposeError, Episodes, RecordedEpisode};
 
-/// Keyframes (and settlings) closer than this share of an episode are one.
-pub const MERGE: f64 = 0.05;
-/// The share of the episodes that must show a keyframe (two of three, seven of ten; one of one): a consensus
-/// that one odd demonstration (a detour, a slip) does not break.
-pub const QUORUM: f64 = 2.0 / 3.0;
+pub use crate::context::{MERGE, QUORUM};
 /// Why a subgoal is there: what was seen, in how many episodes, where in them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evidence {

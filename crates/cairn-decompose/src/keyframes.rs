@@ -2,10 +2,9 @@
 //! in every episode that shows it.
 
 use crate::context::{
-    Context, Keyframe, Relation, STEADY, VIA_QUORUM, VIA_REACH, VIA_SPREAD, centimetres, consistent, distance, median,
-    median_vector, rounded, waypoints,
+    Context, Keyframe, MERGE, Relation, STEADY, VIA_QUORUM, VIA_REACH, VIA_SPREAD, centimetres, consistent, distance,
+    median, median_vector, rounded, waypoints,
 };
-use crate::infer::MERGE;
 
 /// Settling keyframes: components that reach their final value during the episode (not at its start), grouped
 /// when they settle within [`MERGE`] of each other.
@@ -132,7 +131,7 @@ pub(crate) fn observation_references(cx: &Context<'_>) -> Vec<Keyframe> {
 
 /// Via-point keyframes: points that at least [`VIA_QUORUM`] of the episodes' paths of a component pass (nine of
 /// ten, all of three: a path crosses many points, and two noisy paths of three meet by chance), turning there in
-/// at least [`QUORUM`](crate::infer::QUORUM) of them (a point on the straight run between two corners is no step of the task), between
+/// at least [`QUORUM`](crate::context::QUORUM) of them (a point on the straight run between two corners is no step of the task), between
 /// starting to move and settling, at about the same share of the episode ([`VIA_SPREAD`]), neither at the start
 /// nor at the final value. A path passes a point when it comes within [`VIA_REACH`] success thresholds of it, and
 /// turns there when one of its corners (Ramer-Douglas-Peucker waypoints at twice the tolerance) is as near.
