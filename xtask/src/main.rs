@@ -26,11 +26,11 @@ pub const CI_STEPS: [&[&str]; 4] = [
 #[command(name = "xtask", about = "Developer tasks for the Cairn workspace")]
 struct Cli {
     #[command(subcommand)]
-    task: Task,
+    job: Job,
 }
 
 #[derive(Debug, Subcommand)]
-enum Task {
+enum Job {
     /// Run the checks of `.ci/run`: formatting, clippy with warnings as errors, the whole test suite, and the
     /// Python package's tests.
     Ci,
@@ -55,16 +55,16 @@ fn run_step(step: &[&str]) -> Result<()> {
 }
 
 fn main() -> Result<()> {
-    match Cli::parse().task {
-        Task::Ci => {
+    match Cli::parse().job {
+        Job::Ci => {
             for step in CI_STEPS {
                 run_step(step)?;
             }
             eprintln!("==> all CI checks passed");
         }
-        Task::Ablate(args) => ablate::run(*args)?,
-        Task::Report(args) => report::run(&args)?,
-        Task::Wall(args) => wall::run(&args)?,
+        Job::Ablate(args) => ablate::run(*args)?,
+        Job::Report(args) => report::run(&args)?,
+        Job::Wall(args) => wall::run(&args)?,
     }
     Ok(())
 }

@@ -2,15 +2,15 @@
 //! `cargo run -p cairn-manip --release --example render -- [OUT_DIR] [SEED] [TASK]` (default `target/manip-render`).
 
 use cairn_manip::render::{Camera, record_scripted, save_gif, save_png};
-use cairn_manip::{ManipEnv, Task};
+use cairn_manip::{ManipEnv, ManipTask};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let out = std::path::PathBuf::from(args.first().map_or("target/manip-render", String::as_str));
     let seed: u64 = args.get(1).map_or(Ok(0), |s| s.parse())?;
     let tasks = match args.get(2) {
-        Some(name) => vec![Task::from_name(name)?],
-        None => Task::ALL.to_vec(),
+        Some(name) => vec![ManipTask::from_name(name)?],
+        None => ManipTask::ALL.to_vec(),
     };
     let cameras = [Camera::front(480, 360), Camera::side(480, 360)];
     for task in tasks {

@@ -1,13 +1,13 @@
 //! Random-action stress run: `cargo run -p cairn-manip --release --example robustness -- [STEPS] [TASK]`.
 
-use cairn_manip::{Task, robustness};
+use cairn_manip::{ManipTask, robustness};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let steps: u64 = args.first().map_or(Ok(1_000_000), |s| s.parse())?;
     let tasks = match args.get(1) {
-        Some(name) => vec![Task::from_name(name)?],
-        None => Task::ALL.to_vec(),
+        Some(name) => vec![ManipTask::from_name(name)?],
+        None => ManipTask::ALL.to_vec(),
     };
     for task in tasks {
         let start = std::time::Instant::now();

@@ -1,13 +1,13 @@
 //! Runs the scripted solvers: `cargo run -p cairn-manip --release --example solve -- [TASK] [SEEDS] [--trace SEED]`.
 
 use cairn_env::GoalEnv;
-use cairn_manip::{ManipEnv, Task, scripted};
+use cairn_manip::{ManipEnv, ManipTask, scripted};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let tasks: Vec<Task> = match args.first().map(String::as_str) {
-        None | Some("all") => Task::ALL.to_vec(),
-        Some(name) => vec![Task::from_name(name)?],
+    let tasks: Vec<ManipTask> = match args.first().map(String::as_str) {
+        None | Some("all") => ManipTask::ALL.to_vec(),
+        Some(name) => vec![ManipTask::from_name(name)?],
     };
     let seeds: u64 = args.get(1).map_or(Ok(500), |s| s.parse())?;
     if let Some(i) = args.iter().position(|a| a == "--trace") {

@@ -1,7 +1,7 @@
 //! Physics step sweep: solver success and speed per (dt, steps per action, solver iterations):
 //! `cargo run -p cairn-manip --release --example sweep -- [SEEDS]`.
 
-use cairn_manip::{ManipConfig, ManipEnv, PhysicsConfig, Task, bench, scripted};
+use cairn_manip::{ManipConfig, ManipEnv, ManipTask, PhysicsConfig, bench, scripted};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seeds: u64 = std::env::args().nth(1).map_or(Ok(100), |s| s.parse())?;
@@ -22,14 +22,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ..PhysicsConfig::default()
         };
         let mut line = format!("dt {dt:.3} x {steps:2}, {iterations} iterations, prediction {prediction}:");
-        for task in [Task::ChestPush, Task::ChestPick, Task::BlockStack { blocks: 2 }] {
+        for task in [ManipTask::ChestPush, ManipTask::ChestPick, ManipTask::BlockStack { blocks: 2 }] {
             let config = ManipConfig { physics, ..ManipConfig::new(task) };
             let mut env = ManipEnv::with_config(config)?;
             let report = scripted::evaluate_env(&mut env, 0..seeds)?;
             let rate = bench::measure(config, 5000, 0)?;
             line += &format!("  {} {:5.1} % {:6.0}/s", task.name(), 100.0 * report.rate(), rate.steps_per_second());
         }
-        let robust = cairn_manip::robustness::random_run_with(physics, Task::ChestPush, 20_000, 3)
+        let robust = cairn_manip::robustness::random_run_with(physics, ManipTask::ChestPush, 20_000, 3)
             .map_or_else(|e| e.split(':').next().unwrap_or("").to_string(), |_| "ok".into());
         println!("{line}  robustness (chest-push, 20k random steps): {robust}");
     }

@@ -6,7 +6,7 @@ use cairn_env::GoalEnv;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::{ManipConfig, ManipEnv, ManipError, Task};
+use crate::{ManipConfig, ManipEnv, ManipError, ManipTask};
 
 /// One task's measured speed.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,5 +60,5 @@ pub fn measure(config: ManipConfig, steps: u64, seed: u64) -> Result<StepRate, M
 /// # Errors
 /// Never for the crate's tasks.
 pub fn measure_all(steps: u64, seed: u64) -> Result<Vec<StepRate>, ManipError> {
-    Task::ALL.iter().map(|&t| measure(ManipConfig::new(t), steps, seed)).collect()
+    ManipTask::ALL.iter().map(|&t| measure(ManipConfig::new(t), steps, seed)).collect()
 }

@@ -13,7 +13,7 @@ use crate::geometry::{
     GRIPPER_START_LOW, LID_TRAVEL, MAX_WIDTH, SPAWN_SEPARATION, STACK_BLOCK_AREA, TARGET_SEPARATION, WORKSPACE,
 };
 use crate::scene::{ChestKind, Scene};
-use crate::{ManipError, PhysicsConfig, Task};
+use crate::{ManipError, ManipTask, PhysicsConfig};
 
 /// Steps of an episode (reference: 50).
 pub const EPISODE_STEPS: usize = 50;
@@ -29,7 +29,7 @@ pub const GRASPED_WIDTH: f32 = 2.0 * BLOCK_HALF;
 #[serde(deny_unknown_fields)]
 pub struct ManipConfig {
     /// The task.
-    pub task: Task,
+    pub task: ManipTask,
     /// The physics parameters.
     #[serde(default)]
     pub physics: PhysicsConfig,
@@ -45,7 +45,7 @@ fn default_steps() -> usize {
 impl ManipConfig {
     /// The task with default physics and the reference's 50 steps.
     #[must_use]
-    pub fn new(task: Task) -> Self {
+    pub fn new(task: ManipTask) -> Self {
         Self { task, physics: PhysicsConfig::default(), max_steps: EPISODE_STEPS }
     }
 
@@ -71,15 +71,15 @@ impl ManipConfig {
 ///
 /// Actions move the tip target by 5 cm per unit (entries are clipped to [-1, 1], as the reference clips them; the
 /// fourth, where there is one, sets the finger width from 0 at -1 to 0.07 m at +1). Layouts, thresholds and action
-/// spaces are the [`Task`]'s; the reward is the cairn-env sparse reward on the
+/// spaces are the [`ManipTask`]'s; the reward is the cairn-env sparse reward on the
 /// whole goal vector; episodes last 50 steps and never terminate early. The door coordinate is the door's (or
 /// lid's) displacement from closed in metres; the final goal asks for the open limit (0.12 / 0.10), and once the
 /// door comes within 1 cm of it the door latches there exactly, so "open" costs nothing of the threshold.
 ///
 /// ```
 /// use cairn_env::GoalEnv;
-/// use cairn_manip::{ManipEnv, Task};
-/// let mut env = ManipEnv::new(Task::ChestPick).unwrap();
+/// use cairn_manip::{ManipEnv, ManipTask};
+/// let mut env = ManipEnv::new(ManipTask::ChestPick).unwrap();
 /// let first = env.reset(3);
 /// assert_eq!((first.observation.len(), first.desired_goal.len()), (44, 8));
 /// assert!(env.step(&[0.0, 0.0, f32::NAN, 0.0]).is_err());
@@ -134,7 +134,7 @@ impl ManipEnv {
     ///
     /// # Errors
     /// [`ManipError::InvalidConfig`] for a bad block count.
-    pub fn new(task: Task) -> Result<Self, ManipError> {
+    pub fn new(task: ManipTask) -> Result<Self, ManipError> {
         Self::with_config(ManipConfig::new(task))
     }
 
@@ -143,7 +143,7 @@ impl ManipEnv {
     /// # Errors
     /// [`ManipError::UnknownTask`].
     pub fn from_name(name: &str) -> Result<Self, ManipError> {
-        Self::new(Task::from_name(name)?)
+        Self::new(ManipTask::from_name(name)?)
     }
 
     /// An env from a full configuration.
@@ -189,7 +189,7 @@ impl ManipEnv {
 
     /// The task.
     #[must_use]
-    pub fn task(&self) -> Task {
+    pub fn task(&self) -> ManipTask {
         self.config.task
     }
 
@@ -227,11 +227,11 @@ impl ManipEnv {
         let task = self.config.task;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (start, width) = match task {
-            Task::ChestPush | Task::Push => (GRIPPER_START_LOW, 0.0),
-            Task::Reach => (GRIPPER_START, 0.0),
-            Task::ChestPick | Task::BlockStack { .. } => (GRIPPER_START, MAX_WIDTH),
+            ManipTask::ChestPush | ManipTask::Push => (GRIPPER_START_LOW, 0.0),
+            ManipTask::Reach => (GRIPPER_START, 0.0),
+            ManipTask::ChestPick | ManipTask::BlockStack { .. } => (GRIPPER_START, MAX_WIDTH),
         };
-        let area = if matches!(task, Task::BlockStack { .. }) { STACK_BLOCK_AREA } else { CHEST_BLOCK_AREA };
+        let area = if matches!(task, ManipTask::BlockStack { .. }) { STACK_BLOCK_AREA } else { CHEST_BLOCK_AREA };
         let mut taken = vec![[start[0], start[1]]];
         let mut blocks = Vec::new();
         for _ in 0..task.num_blocks() {
@@ -241,18 +241,18 @@ impl ManipEnv {
         }
         self.order = (0..blocks.len()).collect();
         let goal = match task {
-            Task::ChestPush => vec![DOOR_TRAVEL, CHEST_TARGET[0], CHEST_TARGET[1], CHEST_TARGET[2]]
+            ManipTask::ChestPush => vec![DOOR_TRAVEL, CHEST_TARGET[0], CHEST_TARGET[1], CHEST_TARGET[2]]
                 .into_iter()
                 .chain([CHEST_TARGET[0] + 0.03, CHEST_TARGET[1], CHEST_TARGET[2]])
                 .collect(),
-            Task::ChestPick => {
+            ManipTask::ChestPick => {
                 let mut g = vec![LID_TRAVEL];
                 g.extend(CHEST_TARGET);
                 g.extend(ABOVE_CHEST);
                 g.push(RELEASED_WIDTH);
                 g
             }
-            Task::BlockStack { blocks: n } => {
+            ManipTask::BlockStack { blocks: n } => {
                 self.order.shuffle(&mut rng);
                 let t = sample_apart(&mut rng, area, &taken[1..], TARGET_SEPARATION);
                 let mut g = Vec::new();
@@ -264,8 +264,8 @@ impl ManipEnv {
                 g.push(GRASPED_WIDTH);
                 g
             }
-            Task::Reach => (0..3).map(|i| rng.random_range(WORKSPACE[i][0]..WORKSPACE[i][1])).collect(),
-            Task::Push => {
+            ManipTask::Reach => (0..3).map(|i| rng.random_range(WORKSPACE[i][0]..WORKSPACE[i][1])).collect(),
+            ManipTask::Push => {
                 let t = sample_apart(&mut rng, CHEST_BLOCK_AREA, &taken[1..], 0.05);
                 vec![t[0], t[1], BLOCK_REST_Z]
             }
@@ -285,7 +285,7 @@ impl ManipEnv {
         for &b in &self.order {
             g.extend(scene.block(b));
         }
-        if task != Task::Push {
+        if task != ManipTask::Push {
             g.extend(scene.tip());
         }
         if task.uses_fingers() {

@@ -9,9 +9,9 @@
 //! `docs/paper-defaults.md`; the physics parameters are in [`PhysicsConfig`], documented with their
 //! sources.
 //!
-//! - [`ManipEnv`] implements [`cairn_env::GoalEnv`] for every [`Task`]; goals are vectors with named components
+//! - [`ManipEnv`] implements [`cairn_env::GoalEnv`] for every [`ManipTask`]; goals are vectors with named components
 //!   (`door`, `block`, `first_block`, `gripper`, `finger`, ...) that the task's decomposition
-//!   ([`Task::decomposition`], the same TOML data abstract demonstrations use) refers to.
+//!   ([`ManipTask::decomposition`], the same TOML data abstract demonstrations use) refers to.
 //! - [`scripted`] solves each task by working through that decomposition's subgoals with hand-written controllers:
 //!   proof that the physics is learnable and the decompositions lead to the goal.
 //! - [`render`] draws episodes headless on the CPU to PNG frames and GIFs; [`robustness`] and [`bench`](mod@bench) hold the
@@ -19,9 +19,9 @@
 //!
 //! ```
 //! use cairn_env::GoalEnv;
-//! use cairn_manip::{ManipEnv, Task, scripted::ScriptedSolver};
+//! use cairn_manip::{ManipEnv, ManipTask, scripted::ScriptedSolver};
 //!
-//! let mut env = ManipEnv::new(Task::BlockStack { blocks: 2 })?;
+//! let mut env = ManipEnv::new(ManipTask::BlockStack { blocks: 2 })?;
 //! let mut solver = ScriptedSolver::new(&env)?;
 //! let first = env.reset(7);
 //! assert_eq!((first.observation.len(), first.desired_goal.len()), (40, 10));
@@ -55,4 +55,4 @@ pub use env::{
 };
 pub use error::ManipError;
 pub use scene::{ChestKind, Scene};
-pub use task::{BLOCK_ROLES, TASK_NAMES, Task};
+pub use task::{BLOCK_ROLES, ManipTask, TASK_NAMES};

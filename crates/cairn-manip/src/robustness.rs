@@ -5,7 +5,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::geometry::{BLOCK_HALF, TABLE_TOP};
-use crate::{ManipEnv, ManipError, Task};
+use crate::{ManipEnv, ManipError, ManipTask};
 
 /// How deep (m) a block may sink into a box before it counts as passing through: 5 mm, a sixth of the block. A
 /// cube's faces are all at least half a side from its centre, so a block whose centre comes within
@@ -32,7 +32,7 @@ pub struct RobustnessReport {
 ///
 /// # Errors
 /// A message naming the step and the violation.
-pub fn random_run(task: Task, steps: u64, seed: u64) -> Result<RobustnessReport, String> {
+pub fn random_run(task: ManipTask, steps: u64, seed: u64) -> Result<RobustnessReport, String> {
     random_run_with(crate::PhysicsConfig::default(), task, steps, seed)
 }
 
@@ -42,7 +42,7 @@ pub fn random_run(task: Task, steps: u64, seed: u64) -> Result<RobustnessReport,
 /// A message naming the step and the violation.
 pub fn random_run_with(
     physics: crate::PhysicsConfig,
-    task: Task,
+    task: ManipTask,
     steps: u64,
     seed: u64,
 ) -> Result<RobustnessReport, String> {
@@ -127,7 +127,7 @@ pub fn random_run_with(
 ///
 /// # Errors
 /// The first contract violation.
-pub fn conformance(task: Task, seeds: std::ops::Range<u64>) -> Result<(), ManipError> {
+pub fn conformance(task: ManipTask, seeds: std::ops::Range<u64>) -> Result<(), ManipError> {
     let config = crate::ManipConfig::new(task);
     config.validate()?;
     conformance::check_env(

@@ -7,8 +7,8 @@
 //! tasks shows the physics is learnable by contact and friction alone and the decompositions lead to the goal.
 //!
 //! ```
-//! use cairn_manip::{Task, scripted};
-//! let report = scripted::evaluate(Task::ChestPush, 0..2).unwrap();
+//! use cairn_manip::{ManipTask, scripted};
+//! let report = scripted::evaluate(ManipTask::ChestPush, 0..2).unwrap();
 //! assert_eq!(report.episodes, 2);
 //! ```
 
@@ -16,7 +16,7 @@ use cairn_demo::BoundDecomposition;
 use cairn_env::{GoalEnv, RewardFunction};
 
 use crate::geometry::{ACTION_SCALE, BLOCK_HALF, FINGER_HALF, MAX_WIDTH};
-use crate::{ManipEnv, ManipError, RELEASED_WIDTH, Task};
+use crate::{ManipEnv, ManipError, ManipTask, RELEASED_WIDTH};
 
 /// Height at which the gripper travels with or without a block (a carried block clears a two-block stack).
 const SAFE_Z: f32 = 0.26;
@@ -44,7 +44,7 @@ const LID_PUSH: f32 = 0.05;
 /// A scripted controller for one env's task.
 #[derive(Debug, Clone)]
 pub struct ScriptedSolver {
-    task: Task,
+    task: ManipTask,
     bound: BoundDecomposition,
     subgoal: usize,
     scratch: Vec<f32>,
@@ -163,9 +163,9 @@ impl ScriptedSolver {
         let width = scene.finger_width();
         let k = self.subgoal;
         let (target, fingers) = match self.task {
-            Task::Reach => (part("gripper")?, 0.0),
-            Task::Push => (push(tip, scene.block(0), part("block")?), 0.0),
-            Task::ChestPush => {
+            ManipTask::Reach => (part("gripper")?, 0.0),
+            ManipTask::Push => (push(tip, scene.block(0), part("block")?), 0.0),
+            ManipTask::ChestPush => {
                 let block = scene.block(0);
                 match k {
                     // The subgoal's threshold counts the door as open a few centimetres early; keep pushing until
@@ -182,7 +182,7 @@ impl ScriptedSolver {
                     _ => (push(tip, block, chest_waypoint(block)), 0.0),
                 }
             }
-            Task::ChestPick => {
+            ManipTask::ChestPick => {
                 let block = scene.block(0);
                 match k {
                     _ if !scene.door_latched() => (open_lid(tip, scene), -1.0),
@@ -197,7 +197,7 @@ impl ScriptedSolver {
                     }
                 }
             }
-            Task::BlockStack { .. } => {
+            ManipTask::BlockStack { .. } => {
                 let role = k / 2;
                 let block = scene.block(env.block_order()[role]);
                 if k.is_multiple_of(2) {
@@ -384,7 +384,7 @@ pub fn run_episode(env: &mut ManipEnv, solver: &mut ScriptedSolver, seed: u64) -
 ///
 /// # Errors
 /// An invalid task (a bad block count) or an env error (a bug).
-pub fn episode_actions(task: Task, seed: u64) -> Result<Vec<Vec<f32>>, ManipError> {
+pub fn episode_actions(task: ManipTask, seed: u64) -> Result<Vec<Vec<f32>>, ManipError> {
     let mut env = ManipEnv::new(task)?;
     let mut solver = ScriptedSolver::new(&env)?;
     env.reset(seed);
@@ -401,7 +401,7 @@ pub fn episode_actions(task: Task, seed: u64) -> Result<Vec<Vec<f32>>, ManipErro
 ///
 /// # Errors
 /// An env error (a bug).
-pub fn evaluate(task: Task, seeds: std::ops::Range<u64>) -> Result<SolverReport, ManipError> {
+pub fn evaluate(task: ManipTask, seeds: std::ops::Range<u64>) -> Result<SolverReport, ManipError> {
     let mut env = ManipEnv::new(task)?;
     evaluate_env(&mut env, seeds)
 }

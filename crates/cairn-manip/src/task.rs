@@ -25,7 +25,7 @@ pub const PUSH: &str = include_str!("../decompositions/push.toml");
 
 /// One of the manipulation tasks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Task {
+pub enum ManipTask {
     /// Open the chest's sliding front door, push the block in (3 actions, goal 7, observation 44, threshold 0.05).
     ChestPush,
     /// Slide the lid back, pick the block up and drop it in (4 actions, goal 8, observation 44, threshold 0.03).
@@ -43,30 +43,30 @@ pub enum Task {
     Push,
 }
 
-/// The task names [`Task::from_name`] knows.
+/// The task names [`ManipTask::from_name`] knows.
 pub const TASK_NAMES: [&str; 6] = ["chest-push", "chest-pick", "block-stack", "block-stack-3", "reach", "push"];
 
-impl Task {
+impl ManipTask {
     /// Every task of the crate, BlockStack with 2 and 3 blocks.
-    pub const ALL: [Task; 6] = [
-        Task::ChestPush,
-        Task::ChestPick,
-        Task::BlockStack { blocks: 2 },
-        Task::BlockStack { blocks: 3 },
-        Task::Reach,
-        Task::Push,
+    pub const ALL: [ManipTask; 6] = [
+        ManipTask::ChestPush,
+        ManipTask::ChestPick,
+        ManipTask::BlockStack { blocks: 2 },
+        ManipTask::BlockStack { blocks: 3 },
+        ManipTask::Reach,
+        ManipTask::Push,
     ];
 
     /// The task's name: `chest-push`, `chest-pick`, `block-stack` (two blocks), `block-stack-3`, `reach`, `push`.
     #[must_use]
     pub fn name(&self) -> String {
         match self {
-            Task::ChestPush => "chest-push".into(),
-            Task::ChestPick => "chest-pick".into(),
-            Task::BlockStack { blocks: 2 } => "block-stack".into(),
-            Task::BlockStack { blocks } => format!("block-stack-{blocks}"),
-            Task::Reach => "reach".into(),
-            Task::Push => "push".into(),
+            ManipTask::ChestPush => "chest-push".into(),
+            ManipTask::ChestPick => "chest-pick".into(),
+            ManipTask::BlockStack { blocks: 2 } => "block-stack".into(),
+            ManipTask::BlockStack { blocks } => format!("block-stack-{blocks}"),
+            ManipTask::Reach => "reach".into(),
+            ManipTask::Push => "push".into(),
         }
     }
 
@@ -74,18 +74,18 @@ impl Task {
     #[must_use]
     pub fn description(&self) -> String {
         match self {
-            Task::ChestPush => {
+            ManipTask::ChestPush => {
                 "ChestPush (rapier3d): open the sliding door, push the block into the chest (DDPG, SAC)".into()
             }
-            Task::ChestPick => {
+            ManipTask::ChestPick => {
                 "ChestPick (rapier3d): slide the lid open, pick the block, drop it in the chest (DDPG, SAC)".into()
             }
-            Task::BlockStack { blocks: 2 } => {
+            ManipTask::BlockStack { blocks: 2 } => {
                 "BlockStack (rapier3d): stack 2 blocks on a target, random order (DDPG, SAC)".into()
             }
-            Task::BlockStack { blocks } => format!("BlockStack with {blocks} blocks (rapier3d)"),
-            Task::Reach => "Reach (rapier3d): move the gripper to a point, a sanity task".into(),
-            Task::Push => "Push (rapier3d): push a block to a point, a sanity task".into(),
+            ManipTask::BlockStack { blocks } => format!("BlockStack with {blocks} blocks (rapier3d)"),
+            ManipTask::Reach => "Reach (rapier3d): move the gripper to a point, a sanity task".into(),
+            ManipTask::Push => "Push (rapier3d): push a block to a point, a sanity task".into(),
         }
     }
 
@@ -95,12 +95,12 @@ impl Task {
     /// [`ManipError::UnknownTask`] naming the known ones.
     pub fn from_name(name: &str) -> Result<Self, ManipError> {
         let task = match name {
-            "chest-push" => Task::ChestPush,
-            "chest-pick" => Task::ChestPick,
-            "block-stack" | "block-stack-2" => Task::BlockStack { blocks: 2 },
-            "block-stack-3" => Task::BlockStack { blocks: 3 },
-            "reach" => Task::Reach,
-            "push" => Task::Push,
+            "chest-push" => ManipTask::ChestPush,
+            "chest-pick" => ManipTask::ChestPick,
+            "block-stack" | "block-stack-2" => ManipTask::BlockStack { blocks: 2 },
+            "block-stack-3" => ManipTask::BlockStack { blocks: 3 },
+            "reach" => ManipTask::Reach,
+            "push" => ManipTask::Push,
             _ => {
                 return Err(ManipError::UnknownTask { name: name.into(), known: TASK_NAMES.join(", ") });
             }
@@ -114,7 +114,7 @@ impl Task {
     /// [`ManipError::InvalidConfig`] for BlockStack with other than 2 or 3 blocks.
     pub fn validate(&self) -> Result<(), ManipError> {
         match self {
-            Task::BlockStack { blocks } if !(2..=3).contains(blocks) => Err(ManipError::InvalidConfig {
+            ManipTask::BlockStack { blocks } if !(2..=3).contains(blocks) => Err(ManipError::InvalidConfig {
                 key: "blocks".into(),
                 value: blocks.to_string(),
                 allowed: "2 or 3".into(),
@@ -127,9 +127,9 @@ impl Task {
     #[must_use]
     pub fn num_blocks(&self) -> usize {
         match self {
-            Task::ChestPush | Task::ChestPick | Task::Push => 1,
-            Task::BlockStack { blocks } => *blocks,
-            Task::Reach => 0,
+            ManipTask::ChestPush | ManipTask::ChestPick | ManipTask::Push => 1,
+            ManipTask::BlockStack { blocks } => *blocks,
+            ManipTask::Reach => 0,
         }
     }
 
@@ -137,8 +137,8 @@ impl Task {
     #[must_use]
     pub fn chest(&self) -> ChestKind {
         match self {
-            Task::ChestPush => ChestKind::Door,
-            Task::ChestPick => ChestKind::Lid,
+            ManipTask::ChestPush => ChestKind::Door,
+            ManipTask::ChestPick => ChestKind::Lid,
             _ => ChestKind::None,
         }
     }
@@ -146,7 +146,7 @@ impl Task {
     /// Whether the fourth action (finger width) exists; the pushing tasks keep the fingers closed.
     #[must_use]
     pub fn uses_fingers(&self) -> bool {
-        matches!(self, Task::ChestPick | Task::BlockStack { .. })
+        matches!(self, ManipTask::ChestPick | ManipTask::BlockStack { .. })
     }
 
     /// The action space: a box of 3 or 4 entries in [-1, 1].
@@ -159,8 +159,8 @@ impl Task {
     #[must_use]
     pub fn threshold(&self) -> f32 {
         match self {
-            Task::ChestPush | Task::Reach | Task::Push => 0.05,
-            Task::ChestPick | Task::BlockStack { .. } => 0.03,
+            ManipTask::ChestPush | ManipTask::Reach | ManipTask::Push => 0.05,
+            ManipTask::ChestPick | ManipTask::BlockStack { .. } => 0.03,
         }
     }
 
@@ -168,8 +168,8 @@ impl Task {
     #[must_use]
     pub fn block_names(&self) -> Vec<&'static str> {
         match self {
-            Task::BlockStack { blocks } => BLOCK_ROLES[..*blocks].to_vec(),
-            Task::Reach => Vec::new(),
+            ManipTask::BlockStack { blocks } => BLOCK_ROLES[..*blocks].to_vec(),
+            ManipTask::Reach => Vec::new(),
             _ => vec!["block"],
         }
     }
@@ -185,7 +185,7 @@ impl Task {
             parts.push(("door".into(), 1));
         }
         parts.extend(self.block_names().into_iter().map(|b| (b.to_string(), 3)));
-        if !matches!(self, Task::Push) {
+        if !matches!(self, ManipTask::Push) {
             parts.push(("gripper".into(), 3));
         }
         if self.uses_fingers() {
@@ -229,16 +229,16 @@ impl Task {
     #[must_use]
     pub fn decomposition_source(&self) -> &'static str {
         match self {
-            Task::ChestPush => CHEST_PUSH,
-            Task::ChestPick => CHEST_PICK,
-            Task::BlockStack { blocks: 3 } => BLOCK_STACK_3,
-            Task::BlockStack { .. } => BLOCK_STACK,
-            Task::Reach => REACH,
-            Task::Push => PUSH,
+            ManipTask::ChestPush => CHEST_PUSH,
+            ManipTask::ChestPick => CHEST_PICK,
+            ManipTask::BlockStack { blocks: 3 } => BLOCK_STACK_3,
+            ManipTask::BlockStack { .. } => BLOCK_STACK,
+            ManipTask::Reach => REACH,
+            ManipTask::Push => PUSH,
         }
     }
 
-    /// The task's decomposition, parsed from [`Task::decomposition_source`].
+    /// The task's decomposition, parsed from [`ManipTask::decomposition_source`].
     ///
     /// # Errors
     /// A file that does not parse (a bug; tested).
@@ -253,27 +253,27 @@ mod tests {
 
     #[test]
     fn the_paper_sizes() {
-        let dims = |t: Task| (t.observation_layout().unwrap().dim(), t.goal_layout().unwrap().dim());
-        assert_eq!(dims(Task::ChestPush), (44, 7));
-        assert_eq!(dims(Task::ChestPick), (44, 8));
-        assert_eq!(dims(Task::BlockStack { blocks: 2 }), (40, 10));
-        assert_eq!(dims(Task::BlockStack { blocks: 3 }), (56, 13));
-        assert_eq!(Task::ChestPush.goal_layout().unwrap().to_string(), "door: 1, block: 3, gripper: 3");
-        assert_eq!(Task::ChestPick.goal_layout().unwrap().to_string(), "door: 1, block: 3, gripper: 3, finger: 1");
+        let dims = |t: ManipTask| (t.observation_layout().unwrap().dim(), t.goal_layout().unwrap().dim());
+        assert_eq!(dims(ManipTask::ChestPush), (44, 7));
+        assert_eq!(dims(ManipTask::ChestPick), (44, 8));
+        assert_eq!(dims(ManipTask::BlockStack { blocks: 2 }), (40, 10));
+        assert_eq!(dims(ManipTask::BlockStack { blocks: 3 }), (56, 13));
+        assert_eq!(ManipTask::ChestPush.goal_layout().unwrap().to_string(), "door: 1, block: 3, gripper: 3");
+        assert_eq!(ManipTask::ChestPick.goal_layout().unwrap().to_string(), "door: 1, block: 3, gripper: 3, finger: 1");
         assert_eq!(
-            Task::BlockStack { blocks: 2 }.goal_layout().unwrap().to_string(),
+            ManipTask::BlockStack { blocks: 2 }.goal_layout().unwrap().to_string(),
             "first_block: 3, second_block: 3, gripper: 3, finger: 1"
         );
     }
 
     #[test]
     fn names_round_trip_and_decompositions_bind() {
-        for task in Task::ALL {
-            assert_eq!(Task::from_name(&task.name()).unwrap(), task);
+        for task in ManipTask::ALL {
+            assert_eq!(ManipTask::from_name(&task.name()).unwrap(), task);
             let d = task.decomposition().unwrap();
             d.bind(&task.goal_layout().unwrap(), &task.observation_layout().unwrap()).unwrap();
         }
-        assert!(Task::from_name("juggle").unwrap_err().to_string().contains("chest-pick"));
-        assert!(Task::BlockStack { blocks: 4 }.validate().is_err());
+        assert!(ManipTask::from_name("juggle").unwrap_err().to_string().contains("chest-pick"));
+        assert!(ManipTask::BlockStack { blocks: 4 }.validate().is_err());
     }
 }

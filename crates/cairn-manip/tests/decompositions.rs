@@ -1,16 +1,16 @@
 //! The shipped decompositions bind to their tasks' real layouts and compute the subgoals the paper describes.
 
 use cairn_demo::BoundDecomposition;
-use cairn_manip::{TASK_NAMES, Task};
+use cairn_manip::{ManipTask, TASK_NAMES};
 use proptest::prelude::*;
 
-fn bind_task(task: Task) -> BoundDecomposition {
+fn bind_task(task: ManipTask) -> BoundDecomposition {
     let (goal, observation) = (task.goal_layout().unwrap(), task.observation_layout().unwrap());
     task.decomposition().unwrap().bind(&goal, &observation).unwrap()
 }
 
 fn bind(name: &str) -> BoundDecomposition {
-    bind_task(Task::from_name(name).unwrap())
+    bind_task(ManipTask::from_name(name).unwrap())
 }
 
 #[test]
@@ -74,8 +74,8 @@ fn block_stack_follows_the_roles() {
 
 #[test]
 fn the_two_block_file_on_the_three_block_layout_is_told_what_is_missing() {
-    let three = Task::BlockStack { blocks: 3 };
-    let two = Task::BlockStack { blocks: 2 }.decomposition().unwrap();
+    let three = ManipTask::BlockStack { blocks: 3 };
+    let two = ManipTask::BlockStack { blocks: 2 }.decomposition().unwrap();
     let e = two.bind(&three.goal_layout().unwrap(), &three.observation_layout().unwrap()).unwrap_err().to_string();
     assert!(e.contains("subgoal 0 (`grasp-first`)") && e.contains("`third_block`"), "{e}");
 }
@@ -84,10 +84,10 @@ fn the_two_block_file_on_the_three_block_layout_is_told_what_is_missing() {
 fn a_decomposition_read_from_a_file_names_the_file_in_binding_errors() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("two-blocks.toml");
-    std::fs::write(&path, Task::BlockStack { blocks: 2 }.decomposition_source()).unwrap();
+    std::fs::write(&path, ManipTask::BlockStack { blocks: 2 }.decomposition_source()).unwrap();
     let read = cairn_demo::Decomposition::from_file(&path).unwrap();
-    assert_eq!(read, Task::BlockStack { blocks: 2 }.decomposition().unwrap());
-    let three = Task::BlockStack { blocks: 3 };
+    assert_eq!(read, ManipTask::BlockStack { blocks: 2 }.decomposition().unwrap());
+    let three = ManipTask::BlockStack { blocks: 3 };
     let e = read.bind(&three.goal_layout().unwrap(), &three.observation_layout().unwrap()).unwrap_err().to_string();
     assert!(e.starts_with(&format!("`{}`: subgoal 0", path.display())), "{e}");
 }

@@ -66,7 +66,7 @@ fn door_key(size: usize) -> Task {
 }
 
 fn manipulation(name: &str) -> Task {
-    let task = cairn_manip::Task::from_name(name).expect("a listed task");
+    let task = cairn_manip::ManipTask::from_name(name).expect("a listed task");
     let description = task.description();
     let make = move || -> Box<dyn GoalEnv> { Box::new(cairn_manip::ManipEnv::new(task).expect("a built-in task")) };
     let view = move |camera: fn(u32, u32) -> Camera| {

@@ -29,7 +29,7 @@ fn lease_child_trains_the_run() {
     let Some(out) = std::env::var_os(CHILD_OUT).map(PathBuf::from) else { return };
     let epochs = std::env::var(CHILD_EPOCHS).unwrap().parse().unwrap();
     let config = config(epochs);
-    let task = cairn_tasks::find(&config.run.task).unwrap();
+    let task = common::shipped_task(&config);
     let dir = out.join(config.run_name());
     let trainer = if dir.join("config.toml").is_file() {
         Trainer::resume(task, &dir)

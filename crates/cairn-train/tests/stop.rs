@@ -43,7 +43,7 @@ impl GoalEnv for Counting {
 }
 
 fn task() -> Task {
-    let shipped = cairn_tasks::find("door-key-15").unwrap();
+    let shipped = common::shipped_task(&config());
     let decomposition = shipped.decomposition().clone();
     Task::new("door-key-15", move || Box::new(Counting(shipped.make_env())), decomposition)
 }
@@ -70,8 +70,13 @@ fn config() -> cairn_train::TrainConfig {
     common::smoke_config("door-key-15", Algo::DQN, Variant::Ad, &sets)
 }
 
-/// What a finished run leaves, the wall clock aside.
-fn outcome(dir: &Path) -> (Vec<String>, Option<cairn_run_dir::FinalEvaluation>) {
+/// What a finished run leaves, the wall clock aside: its metrics rows and final evaluation.
+type Outcome = (Vec<String>, Option<cairn_run_dir::FinalEvaluation>);
+
+/// Where a stopped run stood: its epochs, cycles and metrics rows.
+type Position = (usize, usize, usize);
+
+fn outcome(dir: &Path) -> Outcome {
     let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
     let summary = cairn_run_dir::Summary::read(dir).unwrap();
     assert!(summary.finished);
@@ -80,7 +85,7 @@ fn outcome(dir: &Path) -> (Vec<String>, Option<cairn_run_dir::FinalEvaluation>) 
 
 /// Trains a run stopped at reset `trigger`; returns where it stopped (from its checkpoint) and its outcome once
 /// resumed to the end.
-fn stopped_at(trigger: usize) -> ((usize, usize, usize), (Vec<String>, Option<cairn_run_dir::FinalEvaluation>)) {
+fn stopped_at(trigger: usize) -> (Position, Outcome) {
     let out = tempfile::tempdir().unwrap();
     RESETS.store(0, Ordering::SeqCst);
     TRIGGER.store(trigger, Ordering::SeqCst);

@@ -10,7 +10,7 @@ pub use super::registry::Registry;
 
 /// A task, spelled as `cairn train --task` knows it; the catalogue ([`Registry`]) says which exist.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct Task(pub String);
+pub struct TaskName(pub String);
 
 /// An algorithm, spelled as `cairn train --algo` knows it; the catalogue says which tasks it runs on.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -31,7 +31,7 @@ macro_rules! named {
         }
     )*};
 }
-named!(Task, Algo);
+named!(TaskName, Algo);
 
 /// A variant of the paper's ablation, spelled as `cairn train --variant` knows it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, ValueEnum)]
@@ -70,7 +70,7 @@ pub fn seed(i: u32) -> u64 {
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct Cell {
     /// The task.
-    pub task: Task,
+    pub task: TaskName,
     /// The algorithm.
     pub algo: Algo,
     /// The variant.
@@ -95,7 +95,7 @@ pub struct Selection {
     /// Algorithms, or all of them.
     pub algos: Option<Vec<Algo>>,
     /// Tasks, or all of them.
-    pub tasks: Option<Vec<Task>>,
+    pub tasks: Option<Vec<TaskName>>,
     /// Variants, or [`Variant::DEFAULT`].
     pub variants: Option<Vec<Variant>>,
     /// Number of seeds, or [`DEFAULT_SEEDS`].
@@ -150,7 +150,7 @@ pub fn expand(selection: &Selection, registry: &Registry) -> Result<(Vec<Cell>, 
         bail!("the number of seeds must be at least 1");
     }
     registry.check(&tasks, &algos)?;
-    let pairs: Vec<(Task, Algo)> = tasks
+    let pairs: Vec<(TaskName, Algo)> = tasks
         .iter()
         .flat_map(|t| algos.iter().filter(|a| registry.pairs(t, a)).map(|a| (t.clone(), a.clone())))
         .collect();
@@ -185,8 +185,8 @@ mod tests {
     use super::*;
     use crate::ablate::registry::paper_registry;
 
-    fn task(name: &str) -> Task {
-        Task(name.into())
+    fn task(name: &str) -> TaskName {
+        TaskName(name.into())
     }
 
     fn algo(name: &str) -> Algo {
@@ -264,7 +264,7 @@ mod tests {
     #[test]
     fn names_match_the_cli_spelling() {
         assert_eq!(task("door-key-35").to_string(), "door-key-35");
-        assert_eq!("chest-pick".parse::<Task>().unwrap(), task("chest-pick"));
+        assert_eq!("chest-pick".parse::<TaskName>().unwrap(), task("chest-pick"));
         assert_eq!(Variant::Adae.to_string(), "adae");
         assert_eq!(algo("ddpg").to_string(), "ddpg");
     }

@@ -23,7 +23,7 @@ use std::process::{Command, Stdio};
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 
-use self::matrix::{Algo, Cell, Selection, Task, Variant};
+use self::matrix::{Algo, Cell, Selection, TaskName, Variant};
 use self::rundir::CellState;
 
 /// The command line of `cargo xtask ablate`.
@@ -36,7 +36,7 @@ pub struct AblateArgs {
     /// Tasks, comma separated (any of `cairn tasks`). Default: the profile's `[ablate] tasks`, else the paper's
     /// six (door-key-15, door-key-25, door-key-35, chest-push, chest-pick, block-stack).
     #[arg(long, value_delimiter = ',')]
-    pub tasks: Option<Vec<Task>>,
+    pub tasks: Option<Vec<TaskName>>,
     /// Variants, comma separated (vanilla, ad, ae, adae). Default: the profile's `[ablate] variants`, else vanilla,
     /// ad and adae.
     #[arg(long, value_enum, value_delimiter = ',')]

@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::ValueEnum;
 
-use super::matrix::{Algo, Selection, Task};
+use super::matrix::{Algo, Selection, TaskName};
 
 /// The path of profile `name` under `profiles_dir`.
 #[must_use]
@@ -60,7 +60,7 @@ pub fn parse(text: &str) -> Result<Selection> {
     let mut sel = Selection::default();
     for (key, value) in table {
         match key.as_str() {
-            "tasks" => sel.tasks = Some(strings(key, value)?.into_iter().map(Task).collect()),
+            "tasks" => sel.tasks = Some(strings(key, value)?.into_iter().map(TaskName).collect()),
             "algos" => sel.algos = Some(strings(key, value)?.into_iter().map(Algo).collect()),
             "variants" => sel.variants = Some(names(key, value)?),
             "seeds" => {
@@ -125,7 +125,7 @@ mod tests {
             "#,
         )
         .unwrap();
-        assert_eq!(sel.tasks, Some(vec![Task("door-key-15".into()), Task("chest-push".into())]));
+        assert_eq!(sel.tasks, Some(vec![TaskName("door-key-15".into()), TaskName("chest-push".into())]));
         assert_eq!(sel.algos, Some(vec![Algo("dqn".into())]));
         assert_eq!(sel.variants, Some(vec![Variant::Vanilla, Variant::Ae]));
         assert_eq!(sel.seeds, Some(2));

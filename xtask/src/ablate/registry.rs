@@ -8,7 +8,7 @@ use std::process::Command;
 use anyhow::{Context, Result, bail};
 use serde::Deserialize;
 
-use super::matrix::{Algo, Task};
+use super::matrix::{Algo, TaskName};
 
 /// One task of `cairn tasks --json` (the fields the ablation reads).
 #[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
@@ -61,8 +61,8 @@ impl Registry {
 
     /// The tasks of the paper's ablation, in the catalogue's order: the default matrix.
     #[must_use]
-    pub fn paper_tasks(&self) -> Vec<Task> {
-        self.tasks.iter().filter(|t| t.paper).map(|t| Task(t.name.clone())).collect()
+    pub fn paper_tasks(&self) -> Vec<TaskName> {
+        self.tasks.iter().filter(|t| t.paper).map(|t| TaskName(t.name.clone())).collect()
     }
 
     /// Every algorithm a paper task pairs with, in the order first met (DQN, DDPG, SAC): the default algorithms.
@@ -84,7 +84,7 @@ impl Registry {
 
     /// Whether `algo` runs on `task`.
     #[must_use]
-    pub fn pairs(&self, task: &Task, algo: &Algo) -> bool {
+    pub fn pairs(&self, task: &TaskName, algo: &Algo) -> bool {
         self.tasks.iter().any(|t| t.name == task.0 && t.algorithms.contains(&algo.0))
     }
 
@@ -100,7 +100,7 @@ impl Registry {
     ///
     /// # Errors
     /// The first unknown name.
-    pub fn check(&self, tasks: &[Task], algos: &[Algo]) -> Result<()> {
+    pub fn check(&self, tasks: &[TaskName], algos: &[Algo]) -> Result<()> {
         for task in tasks {
             if !self.tasks.iter().any(|t| t.name == task.0) {
                 let known: Vec<&str> = self.tasks.iter().map(|t| t.name.as_str()).collect();
@@ -145,9 +145,9 @@ mod tests {
         assert_eq!(registry.paper_tasks().len(), 6);
         let algos: Vec<String> = registry.algorithms().iter().map(ToString::to_string).collect();
         assert_eq!(algos, ["dqn", "ddpg", "sac"]);
-        assert!(registry.pairs(&Task("chest-push".into()), &Algo("sac".into())));
-        assert!(!registry.pairs(&Task("chest-push".into()), &Algo("dqn".into())));
-        let err = registry.check(&[Task("chest-pusher".into())], &[]).unwrap_err().to_string();
+        assert!(registry.pairs(&TaskName("chest-push".into()), &Algo("sac".into())));
+        assert!(!registry.pairs(&TaskName("chest-push".into()), &Algo("dqn".into())));
+        let err = registry.check(&[TaskName("chest-pusher".into())], &[]).unwrap_err().to_string();
         assert!(err.contains("chest-pusher") && err.contains("door-key-15"), "{err}");
         let err = registry.check(&[], &[Algo("td3".into())]).unwrap_err().to_string();
         assert!(err.contains("td3") && err.contains("dqn, ddpg, sac"), "{err}");

@@ -185,7 +185,7 @@ fn set_executable(path: &Path) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ablate::matrix::{Algo, Task, Variant};
+    use crate::ablate::matrix::{Algo, TaskName, Variant};
 
     fn inv() -> Invocation {
         Invocation {
@@ -200,7 +200,7 @@ mod tests {
     fn cells() -> Vec<Cell> {
         [Variant::Vanilla, Variant::Ad, Variant::Adae]
             .into_iter()
-            .map(|variant| Cell { task: Task("door-key-15".into()), algo: Algo("dqn".into()), variant, seed: 11 })
+            .map(|variant| Cell { task: TaskName("door-key-15".into()), algo: Algo("dqn".into()), variant, seed: 11 })
             .collect()
     }
 
