@@ -43,10 +43,10 @@ fn default_steps() -> usize {
 }
 
 impl ManipConfig {
-    /// The task with default physics and the reference's 50 steps.
+    /// The task with default physics and its episode length ([`ManipTask::episode_steps`]: the reference's 50).
     #[must_use]
     pub fn new(task: ManipTask) -> Self {
-        Self { task, physics: PhysicsConfig::default(), max_steps: EPISODE_STEPS }
+        Self { task, physics: PhysicsConfig::default(), max_steps: task.episode_steps() }
     }
 
     /// Checks every field.

@@ -20,6 +20,9 @@ use crate::{ManipEnv, ManipError, ManipTask, RELEASED_WIDTH};
 
 /// Height at which the gripper travels with or without a block (a carried block clears a two-block stack).
 const SAFE_Z: f32 = 0.26;
+/// How far above a block's place on a tower the held block's centre travels to it: a block's height, so its
+/// bottom clears the top of the tower by half a block.
+const TOWER_CLEARANCE: f32 = 0.03;
 /// Horizontal alignment needed before descending onto a block or target, or before pushing a handle.
 const ALIGN: f32 = 0.004;
 /// ChestPush's door: the height at which the tip pushes the handle.
@@ -201,7 +204,12 @@ impl ScriptedSolver {
                 let role = k / 2;
                 let block = scene.block(env.block_order()[role]);
                 if k.is_multiple_of(2) {
-                    grasp(tip, width, block)
+                    // Leaving a tower of three or more: rise clear of its top block before moving across.
+                    let travel_z = match role.checked_sub(1) {
+                        Some(below) => SAFE_Z.max(scene.block(env.block_order()[below])[2] + TOWER_CLEARANCE),
+                        None => SAFE_Z,
+                    };
+                    grasp_from(tip, width, block, travel_z)
                 } else {
                     (place(tip, part(crate::BLOCK_ROLES[role])?), -1.0)
                 }
@@ -319,6 +327,11 @@ fn push(tip: [f32; 3], block: [f32; 3], goal: [f32; 3]) -> [f32; 3] {
 
 /// Opens above the block, descends onto it, closes (the grasp is done once the fingers rest on the block).
 fn grasp(tip: [f32; 3], width: f32, block: [f32; 3]) -> ([f32; 3], f32) {
+    grasp_from(tip, width, block, SAFE_Z)
+}
+
+/// [`grasp`], travelling at `travel_z` (above a tower just built, so the open fingers leave it standing).
+fn grasp_from(tip: [f32; 3], width: f32, block: [f32; 3], travel_z: f32) -> ([f32; 3], f32) {
     let aligned = horizontal(tip, block) < ALIGN;
     let low = tip[2] < block[2] + 0.006;
     if aligned && low {
@@ -333,10 +346,10 @@ fn grasp(tip: [f32; 3], width: f32, block: [f32; 3]) -> ([f32; 3], f32) {
     if aligned && width > 0.05 {
         return ([block[0], block[1], block[2]], 1.0);
     }
-    if horizontal(tip, block) > 0.02 && tip[2] < SAFE_Z - 0.02 {
-        return ([tip[0], tip[1], SAFE_Z], 1.0);
+    if horizontal(tip, block) > 0.02 && tip[2] < travel_z - 0.02 {
+        return ([tip[0], tip[1], travel_z], 1.0);
     }
-    ([block[0], block[1], SAFE_Z.max(block[2])], 1.0)
+    ([block[0], block[1], travel_z.max(block[2])], 1.0)
 }
 
 /// Lifts straight up, then carries across at the target's height.
@@ -347,14 +360,16 @@ fn carry(tip: [f32; 3], target: [f32; 3]) -> [f32; 3] {
     target
 }
 
-/// Lifts to the safe height, carries over the target, lowers onto it.
+/// Lifts to a height that clears the stack below the target (the safe height, or a block's height above the
+/// target on a tower of three or more), carries over the target, lowers onto it.
 fn place(tip: [f32; 3], target: [f32; 3]) -> [f32; 3] {
+    let safe = if target[2] + BLOCK_HALF > SAFE_Z { target[2] + TOWER_CLEARANCE } else { SAFE_Z };
     let far = horizontal(tip, target);
     if far > ALIGN {
-        if far > 0.015 && tip[2] < SAFE_Z - 0.01 {
-            return [tip[0], tip[1], SAFE_Z];
+        if far > 0.015 && tip[2] < safe - 0.01 {
+            return [tip[0], tip[1], safe];
         }
-        return [target[0], target[1], SAFE_Z.max(tip[2].min(SAFE_Z))];
+        return [target[0], target[1], safe.max(tip[2].min(safe))];
     }
     target
 }

@@ -7,8 +7,14 @@ use serde::{Deserialize, Serialize};
 use crate::ManipError;
 use crate::scene::ChestKind;
 
-/// The names of the blocks' roles in BlockStack's goal (the block that goes down first is `first_block`).
-pub const BLOCK_ROLES: [&str; 3] = ["first_block", "second_block", "third_block"];
+/// The names of the blocks' roles in BlockStack's goal (the block that goes down first is `first_block`), up to
+/// [`MAX_BLOCKS`].
+pub const BLOCK_ROLES: [&str; MAX_BLOCKS] =
+    ["first_block", "second_block", "third_block", "fourth_block", "fifth_block", "sixth_block"];
+/// The most blocks a BlockStack has (Li et al., ICRA 2020, stack six).
+pub const MAX_BLOCKS: usize = 6;
+/// The ordinal words of the subgoal names (`grasp-first`, `place-sixth`).
+const ORDINALS: [&str; MAX_BLOCKS] = ["first", "second", "third", "fourth", "fifth", "sixth"];
 
 /// The decomposition of ChestPush: open the door, get behind the block, push it in.
 pub const CHEST_PUSH: &str = include_str!("../decompositions/chest-push.toml");
@@ -30,10 +36,10 @@ pub enum ManipTask {
     ChestPush,
     /// Slide the lid back, pick the block up and drop it in (4 actions, goal 8, observation 44, threshold 0.03).
     ChestPick,
-    /// Stack `blocks` blocks (2, the paper's, or 3) in a random order on a random target (4 actions, goal
-    /// 3 n + 4, observation 8 + 16 n, threshold 0.03).
+    /// Stack `blocks` blocks (2, the paper's, to 6) in a random order on a random target (4 actions, goal
+    /// 3 n + 4, observation 8 + 16 n, threshold 0.03, [`ManipTask::episode_steps`] steps).
     BlockStack {
-        /// Number of blocks, 2 or 3.
+        /// Number of blocks, 2 to [`MAX_BLOCKS`].
         blocks: usize,
     },
     /// Sanity task: move the tip to a random point (3 actions, goal 3, observation 8, threshold 0.05).
@@ -44,15 +50,28 @@ pub enum ManipTask {
 }
 
 /// The task names [`ManipTask::from_name`] knows.
-pub const TASK_NAMES: [&str; 6] = ["chest-push", "chest-pick", "block-stack", "block-stack-3", "reach", "push"];
+pub const TASK_NAMES: [&str; 9] = [
+    "chest-push",
+    "chest-pick",
+    "block-stack",
+    "block-stack-3",
+    "block-stack-4",
+    "block-stack-5",
+    "block-stack-6",
+    "reach",
+    "push",
+];
 
 impl ManipTask {
-    /// Every task of the crate, BlockStack with 2 and 3 blocks.
-    pub const ALL: [ManipTask; 6] = [
+    /// Every task of the crate, BlockStack with 2 to 6 blocks.
+    pub const ALL: [ManipTask; 9] = [
         ManipTask::ChestPush,
         ManipTask::ChestPick,
         ManipTask::BlockStack { blocks: 2 },
         ManipTask::BlockStack { blocks: 3 },
+        ManipTask::BlockStack { blocks: 4 },
+        ManipTask::BlockStack { blocks: 5 },
+        ManipTask::BlockStack { blocks: 6 },
         ManipTask::Reach,
         ManipTask::Push,
     ];
@@ -98,7 +117,11 @@ impl ManipTask {
             "chest-push" => ManipTask::ChestPush,
             "chest-pick" => ManipTask::ChestPick,
             "block-stack" | "block-stack-2" => ManipTask::BlockStack { blocks: 2 },
-            "block-stack-3" => ManipTask::BlockStack { blocks: 3 },
+            _ if let Some(n) = name.strip_prefix("block-stack-").and_then(|n| n.parse::<usize>().ok())
+                && (3..=MAX_BLOCKS).contains(&n) =>
+            {
+                ManipTask::BlockStack { blocks: n }
+            }
             "reach" => ManipTask::Reach,
             "push" => ManipTask::Push,
             _ => {
@@ -111,13 +134,13 @@ impl ManipTask {
     /// Checks the block count.
     ///
     /// # Errors
-    /// [`ManipError::InvalidConfig`] for BlockStack with other than 2 or 3 blocks.
+    /// [`ManipError::InvalidConfig`] for BlockStack with fewer than 2 or more than [`MAX_BLOCKS`] blocks.
     pub fn validate(&self) -> Result<(), ManipError> {
         match self {
-            ManipTask::BlockStack { blocks } if !(2..=3).contains(blocks) => Err(ManipError::InvalidConfig {
+            ManipTask::BlockStack { blocks } if !(2..=MAX_BLOCKS).contains(blocks) => Err(ManipError::InvalidConfig {
                 key: "blocks".into(),
                 value: blocks.to_string(),
-                allowed: "2 or 3".into(),
+                allowed: format!("2 to {MAX_BLOCKS}"),
             }),
             _ => Ok(()),
         }
@@ -225,16 +248,28 @@ impl ManipTask {
         Layout::new(parts)
     }
 
-    /// The text of the task's decomposition: one of this crate's files (`decompositions/`).
+    /// Steps of an episode: 50 (the reference's) for every task but BlockStack of more than 2 blocks, which gets
+    /// 16 more per block beyond the paper's 2 (a grasp and a place take the scripted solver about 15 steps).
     #[must_use]
-    pub fn decomposition_source(&self) -> &'static str {
+    pub fn episode_steps(&self) -> usize {
         match self {
-            ManipTask::ChestPush => CHEST_PUSH,
-            ManipTask::ChestPick => CHEST_PICK,
-            ManipTask::BlockStack { blocks: 3 } => BLOCK_STACK_3,
-            ManipTask::BlockStack { .. } => BLOCK_STACK,
-            ManipTask::Reach => REACH,
-            ManipTask::Push => PUSH,
+            ManipTask::BlockStack { blocks } if *blocks > 2 => 50 + 16 * (blocks - 2),
+            _ => 50,
+        }
+    }
+
+    /// The text of the task's decomposition: one of this crate's files (`decompositions/`), or, for BlockStack of
+    /// 4 to 6 blocks, [`block_stack_decomposition`]'s (the files of 2 and 3 blocks are what it writes for them).
+    #[must_use]
+    pub fn decomposition_source(&self) -> std::borrow::Cow<'static, str> {
+        match self {
+            ManipTask::ChestPush => CHEST_PUSH.into(),
+            ManipTask::ChestPick => CHEST_PICK.into(),
+            ManipTask::BlockStack { blocks: 2 } => BLOCK_STACK.into(),
+            ManipTask::BlockStack { blocks: 3 } => BLOCK_STACK_3.into(),
+            ManipTask::BlockStack { blocks } => block_stack_decomposition(*blocks).into(),
+            ManipTask::Reach => REACH.into(),
+            ManipTask::Push => PUSH.into(),
         }
     }
 
@@ -243,8 +278,40 @@ impl ManipTask {
     /// # Errors
     /// A file that does not parse (a bug; tested).
     pub fn decomposition(&self) -> Result<Decomposition, ManipError> {
-        Ok(Decomposition::from_toml_str(self.decomposition_source())?)
+        Ok(Decomposition::from_toml_str(&self.decomposition_source())?)
     }
+}
+
+/// The decomposition of BlockStack with `n` blocks (2 to [`MAX_BLOCKS`]), as TOML: for each block in role order,
+/// grasp it (the gripper at the block, the fingers closed on it) and place it (the block at its final place, the
+/// gripper at that place); the blocks placed stay final, the others are free. The last place is the final task.
+#[must_use]
+pub fn block_stack_decomposition(n: usize) -> String {
+    let n = n.clamp(2, MAX_BLOCKS);
+    let name = if n == 2 { "block-stack".to_string() } else { format!("block-stack-{n}") };
+    let mut text = format!(
+        "# BlockStack with {n} blocks, made from n by cairn_manip::block_stack_decomposition: grasp and place each \
+         block in turn.\ntask = \"{name}\"\n"
+    );
+    for k in 0..n {
+        for place in [false, true] {
+            let last = place && k == n - 1;
+            let verb = if place { "place" } else { "grasp" };
+            text.push_str(&format!("\n[[subgoal]]\nname = \"{verb}-{}\"\n[subgoal.goal]\n", ORDINALS[k]));
+            for (j, role) in BLOCK_ROLES[..n].iter().enumerate() {
+                let settled = j < k || (place && j == k);
+                text.push_str(&format!("{role} = \"{}\"\n", if settled { "final" } else { "now" }));
+            }
+            let gripper = match (last, place) {
+                (true, _) => "\"final\"".to_string(),
+                (false, true) => format!("{{ final = \"{}\" }}", BLOCK_ROLES[k]),
+                (false, false) => format!("{{ now = \"{}\" }}", BLOCK_ROLES[k]),
+            };
+            text.push_str(&format!("gripper = {gripper}\n"));
+            text.push_str(if last { "finger = \"final\"\n" } else { "finger = { constant = [0.03] }\n" });
+        }
+    }
+    text
 }
 
 #[cfg(test)]
@@ -274,6 +341,22 @@ mod tests {
             d.bind(&task.goal_layout().unwrap(), &task.observation_layout().unwrap()).unwrap();
         }
         assert!(ManipTask::from_name("juggle").unwrap_err().to_string().contains("chest-pick"));
-        assert!(ManipTask::BlockStack { blocks: 4 }.validate().is_err());
+        assert!(ManipTask::BlockStack { blocks: 7 }.validate().is_err());
+        assert!(ManipTask::BlockStack { blocks: 1 }.validate().is_err());
+        assert!(ManipTask::from_name("block-stack-7").is_err() && ManipTask::from_name("block-stack-1").is_err());
+        assert_eq!(ManipTask::from_name("block-stack-6").unwrap(), ManipTask::BlockStack { blocks: 6 });
+    }
+
+    #[test]
+    fn the_decomposition_made_from_n_is_the_shipped_file_for_two_and_three_blocks() {
+        for (n, file) in [(2, BLOCK_STACK), (3, BLOCK_STACK_3)] {
+            let made = Decomposition::from_toml_str(&block_stack_decomposition(n)).unwrap();
+            assert_eq!(made, Decomposition::from_toml_str(file).unwrap(), "{n} blocks");
+        }
+        let six = ManipTask::BlockStack { blocks: 6 };
+        let d = six.decomposition().unwrap();
+        assert_eq!(d.subgoals.len(), 12);
+        assert_eq!(d.subgoals[11].name.as_deref(), Some("place-sixth"));
+        d.bind(&six.goal_layout().unwrap(), &six.observation_layout().unwrap()).unwrap();
     }
 }

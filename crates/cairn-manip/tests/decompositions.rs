@@ -84,7 +84,7 @@ fn the_two_block_file_on_the_three_block_layout_is_told_what_is_missing() {
 fn a_decomposition_read_from_a_file_names_the_file_in_binding_errors() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("two-blocks.toml");
-    std::fs::write(&path, ManipTask::BlockStack { blocks: 2 }.decomposition_source()).unwrap();
+    std::fs::write(&path, ManipTask::BlockStack { blocks: 2 }.decomposition_source().as_bytes()).unwrap();
     let read = cairn_demo::Decomposition::from_file(&path).unwrap();
     assert_eq!(read, ManipTask::BlockStack { blocks: 2 }.decomposition().unwrap());
     let three = ManipTask::BlockStack { blocks: 3 };

@@ -58,7 +58,7 @@ fn bad_actions_are_errors_and_change_nothing() {
 
 #[test]
 fn bad_configs_name_the_key() {
-    let mut config = ManipConfig::new(ManipTask::BlockStack { blocks: 5 });
+    let mut config = ManipConfig::new(ManipTask::BlockStack { blocks: 7 });
     assert!(ManipEnv::with_config(config).unwrap_err().to_string().contains("blocks"));
     config.task = ManipTask::Reach;
     config.physics = PhysicsConfig { palm_max_speed: 0.0, ..PhysicsConfig::default() };

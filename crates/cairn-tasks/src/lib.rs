@@ -10,7 +10,7 @@
 //! | `door-key-15`, `-25`, `-35` | DoorKey gridworld (DQN) | key, door, goal |
 //! | `chest-push` | rapier3d, sliding door and block (DDPG, SAC) | open-door, reach-block, push-in |
 //! | `chest-pick` | rapier3d, lid and block | open-lid, grasp, carry, release |
-//! | `block-stack`, `block-stack-3` | rapier3d, 2 or 3 blocks | grasp and place each block |
+//! | `block-stack`, `block-stack-3` to `-6` | rapier3d, 2 to 6 blocks (every `cairn_manip::ManipTask`) | grasp and place each block |
 //! | `reach`, `push` | rapier3d sanity tasks | the final goal |
 //! | `point-reach`, `bit-flip-10` | `cairn-env`'s small envs (sanity tasks) | the final goal |
 //!
@@ -91,8 +91,14 @@ pub const PAPER_TASKS: [&str; 6] =
 #[must_use]
 pub fn catalogue() -> Vec<Task> {
     let mut tasks: Vec<Task> = PAPER_SIZES.iter().map(|&(size, _)| door_key(size)).collect();
-    tasks.extend(["chest-push", "chest-pick", "block-stack", "block-stack-3"].map(manipulation));
-    tasks.extend(["reach", "push"].map(|name| sanity_budgets(manipulation(name))));
+    for task in cairn_manip::ManipTask::ALL {
+        let entry = manipulation(&task.name());
+        tasks.push(match task {
+            cairn_manip::ManipTask::Reach | cairn_manip::ManipTask::Push => sanity_budgets(entry),
+            cairn_manip::ManipTask::BlockStack { blocks } if blocks > 3 => long_stack_budgets(entry, blocks),
+            _ => entry,
+        });
+    }
     tasks.push(sanity_budgets(
         Task::single_goal("point-reach", || Box::new(PointReach::new()))
             .with_description("2-D point reach, a sanity task for DDPG and SAC"),
@@ -108,6 +114,13 @@ pub fn catalogue() -> Vec<Task> {
 /// the profiles' `[epochs]` tables (a profile line, where one is added, wins).
 fn sanity_budgets(task: Task) -> Task {
     task.with_epochs("smoke", 2).with_epochs("quick", 3).with_epochs("paper", 10).with_epochs("fast", 5)
+}
+
+/// The budgets of BlockStack with 4 to 6 blocks (issue 41's, frozen before any run): the paper profile's 101
+/// epochs of its BlockStack; under `fast` 50 epochs of 320 episodes per block (BlockStack-2 and -3 have 120, in
+/// `profiles/fast.toml`), the horizon growing with the stack.
+fn long_stack_budgets(task: Task, blocks: usize) -> Task {
+    task.with_epochs("smoke", 2).with_epochs("quick", 10).with_epochs("paper", 101).with_epochs("fast", 50 * blocks)
 }
 
 /// The names of [`catalogue`], in its order.

@@ -18,20 +18,21 @@ _SEED_BOUND = 2**63
 
 def task_name(task: str, blocks: int | None = None) -> str:
     """The Cairn task of a name and a BlockStack block count (``blocks=3`` makes ``block-stack`` the 3-block
-    one)."""
+    one; 2 to 6 blocks ship)."""
     if not isinstance(task, str):
         raise TypeError(f"task must be a task name (str), not {type(task).__name__}")
     if blocks is None:
         return task
-    if task not in ("block-stack", "block-stack-3"):
+    if task != "block-stack" and not task.startswith("block-stack-"):
         raise InputError(f"blocks={blocks!r} applies to BlockStack only, not to task {task!r}")
     if isinstance(blocks, bool) or not isinstance(blocks, (int, np.integer)):
         raise TypeError(f"blocks must be an int, not {type(blocks).__name__}")
-    if blocks == 2:
-        return "block-stack"
-    if blocks == 3:
-        return "block-stack-3"
-    raise InputError(f"blocks={blocks} is not a BlockStack Cairn ships: 2 or 3 blocks")
+    name = "block-stack" if blocks == 2 else f"block-stack-{int(blocks)}"
+    shipped = [n for n, *_ in _native.tasks() if n == "block-stack" or n.startswith("block-stack-")]
+    if name not in shipped:
+        counts = ", ".join("2" if n == "block-stack" else n.rsplit("-", 1)[1] for n in shipped)
+        raise InputError(f"blocks={blocks} is not a BlockStack Cairn ships: {counts} blocks")
+    return name
 
 
 def _episode_seed(options: dict | None) -> int | None:

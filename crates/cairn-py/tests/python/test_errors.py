@@ -63,8 +63,8 @@ def test_unknown_tasks_ids_and_keywords_are_named():
         gym.make("Cairn/Nope-v0")
     with pytest.raises(TypeError, match="colour"):
         gym.make("Cairn/ChestPush-v0", colour="red")
-    with pytest.raises(ValueError, match="blocks=4"):
-        gym.make("Cairn/BlockStack-v0", blocks=4)
+    with pytest.raises(ValueError, match="blocks=7.*2, 3, 4, 5, 6 blocks"):
+        gym.make("Cairn/BlockStack-v0", blocks=7)
     with pytest.raises(ValueError, match="BlockStack only"):
         gym.make("Cairn/ChestPush-v0", blocks=2)
     with pytest.raises(ValueError, match="render_mode='human'"):
