@@ -70,10 +70,12 @@ impl Refusal {
 impl fmt::Display for Refusal {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Config { detail } | Self::Pointer { detail } | Self::Mismatch { detail } => {
+            Self::Config { detail }
+            | Self::Pointer { detail }
+            | Self::Metrics { detail }
+            | Self::Mismatch { detail } => {
                 write!(f, "{detail}; {UNCHANGED}")
             }
-            Self::Metrics { detail } => write!(f, "{detail}; {UNCHANGED}"),
             Self::Damaged { checkpoint, detail, previous } => {
                 write!(f, "checkpoint {checkpoint}: {detail}; {UNCHANGED}")?;
                 match previous {
