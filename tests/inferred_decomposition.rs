@@ -76,4 +76,19 @@ fn the_inferred_decomposition_trains_abstract_demonstrations_ahead_of_vanilla() 
     let mean = |curve: &[f64]| curve.iter().sum::<f64>() / curve.len() as f64;
     assert!(best(&ad) >= 0.5, "AD with the inferred file learns the room in {EPOCHS} epochs: {ad:?}");
     assert!(mean(&ad) >= mean(&vanilla) + 0.15, "AD leads over the run: AD {ad:?}, vanilla {vanilla:?}");
+
+    // The trained policy records episodes of its own (`cairn record --run DIR`), closed loop, and a decomposition
+    // inferred from them binds too: demonstrations need no scripted solver once a policy succeeds.
+    let run =
+        std::fs::read_dir(dir.path().join("ad")).unwrap().flatten().find(|e| e.path().join("config.toml").is_file());
+    let run = run.unwrap().path();
+    let mut trainer = cairn_train::Trainer::open_policy(task(), &run).unwrap();
+    let options = cairn_decompose::RecordOptions { episodes: 2, first_seed: 1000, ..Default::default() };
+    let mut policy = |_: u64, _: usize, observation: &cairn_env::GoalObservation| trainer.act(observation).ok();
+    let own = cairn_decompose::record_acting(&task(), &options, &mut policy).unwrap();
+    assert_eq!(own.episodes.len(), 2);
+    let (from_policy, text) = decompose(&own).unwrap();
+    let spec = ButtonRoom::new().spec().clone();
+    from_policy.decomposition.bind(&spec.goal_layout, &spec.observation_layout).unwrap();
+    assert!(text.contains("in 2 of 2 episodes"), "{text}");
 }

@@ -54,7 +54,7 @@ use std::fmt::Write as _;
 
 pub use episodes::{Episodes, FORMAT, RecordedEpisode, VERSION};
 pub use infer::{Evidence, Inferred, MERGE, QUORUM, infer};
-pub use record::{RecordOptions, record};
+pub use record::{Acting, RecordOptions, record, record_acting};
 
 /// What can go wrong while recording, reading or inferring.
 #[derive(Debug, thiserror::Error)]

@@ -1,7 +1,7 @@
 //! Episodes recorded from a task's scripted solver, clean or with noisy actions.
 
 use cairn_demo::Task;
-use cairn_env::{ActionSpace, GoalEnv};
+use cairn_env::{ActionSpace, GoalEnv, GoalObservation};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -48,28 +48,35 @@ fn noisy(action: &[f32], space: &ActionSpace, noise: f32, rng: &mut ChaCha8Rng) 
     }
 }
 
-/// Plays `actions` (with noise) in `env` from `seed`; the recorded states, and whether it ended at its goal.
+/// What acts in a recorded episode: given the episode's seed, the step and the observation, the env action (with
+/// the action space's bounds), or `None` to give the episode up. A scripted solver's plan is one
+/// ([`record`]); a trained policy another (`cairn record --run DIR`).
+pub type Acting<'a> = dyn FnMut(u64, usize, &GoalObservation) -> Option<Vec<f32>> + 'a;
+
+/// Plays `act` (with noise on every action, which the next observation sees) in `env` from `seed`; the recorded
+/// states, and whether it ended at its goal.
 fn play(
     env: &mut dyn GoalEnv,
     seed: u64,
-    actions: &[Vec<f32>],
+    act: &mut Acting<'_>,
     noise: f32,
     rng: &mut ChaCha8Rng,
 ) -> (RecordedEpisode, bool) {
     let space = env.spec().action_space.clone();
-    let mut first = env.reset(seed);
+    let mut now = env.reset(seed);
     let mut episode = RecordedEpisode::default();
-    let record = |o: &cairn_env::GoalObservation, e: &mut RecordedEpisode| {
+    let record = |o: &GoalObservation, e: &mut RecordedEpisode| {
         e.observations.push(o.observation.clone());
         e.achieved_goals.push(o.achieved_goal.clone());
         e.desired_goals.push(o.desired_goal.clone());
     };
-    record(&first, &mut episode);
+    record(&now, &mut episode);
     let mut success = false;
-    for action in actions {
-        let Ok(step) = env.step(&noisy(action, &space, noise, rng)) else { break };
-        first = step.observation.clone();
-        record(&first, &mut episode);
+    for t in 0..env.spec().max_episode_steps {
+        let Some(action) = act(seed, t, &now) else { break };
+        let Ok(step) = env.step(&noisy(&action, &space, noise, rng)) else { break };
+        now = step.observation.clone();
+        record(&now, &mut episode);
         success = step.success;
         if step.terminated || step.truncated {
             break;
@@ -87,6 +94,22 @@ pub fn record(task: &Task, options: &RecordOptions) -> Result<Episodes, Decompos
     if !task.has_scripted() {
         return Err(DecomposeError::NoSolver { task: task.name().into() });
     }
+    let mut plan: (u64, Vec<Vec<f32>>) = (u64::MAX, Vec::new());
+    let mut scripted = |seed: u64, t: usize, _: &GoalObservation| {
+        if plan.0 != seed || t == 0 {
+            plan = (seed, task.scripted(seed).ok()?);
+        }
+        plan.1.get(t).cloned()
+    };
+    record_acting(task, options, &mut scripted)
+}
+
+/// Successful episodes of `task` acted by `act`, closed loop: a trained policy's (`cairn record --run DIR`), or
+/// any controller's. Noise goes on every action, and the next observation sees it.
+///
+/// # Errors
+/// [`DecomposeError::TooFewSuccesses`] when fewer than `options.episodes` succeed within the attempts.
+pub fn record_acting(task: &Task, options: &RecordOptions, act: &mut Acting<'_>) -> Result<Episodes, DecomposeError> {
     let mut env = task.make_env();
     let mut episodes = Episodes::for_spec(env.spec());
     episodes.task = Some(task.name().into());
@@ -98,8 +121,7 @@ pub fn record(task: &Task, options: &RecordOptions) -> Result<Episodes, Decompos
             break;
         }
         tried += 1;
-        let Ok(actions) = task.scripted(seed) else { continue };
-        let (episode, success) = play(env.as_mut(), seed, &actions, options.noise, &mut rng);
+        let (episode, success) = play(env.as_mut(), seed, act, options.noise, &mut rng);
         if success {
             episodes.episodes.push(episode);
         }

@@ -4,16 +4,20 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use cairn_decompose::{Episodes, RecordOptions, decompose, record};
+use cairn_decompose::{Episodes, RecordOptions, decompose, record, record_acting};
 use clap::Args;
 
-/// Where the episodes come from: a task's scripted solver, or a file.
+/// Where the episodes come from: a task's scripted solver, a trained run's policy, or a file.
 #[derive(Debug, Args)]
 pub struct Source {
     /// Task name (see `cairn tasks`): its scripted solver records the episodes, its env checks the result (needed
-    /// unless `decompose --from` names a file).
-    #[arg(long)]
+    /// unless `--run` or `decompose --from` says where the episodes come from).
+    #[arg(long, conflicts_with = "run")]
     task: Option<String>,
+    /// A trained run directory: its policy (deterministic, at its last checkpoint) records the episodes, closed
+    /// loop, on its own task; with --noise, the noise on each action is what the next observation sees.
+    #[arg(long)]
+    run: Option<PathBuf>,
     /// Successful episodes to record from the solver.
     #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=1000))]
     episodes: u64,
@@ -42,7 +46,7 @@ pub struct DecomposeArgs {
     #[command(flatten)]
     source: Source,
     /// A file of recorded episodes (`cairn record`'s format) instead of the task's solver.
-    #[arg(long, conflicts_with_all = ["noise"])]
+    #[arg(long, conflicts_with_all = ["noise", "run"])]
     from: Option<PathBuf>,
     /// Where to write the decomposition [default: print it].
     #[arg(long)]
@@ -50,19 +54,28 @@ pub struct DecomposeArgs {
 }
 
 fn recorded(source: &Source) -> Result<Episodes> {
-    let name =
-        source.task.as_deref().context("--task is needed to record episodes (or --from FILE to decompose a file)")?;
     if !(source.noise.is_finite() && (0.0..=1.0).contains(&source.noise)) {
         bail!("--noise {} is outside [0, 1]", source.noise);
     }
-    let task = cairn_tasks::find(name)?;
     let options = RecordOptions {
         episodes: source.episodes as usize,
         first_seed: source.seed,
         noise: source.noise,
         ..RecordOptions::default()
     };
-    Ok(record(&task, &options)?)
+    if let Some(dir) = &source.run {
+        let task = cairn_tasks::find(&cairn_train::read_config(dir)?.run.task)?;
+        let mut trainer = cairn_train::Trainer::open_policy(task.clone(), dir)
+            .with_context(|| format!("opening the policy of {}", dir.display()))?;
+        let mut policy = |_: u64, _: usize, observation: &cairn_env::GoalObservation| trainer.act(observation).ok();
+        return record_acting(&task, &options, &mut policy)
+            .with_context(|| format!("recording the policy of {}", dir.display()));
+    }
+    let name = source
+        .task
+        .as_deref()
+        .context("--task or --run is needed to record episodes (or --from FILE to decompose a file)")?;
+    Ok(record(&cairn_tasks::find(name)?, &options)?)
 }
 
 /// Runs `cairn record`.

@@ -160,6 +160,28 @@ fn train_continue_creates_resumes_or_leaves_a_run_as_its_directory_says() {
     assert!(std::fs::read_to_string(dir.join("events.jsonl")).unwrap().contains("\"fallback\""));
 }
 
+#[test]
+fn record_takes_a_trained_runs_policy() {
+    let out = tempfile::tempdir().unwrap();
+    let mut args = vec!["train"];
+    args.extend(smoke_with_epochs("1"));
+    args.extend_from_slice(&["--out", out.path().to_str().unwrap()]);
+    assert!(cairn(&args).status.success());
+    let dir = out.path().join("door-key-15__dqn__adae__11");
+    let file = out.path().join("episodes.jsonl");
+    let recorded = cairn(&["record", "--run", dir.to_str().unwrap(), "--episodes", "1", "--out", file.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&recorded.stderr);
+    if recorded.status.success() {
+        // A policy of one smoke epoch that solves an episode: the file holds it, of the run's task.
+        let episodes = cairn_decompose::Episodes::read_file(&file).unwrap();
+        assert_eq!((episodes.episodes.len(), episodes.task.as_deref()), (1, Some("door-key-15")));
+    } else {
+        assert!(stderr.contains("recording the policy of") && stderr.contains("episodes succeeded"), "{stderr}");
+    }
+    let both = cairn(&["record", "--run", dir.to_str().unwrap(), "--task", "door-key-15", "--out", "x.jsonl"]);
+    assert!(!both.status.success() && String::from_utf8_lossy(&both.stderr).contains("cannot be used with"));
+}
+
 /// Kill -9 at several points, resume each time: the finished metrics equal an uninterrupted run's.
 /// When to kill a training process.
 #[derive(Debug, Clone, Copy)]

@@ -142,21 +142,36 @@ impl Trainer {
     /// # Errors
     /// Env or learner failures.
     pub fn play(&mut self, seed: u64) -> Result<Vec<Vec<f32>>, TrainError> {
-        let env = &mut self.test_envs[0];
+        let mut envs = std::mem::take(&mut self.test_envs);
+        let played = self.play_in(envs[0].as_mut(), seed);
+        self.test_envs = envs;
+        played
+    }
+
+    fn play_in(&mut self, env: &mut dyn cairn_env::GoalEnv, seed: u64) -> Result<Vec<Vec<f32>>, TrainError> {
         let mut observation = env.reset(seed);
         let mut actions = Vec::new();
-        let mut env_action = Vec::new();
         for _ in 0..self.spec.max_episode_steps {
-            let action =
-                self.learner.act(&observation.observation, &observation.desired_goal, ActMode::Deterministic)?;
-            to_env_action(&self.spec.action_space, &action, &mut env_action);
-            let step = env.step(&env_action)?;
-            actions.push(env_action.clone());
+            let action = self.act(&observation)?;
+            let step = env.step(&action)?;
+            actions.push(action);
             observation = step.observation;
             if step.terminated || step.truncated {
                 break;
             }
         }
         Ok(actions)
+    }
+
+    /// The env action of the current policy, deterministic, at `observation` for its desired goal: how a caller
+    /// acts with a trained run in its own env (`cairn record --run DIR` records its episodes this way).
+    ///
+    /// # Errors
+    /// An observation or goal of the wrong length (the learner's error).
+    pub fn act(&mut self, observation: &cairn_env::GoalObservation) -> Result<Vec<f32>, TrainError> {
+        let action = self.learner.act(&observation.observation, &observation.desired_goal, ActMode::Deterministic)?;
+        let mut env_action = Vec::new();
+        to_env_action(&self.spec.action_space, &action, &mut env_action);
+        Ok(env_action)
     }
 }
