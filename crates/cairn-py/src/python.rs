@@ -33,6 +33,11 @@ fn to_py(error: BindingError) -> PyErr {
         BindingError::Train(TrainError::Resume { reason, .. }) => Some(reason.kind()),
         _ => None,
     };
+    raise(kind, message, reason)
+}
+
+/// The exception of `kind` (a class of `cairn_rl.errors`) with `message` (and a refused resume's `reason`).
+fn raise(kind: crate::error::Kind, message: String, reason: Option<&'static str>) -> PyErr {
     Python::attach(|py| {
         let class = py.import("cairn_rl.errors").and_then(|m| m.getattr(kind.class())).ok();
         match class.and_then(|c| c.cast_into::<pyo3::types::PyType>().ok()) {
@@ -445,10 +450,11 @@ fn report(py: Python<'_>, dirs: Vec<PathBuf>, smoothing: usize) -> PyResult<Stri
 }
 
 /// A decomposition inferred from successful episodes (`cairn_rl.decompose`): recorded from `task`'s scripted
-/// solver (`episodes`, `noise`, `seed`), or read from the file `from_file`; written to `out` when given. Returns
-/// the TOML text.
+/// solver or from the policy of the trained run `run` (`episodes`, `noise`, `seed`), or read from the file
+/// `from_file`; written to `out` when given. Returns the TOML text.
 #[pyfunction]
-#[pyo3(signature = (task, episodes, noise, seed, from_file, out))]
+#[pyo3(signature = (task, episodes, noise, seed, from_file, out, run=None))]
+#[allow(clippy::too_many_arguments)]
 fn decompose(
     py: Python<'_>,
     task: Option<String>,
@@ -457,18 +463,26 @@ fn decompose(
     seed: u64,
     from_file: Option<PathBuf>,
     out: Option<PathBuf>,
+    run: Option<PathBuf>,
 ) -> PyResult<String> {
-    let value = |e: String| PyValueError::new_err(e);
+    let value = |e: String| raise(crate::error::Kind::Input, e, None);
     py.detach(|| {
-        let recorded = match (&from_file, &task) {
-            (Some(path), _) => cairn_decompose::Episodes::read_file(path).map_err(|e| e.to_string())?,
-            (None, Some(name)) => {
+        let options = cairn_decompose::RecordOptions { episodes, first_seed: seed, noise, ..Default::default() };
+        let recorded = match (&from_file, &run, &task) {
+            (Some(path), _, _) => cairn_decompose::Episodes::read_file(path).map_err(|e| e.to_string())?,
+            (None, Some(dir), _) => {
+                let name = cairn_train::read_config(dir).map_err(|e| e.to_string())?.run.task;
+                let task = cairn_tasks::find(&name).map_err(|e| e.to_string())?;
+                let mut trainer = Trainer::open_policy(task.clone(), dir).map_err(|e| e.to_string())?;
+                let mut policy =
+                    |_: u64, _: usize, observation: &cairn_env::GoalObservation| trainer.act(observation).ok();
+                cairn_decompose::record_acting(&task, &options, &mut policy).map_err(|e| e.to_string())?
+            }
+            (None, None, Some(name)) => {
                 let task = cairn_tasks::find(name).map_err(|e| e.to_string())?;
-                let options =
-                    cairn_decompose::RecordOptions { episodes, first_seed: seed, noise, ..Default::default() };
                 cairn_decompose::record(&task, &options).map_err(|e| e.to_string())?
             }
-            (None, None) => return Err("give a task to record from, or from_file".to_string()),
+            (None, None, None) => return Err("give a task or a run to record from, or from_file".to_string()),
         };
         let (_, text) = cairn_decompose::decompose(&recorded).map_err(|e| e.to_string())?;
         if let Some(out) = &out {

@@ -169,7 +169,8 @@ fn record_takes_a_trained_runs_policy() {
     assert!(cairn(&args).status.success());
     let dir = out.path().join("door-key-15__dqn__adae__11");
     let file = out.path().join("episodes.jsonl");
-    let recorded = cairn(&["record", "--run", dir.to_str().unwrap(), "--episodes", "1", "--out", file.to_str().unwrap()]);
+    let recorded =
+        cairn(&["record", "--run", dir.to_str().unwrap(), "--episodes", "1", "--out", file.to_str().unwrap()]);
     let stderr = String::from_utf8_lossy(&recorded.stderr);
     if recorded.status.success() {
         // A policy of one smoke epoch that solves an episode: the file holds it, of the run's task.

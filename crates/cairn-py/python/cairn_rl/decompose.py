@@ -20,15 +20,17 @@ def decompose(
     seed: int = 1,
     from_file: Optional[PathLike] = None,
     out: Optional[PathLike] = None,
+    run: Optional[PathLike] = None,
 ) -> tuple[str, Optional[Path]]:
-    """Infers a decomposition from successful episodes: ``episodes`` recorded from ``task``'s scripted solver (with
-    ``noise`` on its actions, from reset seed ``seed`` on), or read from ``from_file`` (JSON lines: a header with the
+    """Infers a decomposition from successful episodes: ``episodes`` recorded from ``task``'s scripted solver, or
+    from the policy of the trained run directory ``run`` (closed loop; with ``noise`` on its actions, from reset
+    seed ``seed`` on), or read from ``from_file`` (JSON lines: a header with the
     layouts and the success threshold, then one line per step; ``docs/decompose.md``). Returns the TOML text, each
     subgoal with its evidence as a comment, and the path it was written to (``out``, else ``None``); pass the path to
     ``cairn_rl.train(..., decomposition=path)``.
 
     Raises ``ValueError`` naming the problem: no successful episode, episodes of another layout, too short, a file
-    that does not parse, neither a task nor a file.
+    that does not parse, neither a task nor a run nor a file (``InputError``, a ``ValueError``).
     """
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise InputError(f"episodes must be a positive integer, not {episodes!r}")
@@ -36,5 +38,6 @@ def decompose(
         raise InputError(f"noise must be in [0, 1], not {noise!r}")
     source = None if from_file is None else os.fspath(from_file)
     target = None if out is None else os.fspath(out)
-    text = _native.decompose(task, episodes, float(noise), int(seed), source, target)
+    policy = None if run is None else os.fspath(run)
+    text = _native.decompose(task, episodes, float(noise), int(seed), source, target, policy)
     return text, None if target is None else Path(target)

@@ -44,3 +44,16 @@ def test_bad_input_is_a_clear_error(tmp_path: Path) -> None:
         cairn_rl.decompose(from_file=bad)
     with pytest.raises(ValueError, match="episodes"):
         cairn_rl.decompose("door-key-15", episodes=0)
+
+
+def test_a_trained_runs_policy_records_the_episodes(tmp_path: Path) -> None:
+    run = cairn_rl.train("door-key-15", "dqn", "ad", 22, "smoke", tmp_path, epochs=1)
+    try:
+        text, _ = cairn_rl.decompose(run=run.dir, episodes=1)
+    except cairn_rl.errors.InputError as error:
+        # A one-epoch smoke policy may solve no episode: the error says so.
+        assert "episodes succeeded" in str(error)
+    else:
+        assert "task = \"door-key-15\"" in text and "in 1 of 1 episodes" in text
+    with pytest.raises(cairn_rl.errors.InputError, match="config.toml"):
+        cairn_rl.decompose(run=tmp_path / "no-run")
