@@ -99,18 +99,25 @@ TERM_SCRIPT = textwrap.dedent(
 )
 
 
-def test_sigterm_ends_in_a_checkpoint_too(tmp_path):
-    # A scheduler's stop (Slurm's SIGTERM): without a handler it would kill the interpreter with no checkpoint.
+def signalled(script: str, out: Path, sig: int) -> str:
+    """Runs `script` training into `out` in a child, sends it `sig` once its first epoch is done, and returns its
+    standard output after it exited with 130."""
     child = subprocess.Popen(
-        [sys.executable, "-c", TERM_SCRIPT, str(tmp_path)],
+        [sys.executable, "-c", script, str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ, RAYON_NUM_THREADS="1"),
     )
-    line = child.stderr.readline()
+    line = child.stderr.readline()  # the first epoch's line: the run is training
     assert "epoch" in line, line
     time.sleep(0.5)
-    child.send_signal(signal.SIGTERM)
-    out, err = child.communicate(timeout=120)
+    child.send_signal(sig)
+    stdout, err = child.communicate(timeout=120)
     assert child.returncode == 130, err
+    return stdout
+
+
+def test_sigterm_ends_in_a_checkpoint_too(tmp_path):
+    # A scheduler's stop (Slurm's SIGTERM): without a handler it would kill the interpreter with no checkpoint.
+    out = signalled(TERM_SCRIPT, tmp_path, signal.SIGTERM)
     assert f"INTERRUPTED SIGTERM {tmp_path / NAME}" in out
     assert (tmp_path / NAME / "checkpoints" / "LATEST").is_file()
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL, "this interpreter's own handler is untouched"
@@ -145,16 +152,7 @@ def test_failures_are_cairn_errors_and_the_right_builtins(tmp_path):
 
 
 def test_ctrl_c_ends_in_a_checkpoint_and_the_run_resumes(tmp_path):
-    child = subprocess.Popen(
-        [sys.executable, "-c", SCRIPT, str(tmp_path)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ, RAYON_NUM_THREADS="1"),
-    )
-    line = child.stderr.readline()  # the first epoch's line: the run is training
-    assert "epoch" in line, line
-    time.sleep(0.5)
-    child.send_signal(signal.SIGINT)
-    out, err = child.communicate(timeout=120)
-    assert child.returncode == 130, err
+    out = signalled(SCRIPT, tmp_path, signal.SIGINT)
     assert f"INTERRUPTED {tmp_path / NAME}" in out
     done = len(cairn_rl.read_metrics(tmp_path / NAME)["epoch"])
     assert (tmp_path / NAME / "checkpoints" / "LATEST").is_file()
