@@ -42,9 +42,10 @@ pub(crate) fn settlings(cx: &Context<'_>) -> Vec<Keyframe> {
         .collect()
 }
 
-/// Contact keyframes: the state before an object first moves, where a position that moved earlier keeps one offset
-/// from it while it moves (the gripper pushing or carrying the block), the same offset in the episodes that show
-/// it, while the object's own position differs between them. Positions only (components of two or more values).
+/// Contact keyframes: the state before an object first moves, where a position that moved earlier and is not yet
+/// at rest keeps one offset from it while it moves (the gripper pushing or carrying the block), about the same
+/// offset (within the success threshold: a noisy grasp holds the block a centimetre or two off centre) in the
+/// episodes that show it, while the object's own position differs between them. Positions only (components of two or more values).
 pub(crate) fn contacts(cx: &Context<'_>) -> Vec<Keyframe> {
     let n = cx.components.len();
     let mut found = Vec::new();
@@ -55,13 +56,15 @@ pub(crate) fn contacts(cx: &Context<'_>) -> Vec<Keyframe> {
             let offset_at = |e: usize, t: usize| -> Vec<f32> {
                 cx.goal(e, t, actor).iter().zip(cx.goal(e, t, object)).map(|(a, o)| a - o).collect()
             };
-            // Each episode's offset over the object's motion, where the actor moved first and kept it.
+            // Each episode's offset over the object's motion, where the actor moved first, has not come to rest
+            // (a block already placed moves nothing), and kept the offset.
             let steady: Vec<Option<Vec<f32>>> = spans
                 .iter()
                 .enumerate()
                 .map(|(e, span)| {
                     let (from, to) = (*span)?;
-                    cx.tracks[actor][e].moved.filter(|&m| m < from)?;
+                    let track = &cx.tracks[actor][e];
+                    track.moved.filter(|&m| m < from && track.settle > from)?;
                     let offsets: Vec<Vec<f32>> = (from..to).map(|t| offset_at(e, t)).collect();
                     let centre = median_vector(&offsets);
                     let kept = offsets.iter().filter(|o| distance(o, &centre) <= 2.0 * cx.tol).count();
@@ -78,7 +81,7 @@ pub(crate) fn contacts(cx: &Context<'_>) -> Vec<Keyframe> {
                 .zip(&spans)
                 .map(|(o, span)| {
                     o.as_ref()
-                        .filter(|o| distance(o, &offset) <= cx.tol)
+                        .filter(|o| distance(o, &offset) <= cx.threshold)
                         .and(span.map(|(from, _)| from.saturating_sub(1)))
                 })
                 .collect();
