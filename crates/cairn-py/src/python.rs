@@ -279,9 +279,16 @@ impl PyVecEnv {
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyArray1<bool>>,
     )> {
+        let shape = actions.shape().to_vec();
         let actions = actions.as_slice().map_err(|e| PyValueError::new_err(format!("actions: {e}")))?.to_vec();
         let inner = owned(&mut self.inner)?;
         let n = inner.num_envs();
+        // The shape, not only the count: a (2, 4) array for 4 envs of 2 actions each has the right count.
+        let action_dim = inner.action_dim();
+        if shape != [n, action_dim] {
+            let message = format!("actions have shape {shape:?}, expected [{n}, {action_dim}] (envs x action entries)");
+            return Err(raise(crate::error::Kind::Input, message, None));
+        }
         let active = active.unwrap_or_else(|| vec![true; n]);
         let step = py.detach(|| inner.step_some(&actions, &active)).map_err(to_py)?;
         Ok((

@@ -107,6 +107,12 @@ impl VecEnv {
         self.threads.min(self.envs.len())
     }
 
+    /// Entries of one env's action.
+    #[must_use]
+    pub fn action_dim(&self) -> usize {
+        self.spec.action_dim()
+    }
+
     /// The number of envs.
     #[must_use]
     pub fn num_envs(&self) -> usize {

@@ -105,3 +105,8 @@ def test_vector_actions_of_the_wrong_shape_are_named():
         envs.step(np.zeros(4, np.float32))
     with pytest.raises(ValueError, match="env 1"):
         envs.step(np.array([[0, 0, 0, 0], [0, np.inf, 0, 0]], np.float32))
+    # The extension itself checks the shape, not only the count: 4 envs of 2 actions are not 2 rows of 4.
+    reach = cairn_rl.CairnVectorEnv("point-reach", 4)
+    reach.reset(seed=0)
+    with pytest.raises(cairn_rl.errors.InputError, match=r"shape \[2, 4\], expected \[4, 2\]"):
+        reach._native.step(np.zeros((2, 4), np.float32), None)
