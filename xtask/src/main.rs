@@ -15,9 +15,16 @@ use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand};
 
 /// The checks of CI, in order. `.ci/run` runs exactly these command lines (a test keeps the two in step).
-pub const CI_STEPS: [&[&str]; 4] = [
+pub const CI_STEPS: [&[&str]; 5] = [
     &["cargo", "fmt", "--all", "--check"],
     &["cargo", "clippy", "--workspace", "--all-targets", "--", "-D", "warnings"],
+    &[
+        "shellcheck",
+        ".ci/run",
+        "xtask/src/ablate/ablate.sbatch.sh",
+        "xtask/tests/start-slurm.sh",
+        "crates/cairn-py/tests/python.sh",
+    ],
     &["cargo", "test", "--workspace"],
     &["bash", "crates/cairn-py/tests/python.sh"],
 ];
@@ -88,6 +95,6 @@ mod tests {
     fn readme_names_the_ci_test_command() {
         let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../README.md")).unwrap();
         let head: String = readme.lines().take(30).collect::<Vec<_>>().join("\n");
-        assert!(head.contains(&CI_STEPS[2].join(" ")), "README.md does not open with the test command");
+        assert!(head.contains(&CI_STEPS[3].join(" ")), "README.md does not open with the test command");
     }
 }
