@@ -206,8 +206,8 @@ pub struct ScheduleConfig {
     /// use 5, to spend the compute where the curve still moves.
     pub early_stop_tests: usize,
     /// The final-goal test success that counts towards `early_stop_tests` (default 0.9, the threshold of the
-    /// results' "time to 0.9"). 0 to 1.
-    pub early_stop_success: f32,
+    /// results' "time to 0.9"; compared as the test's f32 rate, so 27 of 30 reaches 0.9). 0 to 1.
+    pub early_stop_success: f64,
 }
 
 impl Default for ScheduleConfig {

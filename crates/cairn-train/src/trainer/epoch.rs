@@ -58,7 +58,8 @@ impl Trainer {
         let final_success = tests.direct[k_count - 1];
         self.progress.last_success = final_success;
         self.progress.best_success = self.progress.best_success.max(final_success);
-        let reached = final_success >= self.config.schedule.early_stop_success;
+        // Compared as the test's own f32, so that 27 of 30 reaches 0.9.
+        let reached = final_success >= self.config.schedule.early_stop_success as f32;
         self.progress.held = if reached { self.progress.held + 1 } else { 0 };
         let metrics = EpochMetrics {
             epoch: self.progress.epoch,
