@@ -132,6 +132,12 @@ pub fn fallback(checkpoints: &Path, below: u64) -> Option<Committed> {
     })
 }
 
+/// The checkpoint numbered `number` under `checkpoints` (one a [`Refusal::Damaged`] names as `previous`).
+#[must_use]
+pub fn numbered(checkpoints: &Path, number: u64) -> Committed {
+    Committed { dir: checkpoints.join(dir_name(number)), number, legacy: false }
+}
+
 /// Points `LATEST` at `checkpoint` (a fallback's), in one atomic write.
 ///
 /// # Errors

@@ -57,6 +57,8 @@ pub struct Lease {
     path: PathBuf,
     me: Holder,
     renewed: std::cell::Cell<SystemTime>,
+    /// How long a lease lasts unrenewed (`CAIRN_LEASE_TIMEOUT`, read once when taken).
+    timeout: Duration,
 }
 
 fn now_seconds() -> u64 {
@@ -111,12 +113,13 @@ impl Lease {
             taken: SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos()),
             heartbeat: now_seconds(),
         };
+        let timeout = timeout();
         if let Some(other) = read(&path)
-            && Self::live(&other, &me)
+            && Self::live(&other, &me, timeout)
         {
             return Err(RunDirError::Busy { path: dir.to_path_buf(), holder: other.describe() });
         }
-        let lease = Self { path, me, renewed: std::cell::Cell::new(SystemTime::now()) };
+        let lease = Self { path, me, renewed: std::cell::Cell::new(SystemTime::now()), timeout };
         lease.write()?;
         // Another process that read the same stale lease may have written its own just after: the last write
         // holds, and each reads it back.
@@ -125,14 +128,14 @@ impl Lease {
     }
 
     /// Whether `other`'s lease keeps `me` out: fresh, and not a dead process of this host.
-    fn live(other: &Holder, me: &Holder) -> bool {
+    fn live(other: &Holder, me: &Holder, timeout: Duration) -> bool {
         if other.same(me) {
             return false;
         }
         if other.host == me.host && !alive(other.pid) {
             return false;
         }
-        now_seconds().saturating_sub(other.heartbeat) < timeout().as_secs()
+        now_seconds().saturating_sub(other.heartbeat) < timeout.as_secs()
     }
 
     fn write(&self) -> Result<(), RunDirError> {
@@ -164,7 +167,7 @@ impl Lease {
     /// # Errors
     /// As [`Lease::check`]; [`RunDirError::File`].
     pub fn renew(&mut self) -> Result<(), RunDirError> {
-        if self.renewed.get().elapsed().unwrap_or_default() < RENEW.min(timeout() / 4) {
+        if self.renewed.get().elapsed().unwrap_or_default() < RENEW.min(self.timeout / 4) {
             return Ok(());
         }
         self.check()?;

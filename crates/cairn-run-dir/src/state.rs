@@ -113,8 +113,6 @@ pub enum Fallback {
 pub struct Evidence {
     /// `config.toml` exists.
     pub config: bool,
-    /// The checkpoint `checkpoints/LATEST` names, when it can be read.
-    pub pointer: Option<u64>,
     /// The sealed checkpoint directories (written whole, with a manifest), in order.
     pub sealed: Vec<u64>,
     /// `summary.json`'s completed epochs, when it can be read.
@@ -139,7 +137,6 @@ impl Evidence {
             .count();
         Self {
             config: run.config().is_file(),
-            pointer: checkpoints::committed(&run.checkpoints()).ok().flatten().map(|c| c.number),
             sealed: checkpoints::sealed(&run.checkpoints()),
             summary_epochs: Summary::read(&run.dir).ok().map(|s| s.epochs_done),
             metrics_rows: whole.lines().count().saturating_sub(1),
@@ -205,12 +202,12 @@ impl RunDir {
     /// An I/O error reading the checkpoints directory (a [`State::Refused`] is no error).
     pub fn state(&self, fallback: Fallback) -> Result<State, RunDirError> {
         let checkpoints = self.checkpoints();
-        let lost = |refusal: Refusal| match fallback {
-            Fallback::Previous => match checkpoints::fallback(&checkpoints, u64::MAX) {
-                Some(checkpoint) => State::Resume { checkpoint, fallback_from: Some(refusal.to_string()) },
-                None => State::Refused(refusal),
-            },
-            Fallback::Refuse => State::Refused(refusal),
+        // `newest`: the newest checkpoint that verifies, looked for once (it reads every file of it).
+        let lost = |refusal: Refusal, newest: Option<Committed>| match (fallback, newest) {
+            (Fallback::Previous, Some(checkpoint)) => {
+                State::Resume { checkpoint, fallback_from: Some(refusal.to_string()) }
+            }
+            _ => State::Refused(refusal),
         };
         let finished = Summary::read(&self.dir).ok().filter(|s| s.finished && s.epochs_done > 0).map(Box::new);
         match checkpoints::committed(&checkpoints) {
@@ -235,12 +232,19 @@ impl RunDir {
                 Ok(match evidence.commits() {
                     None => State::Fresh,
                     Some(evidence) => {
-                        let newest = checkpoints::fallback(&checkpoints, u64::MAX).map(|c| c.number);
-                        lost(Refusal::Lost { evidence, newest })
+                        let newest = checkpoints::fallback(&checkpoints, u64::MAX);
+                        let number = newest.as_ref().map(|c| c.number);
+                        lost(Refusal::Lost { evidence, newest: number }, newest)
                     }
                 })
             }
-            Err(RunDirError::Refused { refusal, .. }) => Ok(lost(refusal)),
+            Err(RunDirError::Refused { refusal, .. }) => {
+                let newest = match fallback {
+                    Fallback::Previous => checkpoints::fallback(&checkpoints, u64::MAX),
+                    Fallback::Refuse => None,
+                };
+                Ok(lost(refusal, newest))
+            }
             Err(other) => Err(other),
         }
     }

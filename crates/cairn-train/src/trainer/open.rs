@@ -190,11 +190,11 @@ impl Trainer {
                 TrainError::refused(dir, Refusal::Mismatch { detail })
             };
             match trainer.load_checkpoint(&checkpoint, &text, with_replay) {
-                Err(TrainError::Resume { reason: reason @ Refusal::Damaged { previous: Some(_), .. }, .. })
+                Err(TrainError::Resume { reason: reason @ Refusal::Damaged { previous: Some(n), .. }, .. })
                     if parts.fallback == Fallback::Previous =>
                 {
-                    checkpoint = checkpoints::fallback(&trainer.paths.checkpoints(), checkpoint.number)
-                        .ok_or_else(|| TrainError::refused(dir, reason.clone()))?;
+                    // The refusal found the verified checkpoint before the damaged one; the load verifies it again.
+                    checkpoint = checkpoints::numbered(&trainer.paths.checkpoints(), n);
                     passed_over = Some(reason.to_string());
                     trainer.load_checkpoint(&checkpoint, &text, with_replay).map_err(|e| match e {
                         TrainError::Resume { .. } | TrainError::TaskMismatch { .. } => e,
