@@ -9,7 +9,7 @@
 //! - The file names: [`CONFIG`], [`METRICS`], [`EVENTS`], [`SUMMARY`], [`CHECKPOINTS`].
 //! - Writing: every write goes through a [`Disk`], durable steps in order and counted (the crash test aborts, or
 //!   cuts the power, before each in turn); the checkpoints are numbered directories with manifests of checksums
-//!   and one pointer ([`checkpoints`]); a [`RunLock`] keeps one writer.
+//!   and one pointer ([`checkpoints`]); a [`RunLock`] keeps one writer (a [`ProcessLock`] and a [`Lease`]).
 //! - The one decision on a directory, [`RunDir::state`]: fresh, resume from checkpoint N, finished, or refused
 //!   with a typed [`Refusal`], weighing every file that shows how far the run got ([`Evidence`]).
 //!
@@ -44,6 +44,7 @@ mod metrics;
 mod name;
 #[cfg(feature = "fault-injection")]
 mod powerloss;
+mod process_lock;
 mod provenance;
 mod run_dir;
 mod state;
@@ -54,6 +55,7 @@ use std::path::{Path, PathBuf};
 pub use checkpoints::Committed;
 pub use disk::Disk;
 pub use lease::{Holder, Lease};
+pub use process_lock::ProcessLock;
 pub use run_dir::{RunDir, RunLock};
 pub use state::{Evidence, Fallback, Refusal, State};
 

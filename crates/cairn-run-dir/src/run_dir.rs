@@ -2,13 +2,12 @@
 //! the settling of `metrics.csv` and `events.jsonl` on resume).
 
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use crate::checkpoints::POINTER;
 use crate::disk::Disk;
 use crate::lease::Lease;
-use crate::{CHECKPOINTS, CONFIG, EVENTS, METRICS, Refusal, RunDirError, SUMMARY};
+use crate::{CHECKPOINTS, CONFIG, EVENTS, METRICS, ProcessLock, Refusal, RunDirError, SUMMARY};
 
 /// A run directory (`docs/run-directory.md`), which need not exist yet.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -155,8 +154,8 @@ impl RunDir {
 /// another node where the filesystem does not share the lock (Lustre, some NFS setups; `docs/reliability.md`).
 #[derive(Debug)]
 pub struct RunLock {
-    _file: Option<fs::File>,
-    lease: Lease,
+    lease: Lease, // declared first, so dropped first: the lease is gone before the lock is free
+    _file: Option<ProcessLock>,
 }
 
 impl RunLock {
@@ -168,9 +167,9 @@ impl RunLock {
         let file = if cfg!(feature = "fault-injection") && std::env::var_os("CAIRN_FAULT_NO_FLOCK").is_some() {
             None // tests only: a filesystem whose lock another node does not see
         } else {
-            Some(Self::flock(dir)?)
+            Some(ProcessLock::acquire(dir, ".lock")?)
         };
-        Ok(Self { _file: file, lease: Lease::acquire(dir)? })
+        Ok(Self { lease: Lease::acquire(dir)?, _file: file })
     }
 
     /// Renews the lease (at most every [`lease::RENEW`](crate::lease::RENEW)), after checking it is still this
@@ -188,34 +187,5 @@ impl RunLock {
     /// As [`RunLock::renew`].
     pub fn check(&self) -> Result<(), RunDirError> {
         self.lease.check()
-    }
-
-    fn flock(dir: &Path) -> Result<fs::File, RunDirError> {
-        use std::io::{Read, Seek};
-        let path = dir.join(".lock");
-        let mut file = fs::OpenOptions::new()
-            .create(true)
-            .truncate(false)
-            .read(true)
-            .write(true)
-            .open(&path)
-            .map_err(|e| RunDirError::file(&path, e))?;
-        match file.try_lock() {
-            Ok(()) => {
-                let pid = std::process::id().to_string();
-                file.set_len(0)
-                    .and_then(|()| file.seek(std::io::SeekFrom::Start(0)))
-                    .and_then(|_| file.write_all(pid.as_bytes()))
-                    .and_then(|()| file.flush())
-                    .map_err(|e| RunDirError::file(&path, e))?;
-                Ok(file)
-            }
-            Err(fs::TryLockError::WouldBlock) => {
-                let mut holder = String::new();
-                let _ = file.read_to_string(&mut holder);
-                Err(RunDirError::Busy { path: dir.to_path_buf(), holder: holder.trim().to_string() })
-            }
-            Err(fs::TryLockError::Error(e)) => Err(RunDirError::file(&path, e)),
-        }
     }
 }

@@ -20,7 +20,8 @@ pub mod slurm;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, anyhow, bail};
+use cairn_run_dir::{ProcessLock, RunDirError};
 use clap::{Args, ValueEnum};
 
 use self::matrix::{Algo, Cell, Selection, TaskName, Variant};
@@ -312,33 +313,14 @@ pub fn run(args: AblateArgs) -> Result<()> {
 /// # Errors
 ///
 /// When another process holds the lock (the message names it), or the file cannot be opened.
-fn lock_out(out: &Path) -> Result<std::fs::File> {
-    use std::io::{Read, Write};
-    let path = out.join(".ablate.lock");
-    let mut file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .read(true)
-        .write(true)
-        .open(&path)
-        .with_context(|| format!("could not open {}", path.display()))?;
-    match file.try_lock() {
-        Ok(()) => {
-            file.set_len(0)?;
-            write!(file, "{}", std::process::id())?;
-            Ok(file)
-        }
-        Err(std::fs::TryLockError::WouldBlock) => {
-            let mut holder = String::new();
-            let _ = file.read_to_string(&mut holder);
-            bail!(
-                "another `cargo xtask ablate` (pid {}) is running the cells of {}; wait for it or stop it first",
-                holder.trim(),
-                out.display()
-            )
-        }
-        Err(std::fs::TryLockError::Error(e)) => Err(e).with_context(|| format!("could not lock {}", path.display())),
-    }
+fn lock_out(out: &Path) -> Result<ProcessLock> {
+    ProcessLock::acquire(out, ".ablate.lock").map_err(|e| match e {
+        RunDirError::Busy { holder, .. } => anyhow!(
+            "another `cargo xtask ablate` (pid {holder}) is running the cells of {}; wait for it or stop it first",
+            out.display()
+        ),
+        other => other.into(),
+    })
 }
 
 #[cfg(test)]
