@@ -78,6 +78,19 @@ pub(crate) fn consistent(vectors: &[Vec<f32>], tol: f64) -> Option<Vec<f32>> {
     vectors.iter().all(|v| distance(v, &centre) <= tol).then_some(centre)
 }
 
+/// The value that at least `needed` of the vectors share: their median, where that many are within `tol` of it,
+/// moved to the median of those (a consensus one odd episode does not break: a noisy demonstration that let the
+/// block go a step before the others).
+pub(crate) fn consensus(vectors: &[Vec<f32>], tol: f64, needed: usize) -> Option<Vec<f32>> {
+    let centre = median_vector(vectors);
+    let agreeing: Vec<Vec<f32>> = vectors.iter().filter(|v| distance(v, &centre) <= tol).cloned().collect();
+    if agreeing.len() < needed.max(1) {
+        return None;
+    }
+    let centre = median_vector(&agreeing);
+    agreeing.iter().all(|v| distance(v, &centre) <= tol).then_some(centre)
+}
+
 /// Rounds to 3 decimals, so a written file reads cleanly and noise below a millimetre does not show.
 pub(crate) fn rounded(v: &[f32]) -> Vec<f32> {
     v.iter().map(|x| ((x * 1000.0).round() / 1000.0) + 0.0).collect()
@@ -174,6 +187,11 @@ impl Context<'_> {
         times.iter().enumerate().filter_map(|(e, t)| t.map(|t| self.share(e, t))).collect()
     }
 
+    /// How many of the episodes make a quorum ([`QUORUM`]).
+    pub(crate) fn quorum(&self) -> usize {
+        ((QUORUM * self.episodes.len() as f64) - 1e-9).ceil() as usize
+    }
+
     /// Whether enough episodes show a keyframe at `times` ([`QUORUM`]).
     pub(crate) fn quorate(&self, times: &[Option<usize>]) -> bool {
         self.quorate_by(times, QUORUM)
@@ -194,12 +212,13 @@ impl Context<'_> {
         self.components[c].range.len()
     }
 
-    /// Whether component `c` keeps its value at `t` over the next `HOLD` states of episode `e`.
-    pub(crate) fn holds(&self, e: usize, t: usize, c: usize) -> bool {
-        let from = t;
-        let to = (t + HOLD).min(self.steps(e));
+    /// Whether component `c` keeps its value at `t` of episode `e` over the next `HOLD` states (held from a
+    /// settling or a contact on: the fingers closed on the block at the grasp), or with `up_to`, over the `HOLD`
+    /// before it (held up to a via-point: still closed on the block at the carry's end, where the next step lets go).
+    pub(crate) fn holds(&self, e: usize, t: usize, c: usize, up_to: bool) -> bool {
         let at = self.goal(e, t, c);
-        (from..=to).all(|s| distance(self.goal(e, s, c), at) <= self.tol)
+        let states = if up_to { t.saturating_sub(HOLD)..=t } else { t..=(t + HOLD).min(self.steps(e)) };
+        states.into_iter().all(|s| distance(self.goal(e, s, c), at) <= self.tol)
     }
 }
 

@@ -19,16 +19,17 @@
 //!   moved to the median of the paths' nearest points; none from a single episode).
 //!
 //! At a keyframe a component is `final` once it has settled in every episode; the keyframe's own component takes
-//! its relation; a component held at one value around the keyframe in every episode, the same value in all, is a
-//! `constant` (a closed gripper's width; a position only from two episodes on); one at a fixed offset from another
-//! is `{ now = .. }`; any other `now`.
+//! its relation; a component held at one value from the keyframe on (up to it, at a via-point), the same value, in
+//! at least [`QUORUM`] of the episodes, is a `constant` (a closed gripper's width, also over the carry to a
+//! via-point; a position only from two episodes on); one at a fixed offset from another, the same offset in a
+//! quorum of them, is `{ now = .. }`; any other `now`.
 //! Consecutive identical subgoals are one; two within [`MERGE`] of the episode are one where the later asks for
 //! all the earlier did, or where they ask for different components (their union); the final task ends the list.
 
 use cairn_demo::{Decomposition, Source, Subgoal};
 
 use crate::context::{
-    Component, Context, Keyframe, Relation, centimetres, consistent, distance, median, rounded, track,
+    Component, Context, Keyframe, Relation, centimetres, consensus, distance, median, rounded, track,
 };
 use crate::keyframes::{contacts, observation_references, settlings, via_points};
 use crate::{DecomposeError, Episodes, RecordedEpisode};
@@ -161,14 +162,17 @@ fn subgoal_at(cx: &Context<'_>, k: &Keyframe) -> Subgoal {
                 return Source::final_goal();
             }
             let moved = showing.iter().all(|&(e, t)| cx.tracks[c][e].moved.is_some_and(|m| m <= t));
-            let values: Vec<Vec<f32>> = showing.iter().map(|&(e, t)| cx.goal(e, t, c).to_vec()).collect();
-            let held = showing.iter().all(|&(e, t)| cx.holds(e, t, c));
+            // Held at one value around the keyframe, the same value, in a quorum of the episodes.
+            let held: Vec<Vec<f32>> = showing
+                .iter()
+                .filter(|&&(e, t)| cx.holds(e, t, c, matches!(k.relation, Relation::Via { .. })))
+                .map(|&(e, t)| cx.goal(e, t, c).to_vec())
+                .collect();
             // One episode cannot tell a position of the task from one of the episode: values only then.
             let comparable = showing.len() > 1 || cx.width(c) == 1;
             if moved
-                && held
                 && comparable
-                && let Some(value) = consistent(&values, cx.tol)
+                && let Some(value) = consensus(&held, cx.tol, cx.quorum())
             {
                 return Source::constant(rounded(&value));
             }
@@ -183,7 +187,7 @@ fn subgoal_at(cx: &Context<'_>, k: &Keyframe) -> Subgoal {
 }
 
 /// `c` at a fixed offset from a position that the keyframe places (its via-point's, contact's or settling
-/// component), the same offset in every episode.
+/// component), the same offset in a quorum of the episodes.
 fn relative(cx: &Context<'_>, k: &Keyframe, c: usize) -> Option<Source> {
     let anchor = match &k.relation {
         Relation::Via { c, .. } => *c,
@@ -198,7 +202,7 @@ fn relative(cx: &Context<'_>, k: &Keyframe, c: usize) -> Option<Source> {
         .into_iter()
         .map(|(e, t)| cx.goal(e, t, c).iter().zip(cx.goal(e, t, anchor)).map(|(a, b)| a - b).collect())
         .collect();
-    let offset = centimetres(&consistent(&offsets, cx.tol)?);
+    let offset = centimetres(&consensus(&offsets, cx.tol, cx.quorum())?);
     let source = Source::now_of(cx.components[anchor].name.clone());
     Some(if offset.iter().all(|o| *o == 0.0) { source } else { source.with_offset(offset) })
 }

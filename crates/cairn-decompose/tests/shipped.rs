@@ -50,6 +50,12 @@ fn noisy_chest_pick_episodes_keep_the_carry_over_the_chest() {
     let hand_written = [-0.65, 0.0, 0.30];
     let off = carry[0].iter().zip(hand_written).map(|(a, b)| (a - b).powi(2)).sum::<f32>().sqrt();
     assert!(off <= episodes.success_threshold, "carry at {:?}:\n{text}", carry[0]);
+    // The carry holds the grasp, as the hand-written one does: the finger closed on the block (held up to the
+    // via-point in 2 of the 3 noisy episodes; the third lets go a step before its nearest point) and the gripper
+    // at the block.
+    let carrying = subgoals.iter().find(|s| matches!(s.goal["block"].origin, cairn_demo::Origin::Constant(_))).unwrap();
+    assert_eq!(carrying.goal["finger"], cairn_demo::Source::constant(vec![0.03]), "{text}");
+    assert!(matches!(&carrying.goal["gripper"].origin, cairn_demo::Origin::Now(Some(of)) if of == "block"), "{text}");
     assert!(text.contains("gripper at block as it moves: in 3 of 3"), "the grasp in every episode:\n{text}");
     // The release: the block and the finger settle together, at about the same time in every episode.
     let release = inferred.evidence.iter().find(|e| e.what.contains("block settle")).expect(&text);
