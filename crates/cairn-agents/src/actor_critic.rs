@@ -8,13 +8,14 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::checkpoint::{self, Writer};
+use crate::cloning::Demonstrations;
 use crate::critic::CriticCore;
 use crate::inputs::{InputStage, column, continues, to_vec};
 use crate::learner::check_rows;
 use crate::policy::{DeterministicPolicy, GaussianPolicy, Policy};
 use crate::{
-    ActMode, AgentError, AgentShapes, DdpgConfig, Learner, LearnerConfig, Normalizer, SacConfig, TransitionBatch,
-    UpdateStats,
+    ActMode, AgentError, AgentShapes, CloningConfig, DdpgConfig, Learner, LearnerConfig, Normalizer, SacConfig,
+    TransitionBatch, UpdateStats,
 };
 
 /// A continuous-action learner: a critic ensemble with targets, input normalisers, counters, and a policy
@@ -25,6 +26,7 @@ pub struct ActorCritic<P: Policy> {
     shapes: AgentShapes,
     config: P::Config,
     learner: LearnerConfig,
+    cloning: CloningConfig,
     stage: InputStage,
     core: CriticCore,
     policy: P,
@@ -46,8 +48,8 @@ impl Ddpg {
     /// [`AgentError::Config`] for out-of-range settings.
     pub fn new(shapes: AgentShapes, config: DdpgConfig, seed: u64, device: &Device) -> Result<Self, AgentError> {
         config.validate()?;
-        let (learner, critics) = (config.learner.clone(), config.critics);
-        Ok(Self::build(shapes, config, learner, critics, seed, device))
+        let (learner, critics, cloning) = (config.learner.clone(), config.critics, config.cloning);
+        Ok(Self::build(shapes, config, learner, (critics, cloning), seed, device))
     }
 }
 
@@ -58,8 +60,8 @@ impl Sac {
     /// [`AgentError::Config`] for out-of-range settings.
     pub fn new(shapes: AgentShapes, config: SacConfig, seed: u64, device: &Device) -> Result<Self, AgentError> {
         config.validate()?;
-        let (learner, critics) = (config.learner.clone(), config.critics);
-        Ok(Self::build(shapes, config, learner, critics, seed, device))
+        let (learner, critics, cloning) = (config.learner.clone(), config.critics, config.cloning);
+        Ok(Self::build(shapes, config, learner, (critics, cloning), seed, device))
     }
 }
 
@@ -72,7 +74,7 @@ where
         shapes: AgentShapes,
         config: P::Config,
         learner: LearnerConfig,
-        critics: usize,
+        (critics, cloning): (usize, CloningConfig),
         seed: u64,
         device: &Device,
     ) -> Self {
@@ -83,7 +85,7 @@ where
         let core = CriticCore::new(critics, input, &learner.hidden, learner.learning_rate, &train, &mut rng);
         let policy = P::new(&config, &shapes, &train, &mut rng);
         let stage = InputStage::new(shapes, learner.normalizer_clip, learner.normalizer_epsilon);
-        Self { shapes, config, learner, stage, core, policy, rng, device, train, updates: 0 }
+        Self { shapes, config, learner, cloning, stage, core, policy, rng, device, train, updates: 0 }
     }
 
     /// The learner's configuration.
@@ -154,9 +156,20 @@ where
             &self.train,
         );
         let critic = self.core.update(&state_action, &target)?;
-        let state = state_action.narrow(1, 0, self.shapes.state_dim());
+        let state = state_action.clone().narrow(1, 0, self.shapes.state_dim());
         let frozen = self.core.frozen();
-        let policy = self.policy.update(&state, &frozen, self.updates, &self.train, &mut self.rng)?;
+        let demonstrations = (batch.demonstrations > 0).then(|| Demonstrations {
+            rows: batch.demonstrations,
+            actions: state_action.narrow(0, batch.len - batch.demonstrations, batch.demonstrations).narrow(
+                1,
+                self.shapes.state_dim(),
+                self.shapes.action_dim,
+            ),
+            config: self.cloning,
+        });
+        let demonstrations = demonstrations.filter(|d| d.config.weight > 0.0);
+        let policy =
+            self.policy.update(&state, &frozen, demonstrations.as_ref(), self.updates, &self.train, &mut self.rng)?;
         self.core.soft_update(self.learner.polyak);
         self.policy.soft_update(self.learner.polyak);
         self.updates += 1;
@@ -166,6 +179,8 @@ where
             actor_loss: policy.map(|p| p.actor_loss),
             temperature: self.policy.temperature(),
             temperature_loss: policy.and_then(|p| p.temperature_loss),
+            cloning_loss: policy.and_then(|p| p.cloning.map(|c| c.loss)),
+            cloning_accepted: policy.and_then(|p| p.cloning.map(|c| c.accepted)),
         })
     }
 

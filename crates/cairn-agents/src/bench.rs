@@ -72,6 +72,7 @@ impl Data {
             next_observations: &self.values[4],
             next_goals: &self.values[5],
             dones: &self.dones,
+            demonstrations: 0,
         }
     }
 }

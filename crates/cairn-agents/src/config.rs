@@ -89,6 +89,41 @@ impl LearnerConfig {
     }
 }
 
+/// The behaviour-cloning term of the actor's loss on a batch's demonstration rows (motion-level demonstrations,
+/// Nair et al. 2018, "Overcoming exploration in reinforcement learning with demonstrations"): `weight` times the
+/// mean over those rows of `|pi(s) - a|^2`, counting only the rows where the critics value the demonstrated action
+/// above the policy's (the Q-filter). It acts only on a batch with demonstration rows
+/// ([`crate::TransitionBatch::demonstrations`]); without them the learner is unchanged.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CloningConfig {
+    /// Weight of the cloning term against the actor's `-mean Q` (Nair et al.: `lambda2 N_D / lambda1` = 0.0078 x
+    /// 128 / 0.001, about 1000, their summed cloning loss over 128 demonstration rows against the Q term's weight
+    /// 0.001; 0 turns cloning off, leaving the demonstrations as replayed experience only).
+    pub weight: f32,
+    /// Clone only where `Q(s, a_demo) > Q(s, pi(s))` (Nair et al.'s Q-filter: on).
+    pub q_filter: bool,
+}
+
+impl Default for CloningConfig {
+    fn default() -> Self {
+        Self { weight: 1000.0, q_filter: true }
+    }
+}
+
+impl CloningConfig {
+    /// Checks the weight; `prefix` names the table in errors (e.g. `ddpg.cloning`).
+    ///
+    /// # Errors
+    /// [`AgentError::Config`] naming the key.
+    pub fn validate(&self, prefix: &str) -> Result<(), AgentError> {
+        if !(self.weight >= 0.0 && self.weight.is_finite()) {
+            return Err(out_of_range(&format!("{prefix}.weight"), self.weight, "a finite number >= 0"));
+        }
+        Ok(())
+    }
+}
+
 /// DDPG (with a critic ensemble and its minimum, as the reference: TD3 without target smoothing or delay).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -99,11 +134,13 @@ pub struct DdpgConfig {
     pub critics: usize,
     /// Weight of the squared-action penalty in the actor's loss (reference: 0, none).
     pub action_l2: f32,
+    /// Behaviour cloning on demonstration rows (acts only where a batch has them).
+    pub cloning: CloningConfig,
 }
 
 impl Default for DdpgConfig {
     fn default() -> Self {
-        Self { learner: LearnerConfig::default(), critics: 2, action_l2: 0.0 }
+        Self { learner: LearnerConfig::default(), critics: 2, action_l2: 0.0, cloning: CloningConfig::default() }
     }
 }
 
@@ -120,7 +157,7 @@ impl DdpgConfig {
         if !(self.action_l2 >= 0.0 && self.action_l2.is_finite()) {
             return Err(out_of_range("ddpg.action_l2", self.action_l2, ">= 0"));
         }
-        Ok(())
+        self.cloning.validate("ddpg.cloning")
     }
 }
 
@@ -144,6 +181,8 @@ pub struct SacConfig {
     pub log_std_min: f32,
     /// Upper clamp of the policy's log standard deviation (reference: 1).
     pub log_std_max: f32,
+    /// Behaviour cloning of the policy's mean action on demonstration rows (acts only where a batch has them).
+    pub cloning: CloningConfig,
 }
 
 impl Default for SacConfig {
@@ -157,6 +196,7 @@ impl Default for SacConfig {
             actor_interval: 2,
             log_std_min: -6.0,
             log_std_max: 1.0,
+            cloning: CloningConfig::default(),
         }
     }
 }
@@ -183,7 +223,7 @@ impl SacConfig {
         if let Some(h) = self.target_entropy.filter(|h| !h.is_finite()) {
             return Err(out_of_range("sac.target_entropy", h, "a finite number"));
         }
-        Ok(())
+        self.cloning.validate("sac.cloning")
     }
 }
 

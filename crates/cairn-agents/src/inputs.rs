@@ -45,6 +45,9 @@ pub struct TransitionBatch<'a> {
     pub next_goals: &'a [f32],
     /// `len`: whether bootstrapping stops after the transition (a terminal state, never a time limit).
     pub dones: &'a [bool],
+    /// How many of the rows, at the end of the batch, are demonstrations: the continuous learners add the
+    /// behaviour-cloning term of their `cloning` configuration on them; 0 for none.
+    pub demonstrations: usize,
 }
 
 impl<'a> From<&'a cairn_her::Batch> for TransitionBatch<'a> {
@@ -58,6 +61,7 @@ impl<'a> From<&'a cairn_her::Batch> for TransitionBatch<'a> {
             next_observations: batch.next_observations(),
             next_goals: batch.next_goals(),
             dones: batch.dones(),
+            demonstrations: 0,
         }
     }
 }
@@ -77,6 +81,13 @@ impl TransitionBatch<'_> {
         check_input("batch rewards", self.rewards, n)?;
         if self.dones.len() != n {
             return Err(AgentError::Shape { what: "batch dones", expected: n, got: self.dones.len() });
+        }
+        if self.demonstrations > n {
+            return Err(AgentError::Shape {
+                what: "batch demonstration rows (at most the batch's)",
+                expected: n,
+                got: self.demonstrations,
+            });
         }
         Ok(())
     }

@@ -35,6 +35,10 @@ pub struct UpdateStats {
     pub temperature: Option<f32>,
     /// SAC's temperature loss, when the temperature was updated.
     pub temperature_loss: Option<f32>,
+    /// The behaviour-cloning loss (before its weight), when the actor was updated on demonstration rows.
+    pub cloning_loss: Option<f32>,
+    /// The share of demonstration rows the Q-filter kept, when the actor was updated on them.
+    pub cloning_accepted: Option<f32>,
 }
 
 /// A goal-conditioned learner: acts on batches of (observation, goal), learns from sampled transitions, and saves

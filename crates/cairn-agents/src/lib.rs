@@ -32,6 +32,7 @@
 //!     next_observations: &[0.15, 0.15],
 //!     next_goals: &[1.0, 1.0],
 //!     dones: &[false],
+//!     demonstrations: 0,
 //! };
 //! let stats = ddpg.update(&batch).unwrap();
 //! assert!(stats.critic_loss.is_finite());
@@ -43,6 +44,7 @@
 mod actor_critic;
 pub mod bench;
 mod checkpoint;
+mod cloning;
 mod config;
 mod critic;
 mod denormals;
@@ -58,7 +60,7 @@ mod policy;
 mod polyak;
 
 pub use actor_critic::{ActorCritic, Ddpg, Sac};
-pub use config::{DdpgConfig, DqnConfig, LearnerConfig, SacConfig};
+pub use config::{CloningConfig, DdpgConfig, DqnConfig, LearnerConfig, SacConfig};
 pub use critic::Critics;
 pub use denormals::{FloatMode, FlushGuard, flush_denormals, flush_denormals_scoped};
 pub use dqn::Dqn;

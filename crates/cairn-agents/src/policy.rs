@@ -7,6 +7,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
+use crate::cloning::{CloningUpdate, Demonstrations};
 use crate::critic::Critics;
 use crate::inputs::scalar;
 use crate::{AgentError, AgentShapes, DdpgConfig, Mlp, MlpConfig, SacConfig, polyak_update};
@@ -16,6 +17,7 @@ use crate::{AgentError, AgentShapes, DdpgConfig, Mlp, MlpConfig, SacConfig, poly
 pub(crate) struct PolicyUpdate {
     pub actor_loss: f32,
     pub temperature_loss: Option<f32>,
+    pub cloning: Option<CloningUpdate>,
 }
 
 /// The part of a continuous learner that differs between DDPG and SAC: the actor, its loss, its contribution to
@@ -37,11 +39,13 @@ pub(crate) trait Policy: Sized + Send {
         rng: &mut ChaCha8Rng,
     ) -> (Tensor<2>, Option<Tensor<2>>);
 
-    /// One actor (and temperature) step on `state` through the frozen critics, if due at this update.
+    /// One actor (and temperature) step on `state` through the frozen critics, if due at this update, with the
+    /// behaviour-cloning term on the batch's last rows where they are `demonstrations`.
     fn update(
         &mut self,
         state: &Tensor<2>,
         critics: &Critics,
+        demonstrations: Option<&Demonstrations>,
         update: u64,
         train: &Device,
         rng: &mut ChaCha8Rng,
@@ -120,21 +124,27 @@ impl Policy for DeterministicPolicy {
         &mut self,
         state: &Tensor<2>,
         critics: &Critics,
+        demonstrations: Option<&Demonstrations>,
         _: u64,
-        _: &Device,
+        train: &Device,
         _: &mut ChaCha8Rng,
     ) -> Result<Option<PolicyUpdate>, AgentError> {
         let action = self.actor.forward(state.clone()).tanh();
         let q = critics.min(&Tensor::cat(vec![state.clone(), action.clone()], 1));
-        let mut loss = q.mean().neg();
+        let mut loss = q.clone().mean().neg();
         if self.action_l2 > 0.0 {
-            loss = loss + action.square().mean().mul_scalar(self.action_l2);
+            loss = loss + action.clone().square().mean().mul_scalar(self.action_l2);
         }
+        let cloning = demonstrations.map(|d| {
+            let (term, measured) = d.term(state, &action, &q, critics, train);
+            loss = loss.clone() + term;
+            measured
+        });
         let actor_loss = finite_loss("actor", &loss)?;
         let grads = GradientsParams::from_grads(loss.backward(), &self.actor);
         let actor = std::mem::replace(&mut self.actor, Mlp::empty());
         self.actor = self.optimizer.step(self.learning_rate, actor, grads);
-        Ok(Some(PolicyUpdate { actor_loss, temperature_loss: None }))
+        Ok(Some(PolicyUpdate { actor_loss, temperature_loss: None, cloning }))
     }
 
     fn act(&self, state: Tensor<2>, _: Option<&[f32]>, _: &Device, _: &mut ChaCha8Rng) -> Tensor<2> {
@@ -281,6 +291,7 @@ impl Policy for GaussianPolicy {
         &mut self,
         state: &Tensor<2>,
         critics: &Critics,
+        demonstrations: Option<&Demonstrations>,
         update: u64,
         train: &Device,
         rng: &mut ChaCha8Rng,
@@ -291,9 +302,15 @@ impl Policy for GaussianPolicy {
         let alpha = self.temperature.alpha();
         let (mean, log_std) = self.mean_log_std(&self.actor, state.clone());
         let noise = self.noise(state.dims()[0], train, rng);
-        let (action, log_prob) = squashed_gaussian(mean, log_std, noise);
+        let (action, log_prob) = squashed_gaussian(mean.clone(), log_std, noise);
         let q = critics.min(&Tensor::cat(vec![state.clone(), action], 1));
-        let loss = (log_prob.clone().mul_scalar(alpha) - q).mean();
+        let mut loss = (log_prob.clone().mul_scalar(alpha) - q.clone()).mean();
+        // The policy's mean action is cloned; the filter weighs the demonstrated action against a sampled one.
+        let cloning = demonstrations.map(|d| {
+            let (term, measured) = d.term(state, &mean.tanh(), &q, critics, train);
+            loss = loss.clone() + term;
+            measured
+        });
         let actor_loss = finite_loss("actor", &loss)?;
         let grads = GradientsParams::from_grads(loss.backward(), &self.actor);
         let actor = std::mem::replace(&mut self.actor, Mlp::empty());
@@ -306,7 +323,7 @@ impl Policy for GaussianPolicy {
             self.temperature = self.temperature_optimizer.step(self.learning_rate, self.temperature.clone(), grads);
             scalar(loss.without_autodiff())
         });
-        Ok(Some(PolicyUpdate { actor_loss, temperature_loss }))
+        Ok(Some(PolicyUpdate { actor_loss, temperature_loss, cloning }))
     }
 
     fn act(&self, state: Tensor<2>, std_scale: Option<&[f32]>, device: &Device, rng: &mut ChaCha8Rng) -> Tensor<2> {

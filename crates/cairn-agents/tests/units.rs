@@ -102,6 +102,7 @@ fn batch<'a>(data: &'a [Vec<f32>; 7], dones: &'a [bool], rows: usize) -> cairn_a
         next_observations: &data[4],
         next_goals: &data[5],
         dones,
+        demonstrations: 0,
     }
 }
 
@@ -258,4 +259,67 @@ fn an_empty_episode_changes_no_statistics() {
     let mut ddpg = Ddpg::new(shapes, small_ddpg(), 1, &device()).unwrap();
     ddpg.observe_episode(&constant_goal_episode(0)).unwrap();
     assert_eq!(ddpg.normalizers().1.count(), 0);
+}
+
+/// Demonstrated actions a policy should copy: a fixed action per row, far from what an untrained actor does.
+fn cloned_after<L: Learner>(mut learner: L, updates: usize, demonstrations: usize) -> (f32, L) {
+    let shapes = learner.shapes();
+    let rows = 32;
+    let mut data = batch_data(shapes, rows, false);
+    data[2] = (0..rows * shapes.action_dim).map(|i| if i % 2 == 0 { 0.6 } else { -0.6 }).collect();
+    let dones = vec![false; rows];
+    let mut last = None;
+    for _ in 0..updates {
+        let batch = cairn_agents::TransitionBatch { demonstrations, ..batch(&data, &dones, rows) };
+        last = learner.update(&batch).unwrap().cloning_loss.or(last);
+    }
+    let acted = learner.act(&data[0], &data[1], ActMode::Deterministic).unwrap();
+    // Measured on the last half of the rows, the demonstration rows where there are 16.
+    let from = rows / 2 * shapes.action_dim;
+    let error = acted[from..].iter().zip(&data[2][from..]).map(|(a, b)| (a - b).abs()).sum::<f32>()
+        / (acted.len() - from) as f32;
+    if demonstrations > 0 {
+        assert!(last.is_some_and(f32::is_finite), "the cloning loss is reported");
+    }
+    (error, learner)
+}
+
+#[test]
+fn behaviour_cloning_pulls_ddpg_and_sac_towards_the_demonstrated_actions_and_only_on_demonstration_rows() {
+    let d = device();
+    let shapes = AgentShapes { observation_dim: 4, goal_dim: 2, action_dim: 2 };
+    let mut ddpg = small_ddpg();
+    ddpg.cloning.q_filter = false;
+    let (cloned, _) = cloned_after(Ddpg::new(shapes, ddpg.clone(), 5, &d).unwrap(), 150, 16);
+    let (not_cloned, _) = cloned_after(Ddpg::new(shapes, small_ddpg(), 5, &d).unwrap(), 150, 0);
+    assert!(cloned < 0.1, "DDPG's actions on the demonstration rows are {cloned} from the demonstrated ones");
+    assert!(not_cloned > 2.0 * cloned, "without demonstration rows: {not_cloned}, with: {cloned}");
+
+    let mut sac = SacConfig::default();
+    sac.learner.hidden = vec![32, 32];
+    sac.cloning.q_filter = false;
+    let (cloned, _) = cloned_after(Sac::new(shapes, sac, 5, &d).unwrap(), 150, 16);
+    assert!(cloned < 0.15, "SAC's mean actions on the demonstration rows are {cloned} from the demonstrated ones");
+}
+
+#[test]
+fn the_q_filter_reports_the_share_it_keeps_and_a_zero_weight_is_no_cloning() {
+    let d = device();
+    let shapes = AgentShapes { observation_dim: 4, goal_dim: 2, action_dim: 2 };
+    let data = batch_data(shapes, 16, false);
+    let dones = vec![false; 16];
+    let mut ddpg = Ddpg::new(shapes, small_ddpg(), 5, &d).unwrap();
+    let stats = ddpg.update(&cairn_agents::TransitionBatch { demonstrations: 8, ..batch(&data, &dones, 16) }).unwrap();
+    let accepted = stats.cloning_accepted.expect("the filter's share");
+    assert!((0.0..=1.0).contains(&accepted) && (accepted * 8.0).fract() == 0.0, "{accepted}");
+
+    let mut off = small_ddpg();
+    off.cloning.weight = 0.0;
+    let mut a = Ddpg::new(shapes, off.clone(), 5, &d).unwrap();
+    let mut b = Ddpg::new(shapes, off, 5, &d).unwrap();
+    let with = a.update(&cairn_agents::TransitionBatch { demonstrations: 8, ..batch(&data, &dones, 16) }).unwrap();
+    let without = b.update(&batch(&data, &dones, 16)).unwrap();
+    assert_eq!(with, without, "weight 0: demonstration rows are replayed experience only");
+    let too_many = a.update(&cairn_agents::TransitionBatch { demonstrations: 17, ..batch(&data, &dones, 16) });
+    assert!(too_many.unwrap_err().to_string().contains("demonstration"));
 }

@@ -112,6 +112,14 @@ pub enum HerError {
         /// The version this build reads and writes.
         supported: u32,
     },
+    /// A batch to append to holds rows of other shapes than the buffer's.
+    #[error("cannot append rows of shapes ({buffer}) to a batch of shapes {batch:?}")]
+    BatchShapes {
+        /// The shapes of the batch's rows.
+        batch: Option<Shapes>,
+        /// The buffer's shapes.
+        buffer: Shapes,
+    },
     /// The file holds a buffer of other shapes than the one asked for.
     #[error("`{}` holds a buffer of shapes ({found}), expected ({expected})", path.display())]
     ShapeMismatch {

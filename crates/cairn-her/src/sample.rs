@@ -51,6 +51,69 @@ impl ReplayBuffer {
             return Err(HerError::EmptyBuffer);
         }
         batch.resize(self.shapes, batch_size);
+        self.fill(0, rng, reward, batch);
+        Ok(())
+    }
+
+    /// Samples `rows` more transitions onto the end of `batch`, as [`ReplayBuffer::sample_into`] samples them,
+    /// keeping the rows already there: a batch mixed from two buffers (the agent's episodes and a demonstration
+    /// buffer's, a share of every batch as in Nair et al. 2018), each relabelled by its own configuration.
+    ///
+    /// ```
+    /// use cairn_env::{Episode, GoalObservation, SparseReward};
+    /// use cairn_her::rand::SeedableRng;
+    /// use cairn_her::rand_chacha::ChaCha8Rng;
+    /// use cairn_her::{Batch, HerConfig, ReplayBuffer, Shapes};
+    ///
+    /// let state = |x: f32| GoalObservation { observation: vec![x], achieved_goal: vec![x], desired_goal: vec![2.0] };
+    /// let buffer_of = |start: f32| -> Result<ReplayBuffer, Box<dyn std::error::Error>> {
+    ///     let mut episode = Episode::start(1, 1, 1, &state(start));
+    ///     episode.push(&[1.0], 0, &state(start + 1.0))?;
+    ///     let mut buffer = ReplayBuffer::new(Shapes::new(1, 1, 1), HerConfig { capacity: 8, ..HerConfig::default() })?;
+    ///     buffer.push(&episode)?;
+    ///     Ok(buffer)
+    /// };
+    /// let (agent, demonstrations) = (buffer_of(0.0)?, buffer_of(10.0)?);
+    /// let (mut rng, reward) = (ChaCha8Rng::seed_from_u64(0), SparseReward::new(0.5));
+    /// let mut batch = Batch::new();
+    /// agent.sample_into(6, &mut rng, &reward, &mut batch)?;
+    /// demonstrations.sample_append(2, &mut rng, &reward, &mut batch)?;
+    /// assert_eq!(batch.len(), 8);
+    /// assert_eq!(batch.observation(5), &[0.0]);
+    /// assert_eq!(batch.observation(6), &[10.0]); // the last two rows are the demonstrations'
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// # Errors
+    /// [`HerError::EmptyBuffer`] when no transition is stored; [`HerError::BatchShapes`] when `batch` holds rows of
+    /// other shapes. `batch` is then unchanged.
+    pub fn sample_append(
+        &self,
+        rows: usize,
+        rng: &mut (impl Rng + ?Sized),
+        reward: &(impl RewardFunction + ?Sized),
+        batch: &mut Batch,
+    ) -> Result<(), HerError> {
+        if self.is_empty() {
+            return Err(HerError::EmptyBuffer);
+        }
+        let from = batch.len();
+        if from > 0 && batch.shapes() != Some(self.shapes) {
+            return Err(HerError::BatchShapes { batch: batch.shapes(), buffer: self.shapes });
+        }
+        batch.resize(self.shapes, from + rows);
+        self.fill(from, rng, reward, batch);
+        Ok(())
+    }
+
+    /// Samples rows `from..batch.len()` of `batch`.
+    fn fill(
+        &self,
+        from: usize,
+        rng: &mut (impl Rng + ?Sized),
+        reward: &(impl RewardFunction + ?Sized),
+        batch: &mut Batch,
+    ) {
         let (o, g, a) = (self.shapes.observation_dim, self.shapes.goal_dim, self.shapes.action_dim);
         let (achieved, desired, action) =
             (self.shapes.achieved_offset(), self.shapes.desired_offset(), self.shapes.action_offset());
@@ -59,7 +122,7 @@ impl ReplayBuffer {
         let k = self.config.k;
         let capacity = self.config.capacity;
 
-        for i in 0..batch_size {
+        for i in from..batch.len() {
             let row = self.random_transition_row(rng);
             let meta = self.meta[row];
             let t = meta.step as usize;
@@ -96,13 +159,17 @@ impl ReplayBuffer {
         }
 
         // For both kinds of row the reward's goal is the next goal: the desired goal of s_{t+1}, or the relabelled one.
-        reward.reward_batch(&batch.next_achieved_goals, &batch.next_goals, g, &mut batch.rewards);
+        reward.reward_batch(
+            &batch.next_achieved_goals[from * g..],
+            &batch.next_goals[from * g..],
+            g,
+            &mut batch.rewards[from..],
+        );
         if self.config.terminal_on_success {
-            for (done, &r) in batch.dones.iter_mut().zip(&batch.rewards) {
+            for (done, &r) in batch.dones[from..].iter_mut().zip(&batch.rewards[from..]) {
                 *done |= r == 0.0;
             }
         }
-        Ok(())
     }
 
     /// A freshly allocated batch of `batch_size` transitions; see [`ReplayBuffer::sample_into`], which reuses one.
@@ -219,6 +286,48 @@ mod tests {
                 _ => assert!(sources.iter().all(Option::is_none)),
             }
         }
+    }
+
+    #[test]
+    fn appended_rows_are_the_rows_a_sample_of_their_own_gives_and_the_first_rows_stay() {
+        let mut agent = buffer(HerConfig { capacity: 64, ..HerConfig::default() });
+        agent.push(&marked(9, 1.0, false)).unwrap();
+        let mut demonstrations = buffer(HerConfig { capacity: 64, k: 1, ..HerConfig::default() });
+        demonstrations.push(&marked(12, 2.0, true)).unwrap();
+        let reward = SparseReward::new(0.5);
+        for seed in 0..20 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut mixed = Batch::new();
+            agent.sample_into(24, &mut rng, &reward, &mut mixed).unwrap();
+            demonstrations.sample_append(8, &mut rng, &reward, &mut mixed).unwrap();
+
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let first = agent.sample(24, &mut rng, &reward).unwrap();
+            let appended = demonstrations.sample(8, &mut rng, &reward).unwrap();
+            assert_eq!(mixed.len(), 32);
+            for i in 0..32 {
+                let (from, j) = if i < 24 { (&first, i) } else { (&appended, i - 24) };
+                assert_eq!(mixed.observation(i), from.observation(j));
+                assert_eq!(mixed.goal(i), from.goal(j));
+                assert_eq!(mixed.next_goal(i), from.next_goal(j));
+                assert_eq!(mixed.action(i), from.action(j));
+                assert_eq!(mixed.rewards()[i], from.rewards()[j]);
+                assert_eq!(mixed.dones()[i], from.dones()[j]);
+                assert_eq!(mixed.goal_sources()[i], from.goal_sources()[j]);
+            }
+        }
+        let mut other =
+            ReplayBuffer::new(Shapes::new(3, 2, 1), HerConfig { capacity: 64, ..HerConfig::default() }).unwrap();
+        let state =
+            |t: f32| GoalObservation { observation: vec![t; 3], achieved_goal: vec![t; 2], desired_goal: vec![9.0; 2] };
+        let mut episode = Episode::start(3, 2, 1, &state(0.0));
+        episode.push(&[0.0], 0, &state(1.0)).unwrap();
+        other.push(&episode).unwrap();
+        let mut batch = agent.sample(4, &mut ChaCha8Rng::seed_from_u64(0), &reward).unwrap();
+        let before = batch.clone();
+        let refused = other.sample_append(2, &mut ChaCha8Rng::seed_from_u64(0), &reward, &mut batch);
+        assert!(matches!(refused, Err(HerError::BatchShapes { .. })), "{refused:?}");
+        assert_eq!(batch, before);
     }
 
     #[test]
