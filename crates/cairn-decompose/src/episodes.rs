@@ -6,13 +6,15 @@
 //! ```text
 //! {"format": "cairn-episodes", "version": 1, "task": "chest-push", "observation_layout": [["gripper", 3], ...],
 //!  "goal_layout": [["door", 1], ["block", 3], ["gripper", 3]], "success_threshold": 0.05}
-//! {"episode": 0, "t": 0, "observation": [...], "achieved_goal": [...], "desired_goal": [...]}
+//! {"episode": 0, "t": 0, "observation": [...], "achieved_goal": [...], "desired_goal": [...], "action": [...]}
 //! {"episode": 0, "t": 1, ...}
 //! ```
 //!
 //! Steps of an episode are consecutive and numbered from 0; the desired goal of the last step is the episode's final
-//! goal. A user's teleoperated or scripted demonstrations written this way (from any language) are inferred from
-//! like the catalogue's.
+//! goal. `action` (optional) is the action taken from the step's state, on every step but an episode's last; the
+//! header's `action_dim` (optional) gives its width. Inference needs no actions; motion-level demonstrations (the
+//! trainer's `[demonstrations]`, variants `mo` and `admo`) replay them and need them on every step. A user's
+//! teleoperated or scripted demonstrations written this way (from any language) are used like the catalogue's.
 
 use std::io::{BufRead, Write};
 use std::path::Path;
@@ -27,7 +29,7 @@ pub const FORMAT: &str = "cairn-episodes";
 /// The format's version.
 pub const VERSION: u32 = 1;
 
-/// One recorded episode: per step the observation, the achieved goal and the desired goal.
+/// One recorded episode: per step the observation, the achieved goal and the desired goal, and the actions taken.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct RecordedEpisode {
     /// Observations, one per state (T + 1 for T actions).
@@ -36,6 +38,9 @@ pub struct RecordedEpisode {
     pub achieved_goals: Vec<Vec<f32>>,
     /// Desired goals, one per state (the last is the final goal).
     pub desired_goals: Vec<Vec<f32>>,
+    /// The actions taken, one per transition (T for T + 1 states), as the env received them; empty where the
+    /// source recorded none.
+    pub actions: Vec<Vec<f32>>,
 }
 
 impl RecordedEpisode {
@@ -65,7 +70,40 @@ impl RecordedEpisode {
             observations: (0..states).map(|t| episode.observation(t).to_vec()).collect(),
             achieved_goals: (0..states).map(|t| episode.achieved_goal(t).to_vec()).collect(),
             desired_goals: (0..states).map(|t| episode.desired_goal(t).to_vec()).collect(),
+            actions: (0..episode.len()).map(|t| episode.action(t).to_vec()).collect(),
         }
+    }
+
+    /// The episode as `cairn_env::Episode`, to be replayed (motion-level demonstrations): every transition with its
+    /// action, subtask `subtask`, not terminated (a recorded episode's end is a time limit to the learner).
+    ///
+    /// # Errors
+    /// [`DecomposeError::NoActions`] when it has no actions (`index` names it); [`DecomposeError::Episode`] when
+    /// its vectors do not fit `action_dim` or each other.
+    pub fn to_episode(
+        &self,
+        index: usize,
+        action_dim: usize,
+        subtask: u16,
+    ) -> Result<cairn_env::Episode, DecomposeError> {
+        if self.actions.is_empty() {
+            return Err(DecomposeError::NoActions { episode: index });
+        }
+        let bad = |step: usize, message: String| DecomposeError::Episode { episode: index, step, message };
+        if self.actions.len() + 1 != self.len() {
+            return Err(bad(0, format!("has {} actions for {} states", self.actions.len(), self.len())));
+        }
+        let state = |t: usize| cairn_env::GoalObservation {
+            observation: self.observations[t].clone(),
+            achieved_goal: self.achieved_goals[t].clone(),
+            desired_goal: self.desired_goals[t].clone(),
+        };
+        let (obs, goal) = (self.observations[0].len(), self.achieved_goals[0].len());
+        let mut episode = cairn_env::Episode::start(obs, goal, action_dim, &state(0));
+        for (t, action) in self.actions.iter().enumerate() {
+            episode.push(action, subtask, &state(t + 1)).map_err(|e| bad(t, e.to_string()))?;
+        }
+        Ok(episode)
     }
 }
 
@@ -80,6 +118,8 @@ pub struct Episodes {
     pub goal_layout: Layout,
     /// The distance under which the whole goal counts as reached.
     pub success_threshold: f32,
+    /// The width of an action, where known (files written before actions were recorded do not say).
+    pub action_dim: Option<usize>,
     /// The episodes.
     pub episodes: Vec<RecordedEpisode>,
 }
@@ -94,6 +134,8 @@ struct Header {
     observation_layout: Vec<(String, usize)>,
     goal_layout: Vec<(String, usize)>,
     success_threshold: f32,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    action_dim: Option<usize>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -104,6 +146,8 @@ struct Line {
     observation: Vec<f32>,
     achieved_goal: Vec<f32>,
     desired_goal: Vec<f32>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    action: Option<Vec<f32>>,
 }
 
 fn pairs(layout: &Layout) -> Vec<(String, usize)> {
@@ -119,6 +163,7 @@ impl Episodes {
             observation_layout: spec.observation_layout.clone(),
             goal_layout: spec.goal_layout.clone(),
             success_threshold: spec.reward.threshold,
+            action_dim: Some(spec.action_space.dim()),
             episodes: Vec::new(),
         }
     }
@@ -152,6 +197,30 @@ impl Episodes {
                     }
                 }
             }
+            if episode.actions.is_empty() {
+                continue;
+            }
+            if episode.actions.len() + 1 != episode.len() {
+                let message = format!(
+                    "has {} actions for {} states (one per step but the last)",
+                    episode.actions.len(),
+                    episode.len()
+                );
+                return Err(bad(0, message));
+            }
+            for (t, action) in episode.actions.iter().enumerate() {
+                if let Some(width) = self.action_dim
+                    && action.len() != width
+                {
+                    return Err(bad(
+                        t,
+                        format!("its action has {} values, the header's action_dim {width}", action.len()),
+                    ));
+                }
+                if action.is_empty() || action.iter().any(|v| !v.is_finite()) {
+                    return Err(bad(t, "its action is empty or not finite".into()));
+                }
+            }
         }
         Ok(())
     }
@@ -169,6 +238,7 @@ impl Episodes {
             observation_layout: pairs(&self.observation_layout),
             goal_layout: pairs(&self.goal_layout),
             success_threshold: self.success_threshold,
+            action_dim: self.action_dim,
         };
         // Plain data: serialising cannot fail.
         writeln!(out, "{}", serde_json::to_string(&header).unwrap()).map_err(io)?;
@@ -180,6 +250,7 @@ impl Episodes {
                     observation: episode.observations[t].clone(),
                     achieved_goal: episode.achieved_goals[t].clone(),
                     desired_goal: episode.desired_goals[t].clone(),
+                    action: episode.actions.get(t).cloned(),
                 };
                 writeln!(out, "{}", serde_json::to_string(&line).unwrap()).map_err(io)?;
             }
@@ -221,6 +292,7 @@ impl Episodes {
             observation_layout: layout(header.observation_layout)?,
             goal_layout: layout(header.goal_layout)?,
             success_threshold: header.success_threshold,
+            action_dim: header.action_dim,
             episodes: Vec::new(),
         };
         for (i, line) in lines {
@@ -244,6 +316,17 @@ impl Episodes {
             episode.observations.push(step.observation);
             episode.achieved_goals.push(step.achieved_goal);
             episode.desired_goals.push(step.desired_goal);
+            // An action belongs to every step but the last: one seen after a step without one is out of place.
+            match step.action {
+                Some(action) if episode.actions.len() + 1 == episode.len() => episode.actions.push(action),
+                Some(_) => {
+                    return Err(parse(
+                        i + 1,
+                        "an action after a step without one (write it on every step but the last, or on none)".into(),
+                    ));
+                }
+                None => {}
+            }
         }
         episodes.validate()?;
         Ok(episodes)
@@ -271,10 +354,12 @@ mod tests {
             observation_layout: Layout::new([("point", 2)]).unwrap(),
             goal_layout: Layout::new([("point", 2)]).unwrap(),
             success_threshold: 0.05,
+            action_dim: None,
             episodes: vec![RecordedEpisode {
                 observations: vec![state(0.0), state(0.5), state(1.0)],
                 achieved_goals: vec![state(0.0), state(0.5), state(1.0)],
                 desired_goals: vec![state(1.0); 3],
+                actions: Vec::new(),
             }],
         }
     }
@@ -314,7 +399,37 @@ mod tests {
             observations: vec![vec![0.0, 1.0]],
             achieved_goals: vec![vec![0.0, 1.0]],
             desired_goals: vec![vec![1.0, 0.0]],
+            actions: Vec::new(),
         };
         assert!(short.validate().unwrap_err().to_string().contains("at least 2"));
+    }
+
+    #[test]
+    fn actions_read_back_and_make_an_episode_to_replay_and_their_absence_is_named() {
+        let mut with = episodes();
+        with.action_dim = Some(1);
+        with.episodes[0].actions = vec![vec![0.5], vec![0.5]];
+        let mut text = Vec::new();
+        with.write(&mut text).unwrap();
+        let read = Episodes::read(text.as_slice(), "memory").unwrap();
+        assert_eq!(read, with);
+        let episode = read.episodes[0].to_episode(0, 1, 2).unwrap();
+        assert_eq!((episode.len(), episode.action(1), episode.subtasks[0]), (2, &[0.5][..], 2));
+        assert_eq!(episode.achieved_goal(2), [1.0, 0.0]);
+
+        let e = episodes().episodes[0].to_episode(3, 1, 0).unwrap_err();
+        assert!(matches!(e, DecomposeError::NoActions { episode: 3 }), "{e}");
+        assert!(e.to_string().contains("cairn record"), "{e}");
+        // An action of the wrong width, one missing in the middle of an episode.
+        let mut wide = with.clone();
+        wide.episodes[0].actions[1] = vec![0.5, 0.5];
+        assert!(wide.validate().unwrap_err().to_string().contains("action_dim 1"));
+        let text = String::from_utf8(text).unwrap();
+        let lines: Vec<String> = text.lines().map(str::to_string).collect();
+        let first_without = lines[1].replace(",\"action\":[0.5]", "");
+        assert_ne!(first_without, lines[1]);
+        let gap = [lines[0].clone(), first_without, lines[2].clone(), lines[3].clone()].join("\n");
+        let e = Episodes::read(gap.as_bytes(), "f").unwrap_err();
+        assert!(matches!(e, DecomposeError::Parse { line: 3, .. }), "{e}");
     }
 }

@@ -293,6 +293,7 @@ mod tests {
             observations: vec![vec![]; 5],
             achieved_goals: vec![vec![0.0], vec![1.0], vec![0.5], vec![1.0], vec![1.0]],
             desired_goals: vec![vec![1.0]; 5],
+            actions: Vec::new(),
         };
         let c = Component { name: "x".into(), range: 0..1 };
         let track = track(&episode, &c, 0.1);
@@ -307,6 +308,7 @@ mod tests {
             observations: vec![vec![]; 5],
             achieved_goals: vec![vec![0.0], vec![0.5], vec![0.85], vec![0.85], vec![0.85]],
             desired_goals: vec![vec![1.0]; 5],
+            actions: Vec::new(),
         };
         let c = Component { name: "x".into(), range: 0..1 };
         assert_eq!(track(&episode, &c, 0.1).settle, 2);
@@ -335,10 +337,12 @@ mod tests {
             observation_layout: Layout::new([("x", 1)]).unwrap(),
             goal_layout: Layout::new([("x", 1)]).unwrap(),
             success_threshold: 0.05,
+            action_dim: None,
             episodes: vec![RecordedEpisode {
                 observations: vec![vec![0.0], vec![0.1]],
                 achieved_goals: vec![vec![0.0], vec![0.1]],
                 desired_goals: vec![vec![1.0]; 2],
+                actions: Vec::new(),
             }],
         };
         let e = infer(&episodes).unwrap_err();

@@ -25,13 +25,19 @@
 //! };
 //! let episode = |goal: [f32; 2]| {
 //!     let achieved = path(goal);
-//!     RecordedEpisode { observations: achieved.clone(), desired_goals: vec![goal.to_vec(); achieved.len()], achieved_goals: achieved }
+//!     RecordedEpisode {
+//!         observations: achieved.clone(),
+//!         desired_goals: vec![goal.to_vec(); achieved.len()],
+//!         achieved_goals: achieved,
+//!         actions: Vec::new(), // inference needs none
+//!     }
 //! };
 //! let episodes = Episodes {
 //!     task: Some("station".into()),
 //!     observation_layout: Layout::new([("pointer", 2)])?,
 //!     goal_layout: Layout::new([("pointer", 2)])?,
 //!     success_threshold: 0.05,
+//!     action_dim: None,
 //!     episodes: vec![episode([2.0, 0.0]), episode([0.0, 2.5]), episode([3.0, 3.0])],
 //! };
 //! let inferred = infer(&episodes)?;
@@ -110,6 +116,15 @@ pub enum DecomposeError {
         got: usize,
         /// Seeds tried.
         tried: usize,
+    },
+    /// An episode without actions where they are needed (motion-level demonstrations replay them).
+    #[error(
+        "episode {episode} has no actions: motion-level demonstrations replay the action of every step (record \
+         them with `cairn record`, or write `action` on every step but the last)"
+    )]
+    NoActions {
+        /// The episode (from 0).
+        episode: usize,
     },
     /// The inferred decomposition does not bind against the env (a bug of inference; the message says why).
     #[error("the inferred decomposition does not bind: {0}")]

@@ -74,9 +74,11 @@ fn play(
     let mut success = false;
     for t in 0..env.spec().max_episode_steps {
         let Some(action) = act(seed, t, &now) else { break };
-        let Ok(step) = env.step(&noisy(&action, &space, noise, rng)) else { break };
+        let applied = noisy(&action, &space, noise, rng);
+        let Ok(step) = env.step(&applied) else { break };
         now = step.observation.clone();
         record(&now, &mut episode);
+        episode.actions.push(applied);
         success = step.success;
         if step.terminated || step.truncated {
             break;
