@@ -137,6 +137,8 @@ fn label(variant: &str) -> &str {
     match variant {
         "ad" => "AD",
         "adae" => "AD+AE",
+        "mo" => "MO",
+        "admo" => "AD+MO",
         other => other,
     }
 }

@@ -56,20 +56,16 @@ fn register_font() -> Result<()> {
 
 /// Colours for variants: the paper's blue (vanilla) and green (AD), then a fixed palette.
 pub(crate) fn variant_colour(variants: &[String], variant: &str) -> RGBColor {
-    const KNOWN: [(&str, RGBColor); 4] = [
+    const KNOWN: [(&str, RGBColor); 6] = [
         ("vanilla", RGBColor(31, 119, 180)),
         ("ad", RGBColor(44, 160, 44)),
         ("adae", RGBColor(214, 39, 40)),
         ("ae", RGBColor(255, 127, 14)),
+        ("mo", RGBColor(148, 103, 189)),
+        ("admo", RGBColor(23, 190, 207)),
     ];
-    const OTHERS: [RGBColor; 6] = [
-        RGBColor(148, 103, 189),
-        RGBColor(140, 86, 75),
-        RGBColor(227, 119, 194),
-        RGBColor(127, 127, 127),
-        RGBColor(188, 189, 34),
-        RGBColor(23, 190, 207),
-    ];
+    const OTHERS: [RGBColor; 4] =
+        [RGBColor(140, 86, 75), RGBColor(227, 119, 194), RGBColor(127, 127, 127), RGBColor(188, 189, 34)];
     if let Some((_, colour)) = KNOWN.iter().find(|(name, _)| name.eq_ignore_ascii_case(variant)) {
         return *colour;
     }

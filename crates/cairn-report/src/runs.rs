@@ -293,7 +293,7 @@ pub const TASK_ORDER: [&str; 3] = ["chestpush", "chestpick", "blockstack"];
 /// The paper's algorithm order (Fig. 3, top to bottom), then DQN.
 pub const ALGO_ORDER: [&str; 3] = ["ddpg", "sac", "dqn"];
 /// Variants from the plainest to the most aided.
-pub const VARIANT_ORDER: [&str; 4] = ["vanilla", "ae", "ad", "adae"];
+pub const VARIANT_ORDER: [&str; 6] = ["vanilla", "ae", "mo", "ad", "adae", "admo"];
 
 /// Orders run ids by task, algorithm, variant (each in the paper's order) and seed.
 pub fn compare_ids(a: &RunName, b: &RunName) -> Ordering {

@@ -13,8 +13,8 @@ use cairn_explore::ExplorationConfig;
 use cairn_her::HerConfig;
 use serde::{Deserialize, Serialize};
 
-use crate::TrainError;
 use crate::agent::{self, Actions, Agent};
+use crate::{DemonstrationsConfig, TrainError};
 
 /// The name of a learning algorithm, as `run.algo` and run names spell it: lowercase letters, digits and single
 /// dashes (`ddpg`, `my-learner`). The [`Agent`](crate::Agent) of that name is what trains; the shipped ones are
@@ -87,11 +87,16 @@ pub enum Variant {
     Adae,
     /// Adaptive exploration alone (not in the paper; a cheap extra ablation).
     Ae,
+    /// Motion-level demonstrations alone: recorded successful episodes replayed as a share of every batch, with a
+    /// behaviour-cloning term on the actor (Nair et al. 2018; the paper's second future work). `[demonstrations]`.
+    Mo,
+    /// Abstract demonstrations (as `ad`) and motion-level demonstrations (as `mo`).
+    Admo,
 }
 
 impl Variant {
     /// Every variant.
-    pub const ALL: [Self; 4] = [Self::Vanilla, Self::Ad, Self::Adae, Self::Ae];
+    pub const ALL: [Self; 6] = [Self::Vanilla, Self::Ad, Self::Adae, Self::Ae, Self::Mo, Self::Admo];
 
     /// The name used on the command line and in run names.
     #[must_use]
@@ -101,13 +106,21 @@ impl Variant {
             Self::Ad => "ad",
             Self::Adae => "adae",
             Self::Ae => "ae",
+            Self::Mo => "mo",
+            Self::Admo => "admo",
         }
     }
 
-    /// Whether episodes are demonstrated.
+    /// Whether episodes are demonstrated (abstract demonstrations: the subgoals in order).
     #[must_use]
     pub fn demonstrates(self) -> bool {
-        matches!(self, Self::Ad | Self::Adae)
+        matches!(self, Self::Ad | Self::Adae | Self::Admo)
+    }
+
+    /// Whether recorded episodes are replayed and cloned (motion-level demonstrations, `[demonstrations]`).
+    #[must_use]
+    pub fn replays_demonstrations(self) -> bool {
+        matches!(self, Self::Mo | Self::Admo)
     }
 
     /// Whether exploration adapts per subtask.
@@ -243,7 +256,8 @@ impl Default for LearnerSection {
 }
 
 /// The sections of a configuration that are not an agent's table.
-pub(crate) const SECTIONS: [&str; 6] = ["run", "schedule", "her", "demonstrator", "exploration", "learner"];
+pub(crate) const SECTIONS: [&str; 7] =
+    ["run", "schedule", "her", "demonstrator", "demonstrations", "exploration", "learner"];
 
 /// Everything a run needs, fully resolved; written to the run directory as `config.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -259,6 +273,9 @@ pub struct TrainConfig {
     /// Abstract demonstrations (reference: eta 0.75 of 16 episodes); eta is 0 for variants without demonstrations.
     #[serde(default)]
     pub demonstrator: DemonstratorConfig,
+    /// Motion-level demonstrations (variants `mo` and `admo`; left out of `config.toml` at its defaults).
+    #[serde(default, skip_serializing_if = "DemonstrationsConfig::is_default")]
+    pub demonstrations: DemonstrationsConfig,
     /// Exploration (the strategy follows the algorithm; adaptive follows the variant).
     #[serde(default)]
     pub exploration: ExplorationConfig,
@@ -309,6 +326,7 @@ impl TrainConfig {
             schedule: ScheduleConfig::default(),
             her: HerConfig::default(),
             demonstrator,
+            demonstrations: DemonstrationsConfig::default(),
             exploration,
             learner: LearnerSection::default(),
             agents: BTreeMap::new(),
@@ -448,6 +466,7 @@ impl TrainConfig {
         }
         self.her.validate()?;
         self.demonstrator.validate()?;
+        self.demonstrations.validate()?;
         self.exploration.validate()?;
         if !self.run.variant.demonstrates() && self.demonstrator.eta != 0.0 {
             return bad(
@@ -470,6 +489,7 @@ impl TrainConfig {
             });
         }
         let discrete = agent.actions() == Actions::Discrete;
+        self.check_demonstrations(discrete)?;
         if self.exploration.strategy.is_discrete() != discrete {
             return bad(
                 "exploration.strategy",
@@ -492,6 +512,37 @@ impl TrainConfig {
         }
         if let Err(cairn_agents::AgentError::Config { allowed, .. }) = cairn_agents::device(&self.learner.backend) {
             return bad("learner.backend", format!("\"{}\"", self.learner.backend), &allowed);
+        }
+        Ok(())
+    }
+
+    /// Motion-level demonstrations only for the variants that replay them, and for a continuous learner (the
+    /// cloning term pulls a continuous actor towards the demonstrated actions).
+    fn check_demonstrations(&self, discrete: bool) -> Result<(), TrainError> {
+        let variant = self.run.variant;
+        if !variant.replays_demonstrations() && !self.demonstrations.is_default() {
+            return Err(TrainError::out_of_range(
+                "demonstrations",
+                "a table set apart from its defaults",
+                format!("only for variants `mo` and `admo` (the run's is `{}`)", variant.name()),
+            ));
+        }
+        if variant.replays_demonstrations() && discrete {
+            return Err(TrainError::out_of_range(
+                "run.variant",
+                format!("`{}`", variant.name()),
+                format!(
+                    "a variant without motion-level demonstrations for `{}`, which learns discrete actions (they need ddpg or sac)",
+                    self.run.algo
+                ),
+            ));
+        }
+        if variant.replays_demonstrations() && self.schedule.batch_size < 2 {
+            return Err(TrainError::out_of_range(
+                "schedule.batch_size",
+                self.schedule.batch_size,
+                "at least 2 with motion-level demonstrations (a row of the agent's and one of theirs)",
+            ));
         }
         Ok(())
     }
@@ -561,7 +612,8 @@ fn merge_tables(base: &mut toml::Table, overrides: &toml::Table, prefix: &str, s
 }
 
 fn is_optional_key(path: &str) -> bool {
-    path == "run.decomposition"
+    // `[demonstrations]` is left out of `config.toml` at its defaults, and `from` whenever it is unset.
+    matches!(path, "run.decomposition" | "demonstrations" | "demonstrations.from")
 }
 
 /// A key inside an agent's table (the first part of the path is no fixed section).

@@ -34,6 +34,12 @@ pub enum TrainError {
         /// What the parser said.
         message: String,
     },
+    /// The motion-level demonstrations of a `mo` or `admo` run could not be recorded or read.
+    #[error("motion-level demonstrations: {message}")]
+    Demonstrations {
+        /// Why, naming the file or the solver.
+        message: String,
+    },
     /// No built-in profile has this name.
     #[error("unknown profile `{name}` (built in: {known}; or give a path to a .toml file)")]
     UnknownProfile {
@@ -51,7 +57,7 @@ pub enum TrainError {
         task: String,
     },
     /// `run.variant` names no variant.
-    #[error("`run.variant` = `{name}` is not one of vanilla, ad, adae, ae")]
+    #[error("`run.variant` = `{name}` is not one of vanilla, ad, adae, ae, mo, admo")]
     UnknownVariant {
         /// The name given.
         name: String,

@@ -64,6 +64,7 @@
 
 pub mod agent;
 mod config;
+mod demonstrations;
 mod error;
 mod exploration;
 mod memory;
@@ -78,6 +79,7 @@ pub use cairn_run_dir::{EpochMetrics, Fallback, Refusal, Summary};
 pub use config::{
     Algo, LearnerSection, MAX_TEST_EPISODES, RunConfig, ScheduleConfig, TrainConfig, Variant, read_config,
 };
+pub use demonstrations::{DemonstrationsConfig, MAX_DEMONSTRATION_EPISODES};
 pub use error::TrainError;
 pub use exploration::{ExplorationInputs, ExplorationTable, OwnExploration};
 pub use profile::{Profile, resolve, resolve_for};

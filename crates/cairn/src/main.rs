@@ -70,7 +70,7 @@ struct TrainArgs {
     /// Algorithm: dqn (DoorKey), ddpg or sac (continuous tasks).
     #[arg(long, required_unless_present = "resume")]
     algo: Option<String>,
-    /// Variant: vanilla (final goal only), ad (abstract demonstrations), adae (AD + adaptive exploration), ae.
+    /// Variant: vanilla (final goal only), ad (abstract demonstrations), adae (AD + adaptive exploration), ae, mo (motion-level demonstrations: the solver's episodes replayed and cloned, `[demonstrations]`), admo (AD + mo).
     #[arg(long, default_value = "adae")]
     variant: String,
     /// Seed of everything random in the run (the paper's seeds: 11, 22, 33, ...).

@@ -44,6 +44,10 @@ pub enum Variant {
     Ae,
     /// Abstract demonstrations and adaptive exploration.
     Adae,
+    /// Motion-level demonstrations alone (not in the default matrix).
+    Mo,
+    /// Abstract and motion-level demonstrations (not in the default matrix).
+    Admo,
 }
 
 impl fmt::Display for Variant {
@@ -53,7 +57,7 @@ impl fmt::Display for Variant {
 }
 
 impl Variant {
-    /// The variants of the default matrix (`ae` only when asked for).
+    /// The variants of the default matrix (`ae`, `mo` and `admo` only when asked for).
     pub const DEFAULT: [Variant; 3] = [Variant::Vanilla, Variant::Ad, Variant::Adae];
 }
 

@@ -10,7 +10,7 @@
 //! tasks = ["door-key-15"]
 //! # Algorithms: "dqn", "ddpg", "sac" (default: all three; each is paired only with the tasks it runs on).
 //! algos = ["dqn"]
-//! # Variants: "vanilla", "ad", "ae", "adae" (default: vanilla, ad, adae).
+//! # Variants: "vanilla", "ad", "ae", "adae", "mo", "admo" (default: vanilla, ad, adae).
 //! variants = ["vanilla", "ad", "adae"]
 //! # Number of seeds: N gives seeds 11, 22, ..., 11 * N (default: 3).
 //! seeds = 1

@@ -43,6 +43,9 @@ struct TrainerState {
     /// The decomposition in force, checked on resume (absent in checkpoints written before it was recorded).
     #[serde(default)]
     decomposition: Option<Decomposition>,
+    /// The checksum of the motion-level demonstrations replayed (`mo`, `admo`).
+    #[serde(default)]
+    demonstrations: Option<u64>,
 }
 
 impl Trainer {
@@ -79,6 +82,7 @@ impl Trainer {
             spec: Some(self.spec.clone()),
             provenance: self.provenance.clone(),
             decomposition: Some(self.task.decomposition().clone()),
+            demonstrations: self.demonstrations.as_ref().map(|d| d.digest),
         };
         let text = serde_json::to_string_pretty(&state).map_err(|e| TrainError::io(&pending.dir, e))?;
         self.disk.write_new(&pending.dir.join(STATE), text.as_bytes())?;
@@ -142,6 +146,15 @@ impl Trainer {
                 "the decomposition in force ({source}) differs from the one the run was trained with (kept in {}); \
                  a resumed run keeps its decomposition: restore the file, or train a new run",
                 dir.join(STATE).display()
+            )));
+        }
+        if let (Some(saved), Some(now)) = (state.demonstrations, &self.demonstrations)
+            && saved != now.digest
+        {
+            return Err(refuse(format!(
+                "the motion-level demonstrations ({}) differ from the ones the run was trained with; a resumed run \
+                 replays the same episodes: restore the file, or train a new run",
+                now.source
             )));
         }
         if with_replay {

@@ -82,17 +82,19 @@ impl Trainer {
         self.disk.append_line(&self.paths.metrics(), &metrics.to_csv_with(&self.metrics_columns))?;
         self.save_checkpoint()?;
         self.write_summary()?;
-        self.paths.event(
-            &self.disk,
-            metrics.wall_seconds,
-            "epoch",
-            serde_json::json!({
-                "epoch": metrics.epoch,
-                "final_success": final_success,
-                "update_ms": metrics.update_ms,
-                "training": metrics.training,
-            }),
-        )?;
+        let mut fields = serde_json::json!({
+            "epoch": metrics.epoch,
+            "final_success": final_success,
+            "update_ms": metrics.update_ms,
+            "training": metrics.training,
+        });
+        if acc.cloning_updates > 0 {
+            fields["cloning"] = serde_json::json!({
+                "loss": mean(acc.cloning_loss, acc.cloning_updates),
+                "accepted": mean(acc.cloning_accepted, acc.cloning_updates),
+            });
+        }
+        self.paths.event(&self.disk, metrics.wall_seconds, "epoch", fields)?;
         Ok(metrics)
     }
 }

@@ -20,6 +20,7 @@ use cairn_run_dir::{
     Committed, Disk, EpochMetrics, FinalEvaluation, Provenance, RunDir, RunLock, Summary, TrainingEpisodes,
 };
 
+use crate::demonstrations::Demonstrations;
 use crate::{TrainConfig, TrainError};
 
 mod checkpoint;
@@ -53,6 +54,14 @@ struct Accumulator {
     actor_loss: f64,
     actor_updates: u64,
     temperature: Option<f32>,
+    /// Sums of the behaviour-cloning term's loss and Q-filter share over the actor updates that had demonstration
+    /// rows, and their count (absent from checkpoints written before motion-level demonstrations).
+    #[serde(default)]
+    cloning_loss: f64,
+    #[serde(default)]
+    cloning_accepted: f64,
+    #[serde(default)]
+    cloning_updates: u64,
     /// Training episodes by plan and how many reached the final goal (absent from checkpoints written before it).
     #[serde(default)]
     training: TrainingEpisodes,
@@ -99,6 +108,8 @@ pub struct Trainer {
     test_envs: Vec<Box<dyn GoalEnv>>,
     learner: Box<dyn Learner>,
     buffer: ReplayBuffer,
+    /// The motion-level demonstrations of a `mo` or `admo` run (with the replay only).
+    demonstrations: Option<Demonstrations>,
     explorer: Box<dyn Exploration>,
     batch: Batch,
     rng: ChaCha8Rng,

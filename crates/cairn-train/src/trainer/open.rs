@@ -17,6 +17,7 @@ use rand_chacha::ChaCha8Rng;
 use super::setup::{Parts, make_learner};
 use super::{Accumulator, Progress, Setup, Trainer, UpdateClock};
 use crate::agent::Agent;
+use crate::demonstrations::Demonstrations;
 use crate::{ExplorationInputs, TrainConfig, TrainError};
 
 /// The provenance of this process taking a run over in `role` after `epoch` epochs: this crate's version and the
@@ -72,8 +73,12 @@ impl Trainer {
         let header = trainer.metrics_columns.join(",");
         trainer.metrics_columns = trainer.paths.settle_metrics(&trainer.disk, 0, &header)?;
         trainer.paths.settle_events(&trainer.disk)?;
-        let name = trainer.config.run_name();
-        trainer.paths.event(&trainer.disk, 0.0, "start", serde_json::json!({ "name": name }))?;
+        let mut fields = serde_json::json!({ "name": trainer.config.run_name() });
+        if let Some(d) = &trainer.demonstrations {
+            fields["demonstrations"] =
+                serde_json::json!({ "episodes": d.episodes, "source": d.source, "rows_per_batch": d.rows });
+        }
+        trainer.paths.event(&trainer.disk, 0.0, "start", fields)?;
         Ok(trainer)
     }
 
@@ -251,6 +256,14 @@ impl Trainer {
             cairn_her::HerConfig { capacity: spec.max_episode_steps + 1, ..config.her }
         };
         let buffer = ReplayBuffer::new(Shapes::of_spec(&spec), her)?;
+        let demonstrations = if with_replay && config.run.variant.replays_demonstrations() {
+            // Replayed as episodes of the final task (the last subtask), which their desired goals are.
+            let final_subtask = u16::try_from(subgoal_count - 1).unwrap_or(u16::MAX);
+            let (d, s) = (&config.demonstrations, &config.schedule);
+            Some(Demonstrations::load(d, &config.her, s.batch_size, &task, &spec, final_subtask)?)
+        } else {
+            None
+        };
         let explorer: Box<dyn Exploration> = match agent.own_exploration() {
             Some(own) => {
                 let inputs =
@@ -286,6 +299,7 @@ impl Trainer {
             test_envs,
             learner,
             buffer,
+            demonstrations,
             explorer,
             batch: Batch::new(),
             rng,

@@ -2,7 +2,7 @@
 
 use std::time::Instant;
 
-use cairn_agents::ActMode;
+use cairn_agents::{ActMode, TransitionBatch};
 use cairn_demo::{Demonstrator, Plan, Recording, Rollout};
 use cairn_env::{ActionSpace, EnvSpec, GoalEnv, GoalObservation, RewardFunction};
 use rand::Rng;
@@ -211,14 +211,15 @@ impl Trainer {
     /// `updates` learner updates on batches from the replay, timed.
     fn update(&mut self, updates: usize) -> Result<(), TrainError> {
         let clock = Instant::now();
+        let demonstration_rows = self.demonstrations.as_ref().map_or(0, |d| d.rows);
         for _ in 0..updates {
-            self.buffer.sample_into(
-                self.config.schedule.batch_size,
-                &mut self.rng,
-                &self.spec.reward,
-                &mut self.batch,
-            )?;
-            let stats = self.learner.update(&(&self.batch).into()).map_err(|e| self.diverged(e))?;
+            let own_rows = self.config.schedule.batch_size - demonstration_rows;
+            self.buffer.sample_into(own_rows, &mut self.rng, &self.spec.reward, &mut self.batch)?;
+            if let Some(d) = &self.demonstrations {
+                d.buffer.sample_append(d.rows, &mut self.rng, &self.spec.reward, &mut self.batch)?;
+            }
+            let batch = TransitionBatch { demonstrations: demonstration_rows, ..(&self.batch).into() };
+            let stats = self.learner.update(&batch).map_err(|e| self.diverged(e))?;
             let acc = &mut self.progress.accumulator;
             acc.critic_loss += f64::from(stats.critic_loss);
             acc.q_mean += f64::from(stats.q_mean);
@@ -228,6 +229,11 @@ impl Trainer {
                 acc.actor_updates += 1;
             }
             acc.temperature = stats.temperature;
+            if let (Some(loss), Some(accepted)) = (stats.cloning_loss, stats.cloning_accepted) {
+                acc.cloning_loss += f64::from(loss);
+                acc.cloning_accepted += f64::from(accepted);
+                acc.cloning_updates += 1;
+            }
             self.progress.updates += 1;
         }
         self.update_clock.seconds += clock.elapsed().as_secs_f64();

@@ -1,0 +1,131 @@
+//! Motion-level demonstrations (variants `mo` and `admo`): recorded, replayed, cloned, checkpointed and resumed
+//! like the rest of a run; refused where they cannot apply.
+
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use cairn_train::{Algo, Quiet, TrainError, Trainer, Variant};
+
+mod common;
+use common::{shipped_task as task, smoke_config as config};
+
+fn events(dir: &Path) -> Vec<serde_json::Value> {
+    let text = std::fs::read_to_string(dir.join(cairn_run_dir::EVENTS)).unwrap();
+    text.lines().map(|l| serde_json::from_str(l).unwrap()).collect()
+}
+
+fn metrics_without_wall_time(dir: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join(cairn_run_dir::METRICS)).unwrap();
+    cairn_run_dir::without_wall_clock(&text).into_iter().skip(1).collect()
+}
+
+/// Raises the stop flag after the first cycle, as a Ctrl-C then would.
+struct StopAfterFirstCycle<'a>(&'a AtomicBool);
+
+impl cairn_train::Observer for StopAfterFirstCycle<'_> {
+    fn cycle(&mut self, _progress: &cairn_train::Progress) {
+        self.0.store(true, Ordering::SeqCst);
+    }
+}
+
+#[test]
+fn mo_and_admo_replay_the_solvers_episodes_clone_them_and_resume_to_the_same_metrics() {
+    for (task_name, algo, variant) in
+        [("chest-push", Algo::DDPG, Variant::Admo), ("chest-pick", Algo::SAC, Variant::Mo)]
+    {
+        let c = config(task_name, algo.clone(), variant, &["demonstrations.episodes=4", "run.epochs=2"]);
+        let straight = tempfile::tempdir().unwrap();
+        let mut trainer = Trainer::create(task(&c), c.clone(), straight.path()).unwrap();
+        assert!(trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap().finished);
+        let dir = trainer.dir().to_path_buf();
+        let events = events(&dir);
+        let start = &events[0]["demonstrations"];
+        assert_eq!(start["episodes"], 4, "{start}");
+        assert_eq!(start["rows_per_batch"], c.demonstrations.rows(c.schedule.batch_size), "{start}");
+        let cloning: Vec<&serde_json::Value> =
+            events.iter().filter(|e| e["event"] == "epoch").map(|e| &e["cloning"]).collect();
+        assert_eq!(cloning.len(), 2);
+        for epoch in cloning {
+            let accepted = epoch["accepted"].as_f64().expect("the Q-filter's share");
+            assert!((0.0..=1.0).contains(&accepted), "{epoch}");
+            assert!(epoch["loss"].as_f64().is_some_and(f64::is_finite), "{epoch}");
+        }
+        let written = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+        assert!(written.contains("[demonstrations]") && written.contains("episodes = 4"), "{written}");
+
+        let broken = tempfile::tempdir().unwrap();
+        let mut trainer = Trainer::create(task(&c), c, broken.path()).unwrap();
+        let stop = AtomicBool::new(false);
+        let err = trainer.run(&mut StopAfterFirstCycle(&stop), &stop).unwrap_err();
+        assert!(matches!(err, TrainError::Interrupted { .. }), "{err}");
+        let resumed_dir = trainer.dir().to_path_buf();
+        drop(trainer);
+        let read = cairn_train::read_config(&resumed_dir).unwrap();
+        let mut resumed = Trainer::resume(task(&read), &resumed_dir).unwrap();
+        resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+        assert_eq!(metrics_without_wall_time(&resumed_dir), metrics_without_wall_time(&dir), "{task_name}");
+    }
+}
+
+#[test]
+fn demonstrations_from_a_file_train_and_a_changed_file_refuses_the_resume() {
+    let files = tempfile::tempdir().unwrap();
+    let file = files.path().join("demonstrations.jsonl");
+    let chest_push = cairn_tasks::find("chest-push").unwrap();
+    let options = cairn_decompose::RecordOptions { episodes: 3, ..cairn_decompose::RecordOptions::default() };
+    cairn_decompose::record(&chest_push, &options).unwrap().write_file(&file).unwrap();
+    let from = format!("demonstrations.from=\"{}\"", file.display());
+    let c = config("chest-push", Algo::DDPG, Variant::Mo, &[&from, "run.epochs=2"]);
+    let out = tempfile::tempdir().unwrap();
+    let mut trainer = Trainer::create(task(&c), c.clone(), out.path()).unwrap();
+    let stop = AtomicBool::new(false);
+    let err = trainer.run(&mut StopAfterFirstCycle(&stop), &stop).unwrap_err();
+    assert!(matches!(err, TrainError::Interrupted { .. }), "{err}");
+    let dir = trainer.dir().to_path_buf();
+    drop(trainer);
+    assert_eq!(events(&dir)[0]["demonstrations"]["episodes"], 3);
+
+    // Other episodes in the same file: the run would replay other demonstrations than it was trained with.
+    let other = cairn_decompose::RecordOptions { first_seed: 50, ..options };
+    cairn_decompose::record(&chest_push, &other).unwrap().write_file(&file).unwrap();
+    let err = Trainer::resume(task(&c), &dir).err().expect("refused");
+    assert!(err.to_string().contains("motion-level demonstrations"), "{err}");
+    // Put back, it resumes.
+    cairn_decompose::record(&chest_push, &options).unwrap().write_file(&file).unwrap();
+    Trainer::resume(task(&c), &dir).unwrap().run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+
+    // Episodes without actions cannot be replayed.
+    let mut bare = cairn_decompose::record(&chest_push, &options).unwrap();
+    for episode in &mut bare.episodes {
+        episode.actions.clear();
+    }
+    bare.write_file(&file).unwrap();
+    let fresh = tempfile::tempdir().unwrap();
+    let err = Trainer::create(task(&c), c, fresh.path()).err().expect("refused");
+    assert!(err.to_string().contains("no actions"), "{err}");
+}
+
+#[test]
+fn demonstrations_are_refused_where_they_cannot_apply_naming_the_key() {
+    let refusal = |task_name: &str, algo: Algo, variant: Variant, sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| (*s).to_string()).collect();
+        let run = cairn_train::RunConfig::new(task_name, algo, variant, 11, "");
+        let smoke =
+            cairn_train::Profile::builtin("smoke").unwrap().with_budget_of(&cairn_tasks::find(task_name).unwrap());
+        match cairn_train::resolve(run, &smoke, None, &sets, None) {
+            Ok(c) => Trainer::create(task(&c), c, tempfile::tempdir().unwrap().path()).err().expect("refused"),
+            Err(e) => e,
+        }
+        .to_string()
+    };
+    let dqn = refusal("door-key-15", Algo::DQN, Variant::Mo, &[]);
+    assert!(dqn.contains("run.variant") && dqn.contains("discrete"), "{dqn}");
+    let vanilla = refusal("chest-push", Algo::DDPG, Variant::Vanilla, &["demonstrations.episodes=5"]);
+    assert!(vanilla.contains("`demonstrations`") && vanilla.contains("mo"), "{vanilla}");
+    let share = refusal("chest-push", Algo::DDPG, Variant::Mo, &["demonstrations.batch_share=1.5"]);
+    assert!(share.contains("demonstrations.batch_share"), "{share}");
+    let typo = refusal("chest-push", Algo::DDPG, Variant::Mo, &["demonstrations.episods=5"]);
+    assert!(typo.contains("episods"), "{typo}");
+    let missing = refusal("chest-push", Algo::DDPG, Variant::Mo, &["demonstrations.from=\"/no/such/file.jsonl\""]);
+    assert!(missing.contains("/no/such/file.jsonl"), "{missing}");
+}
