@@ -62,7 +62,7 @@ impl Data {
         Self { rows, values, dones: vec![false; rows] }
     }
 
-    fn batch(&self) -> TransitionBatch<'_> {
+    fn batch(&self, demonstrations: usize) -> TransitionBatch<'_> {
         TransitionBatch {
             len: self.rows,
             observations: &self.values[0],
@@ -72,7 +72,7 @@ impl Data {
             next_observations: &self.values[4],
             next_goals: &self.values[5],
             dones: &self.dones,
-            demonstrations: 0,
+            demonstrations,
         }
     }
 }
@@ -88,21 +88,37 @@ pub fn time_updates(
     rounds: usize,
     per_round: usize,
 ) -> Result<Timing, AgentError> {
+    time_mixed_updates(learner, name, (batch, 0), rounds, per_round)
+}
+
+/// As [`time_updates`], with the batch's last `demonstrations` rows demonstrations (the behaviour-cloning term of
+/// motion-level demonstrations, and its Q-filter): `(batch, demonstrations)`.
+///
+/// # Errors
+/// An update error.
+pub fn time_mixed_updates(
+    learner: &mut dyn Learner,
+    name: &str,
+    (batch, demonstrations): (usize, usize),
+    rounds: usize,
+    per_round: usize,
+) -> Result<Timing, AgentError> {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let data = Data::new(learner.shapes(), batch, &mut rng);
     learner.observe(&data.values[0], &data.values[1])?;
     for _ in 0..per_round.min(50) {
-        learner.update(&data.batch())?;
+        learner.update(&data.batch(demonstrations))?;
     }
     let mut times = Vec::with_capacity(rounds);
     for _ in 0..rounds {
         let start = Instant::now();
         for _ in 0..per_round {
-            learner.update(&data.batch())?;
+            learner.update(&data.batch(demonstrations))?;
         }
         times.push(start.elapsed());
     }
-    Ok(Timing::from_rounds(format!("{name} update, batch {batch}"), times, per_round))
+    let rows = if demonstrations > 0 { format!(", {demonstrations} of them demonstrations") } else { String::new() };
+    Ok(Timing::from_rounds(format!("{name} update, batch {batch}{rows}"), times, per_round))
 }
 
 /// Times acting on a batch of `rows` rows.
@@ -136,7 +152,7 @@ pub fn time_act(
 
 /// The learner benchmark of `cairn bench learner`: DDPG (1 critic, the peer's math; and 2, the reference's) and SAC
 /// updates at batch 128 and 256, and acting at batch 1 and 16, with the peer's shapes; then the paper's DDPG and SAC
-/// updates with ChestPush's shapes ([`PAPER_SHAPES`]). `cairn bench training` times the update inside a real run.
+/// updates with ChestPush's shapes ([`PAPER_SHAPES`]), without and with 16 demonstration rows. `cairn bench training` times the update inside a real run.
 ///
 /// # Errors
 /// A learner error.
@@ -167,5 +183,10 @@ pub fn learner_suite(device: &Device, rounds: usize, updates_per_round: usize) -
     out.push(time_updates(&mut ddpg, "ChestPush DDPG (2 critics, paper)", 128, rounds, updates_per_round)?);
     let mut sac = Sac::new(PAPER_SHAPES, SacConfig::default(), 0, device)?;
     out.push(time_updates(&mut sac, "ChestPush SAC (2 critics, paper)", 128, rounds, updates_per_round)?);
+    // With motion-level demonstrations: 16 of the 128 rows (the default share, 0.125) cloned through the Q-filter.
+    let mut ddpg = Ddpg::new(PAPER_SHAPES, DdpgConfig::default(), 0, device)?;
+    out.push(time_mixed_updates(&mut ddpg, "ChestPush DDPG (2 critics, paper)", (128, 16), rounds, updates_per_round)?);
+    let mut sac = Sac::new(PAPER_SHAPES, SacConfig::default(), 0, device)?;
+    out.push(time_mixed_updates(&mut sac, "ChestPush SAC (2 critics, paper)", (128, 16), rounds, updates_per_round)?);
     Ok(out)
 }

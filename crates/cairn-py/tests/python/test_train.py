@@ -170,3 +170,17 @@ def test_training_leaves_the_interpreters_float_mode_as_it_was(tmp_path):
     assert 5e-324 * 1.0 != 0.0
     cairn_rl.resume(tmp_path / NAME, epochs=2)
     assert np.float32(1e-42) * np.float32(1.0) != 0, "subnormals are flushed after resume"
+
+
+def test_motion_level_demonstrations_train_from_python_and_a_discrete_learner_refuses_them(tmp_path):
+    import json
+
+    run = cairn_rl.train(
+        "chest-push", "ddpg", "admo", seed=3, profile="smoke", out=tmp_path, epochs=1,
+        overrides={"demonstrations.episodes": 3, "ddpg.cloning.weight": 10.0},
+    )
+    start = json.loads((run.dir / "events.jsonl").read_text().splitlines()[0])
+    assert start["demonstrations"]["episodes"] == 3
+    assert "weight = 10.0" in (run.dir / "config.toml").read_text()
+    with pytest.raises(cairn_rl.errors.ConfigError, match="run.variant"):
+        cairn_rl.train("door-key-15", "dqn", "mo", profile="smoke", out=tmp_path)
