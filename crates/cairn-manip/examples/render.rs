@@ -10,7 +10,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed: u64 = args.get(1).map_or(Ok(0), |s| s.parse())?;
     let tasks = match args.get(2) {
         Some(name) => vec![ManipTask::from_name(name)?],
-        None => ManipTask::ALL.to_vec(),
+        None => ManipTask::all(),
     };
     let cameras = [Camera::front(480, 360), Camera::side(480, 360)];
     for task in tasks {

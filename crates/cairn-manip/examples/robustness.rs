@@ -7,7 +7,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let steps: u64 = args.first().map_or(Ok(1_000_000), |s| s.parse())?;
     let tasks = match args.get(1) {
         Some(name) => vec![ManipTask::from_name(name)?],
-        None => ManipTask::ALL.to_vec(),
+        None => ManipTask::all(),
     };
     for task in tasks {
         let start = std::time::Instant::now();

@@ -6,7 +6,7 @@ use cairn_manip::{ManipEnv, ManipTask, scripted};
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let tasks: Vec<ManipTask> = match args.first().map(String::as_str) {
-        None | Some("all") => ManipTask::ALL.to_vec(),
+        None | Some("all") => ManipTask::all(),
         Some(name) => vec![ManipTask::from_name(name)?],
     };
     let seeds: u64 = args.get(1).map_or(Ok(500), |s| s.parse())?;

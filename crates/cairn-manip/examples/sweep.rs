@@ -22,14 +22,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ..PhysicsConfig::default()
         };
         let mut line = format!("dt {dt:.3} x {steps:2}, {iterations} iterations, prediction {prediction}:");
-        for task in [ManipTask::ChestPush, ManipTask::ChestPick, ManipTask::BlockStack { blocks: 2 }] {
+        for task in [ManipTask::CHEST_PUSH, ManipTask::CHEST_PICK, ManipTask::block_stack(2)] {
             let config = ManipConfig { physics, ..ManipConfig::new(task) };
             let mut env = ManipEnv::with_config(config)?;
             let report = scripted::evaluate_env(&mut env, 0..seeds)?;
             let rate = bench::measure(config, 5000, 0)?;
             line += &format!("  {} {:5.1} % {:6.0}/s", task.name(), 100.0 * report.rate(), rate.steps_per_second());
         }
-        let robust = cairn_manip::robustness::random_run_with(physics, ManipTask::ChestPush, 20_000, 3)
+        let robust = cairn_manip::robustness::random_run_with(physics, ManipTask::CHEST_PUSH, 20_000, 3)
             .map_or_else(|e| e.split(':').next().unwrap_or("").to_string(), |_| "ok".into());
         println!("{line}  robustness (chest-push, 20k random steps): {robust}");
     }

@@ -60,5 +60,5 @@ pub fn measure(config: ManipConfig, steps: u64, seed: u64) -> Result<StepRate, M
 /// # Errors
 /// Never for the crate's tasks.
 pub fn measure_all(steps: u64, seed: u64) -> Result<Vec<StepRate>, ManipError> {
-    ManipTask::ALL.iter().map(|&t| measure(ManipConfig::new(t), steps, seed)).collect()
+    ManipTask::all().into_iter().map(|t| measure(ManipConfig::new(t), steps, seed)).collect()
 }

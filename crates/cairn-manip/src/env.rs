@@ -3,15 +3,11 @@
 use cairn_env::{
     EnvError, EnvSpec, EpisodeClock, Frame, GoalEnv, GoalObservation, RewardFunction, SparseReward, Step, make_step,
 };
-use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::{
-    ABOVE_CHEST, ACTION_SCALE, BLOCK_HALF, BLOCK_REST_Z, CHEST_BLOCK_AREA, CHEST_TARGET, DOOR_TRAVEL, GRIPPER_START,
-    GRIPPER_START_LOW, LID_TRAVEL, MAX_WIDTH, SPAWN_SEPARATION, STACK_BLOCK_AREA, TARGET_SEPARATION, WORKSPACE,
-};
+use crate::geometry::{ACTION_SCALE, BLOCK_HALF, BLOCK_REST_Z, MAX_WIDTH, SPAWN_SEPARATION};
 use crate::scene::{ChestKind, Scene};
 use crate::{ManipError, ManipTask, PhysicsConfig};
 
@@ -79,7 +75,7 @@ impl ManipConfig {
 /// ```
 /// use cairn_env::GoalEnv;
 /// use cairn_manip::{ManipEnv, ManipTask};
-/// let mut env = ManipEnv::new(ManipTask::ChestPick).unwrap();
+/// let mut env = ManipEnv::new(ManipTask::CHEST_PICK).unwrap();
 /// let first = env.reset(3);
 /// assert_eq!((first.observation.len(), first.desired_goal.len()), (44, 8));
 /// assert!(env.step(&[0.0, 0.0, f32::NAN, 0.0]).is_err());
@@ -118,7 +114,7 @@ fn far_from(p: [f32; 2], others: &[[f32; 2]], d: f32) -> bool {
 
 /// Rejection sampling with a bounded number of tries (the areas are large enough that it never runs out; the
 /// last candidate is taken if it does).
-fn sample_apart(rng: &mut ChaCha8Rng, area: [[f32; 2]; 2], others: &[[f32; 2]], d: f32) -> [f32; 2] {
+pub(crate) fn sample_apart(rng: &mut ChaCha8Rng, area: [[f32; 2]; 2], others: &[[f32; 2]], d: f32) -> [f32; 2] {
     let mut p = sample_xy(rng, area);
     for _ in 0..1000 {
         if far_from(p, others, d) {
@@ -138,7 +134,7 @@ impl ManipEnv {
         Self::with_config(ManipConfig::new(task))
     }
 
-    /// The env of a task name (see [`crate::TASK_NAMES`]).
+    /// The env of a task name (see [`ManipTask::names`]).
     ///
     /// # Errors
     /// [`ManipError::UnknownTask`].
@@ -225,54 +221,21 @@ impl ManipEnv {
 
     fn sample(&mut self, seed: u64) -> Scene {
         let task = self.config.task;
+        let setup = task.setup();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let (start, width) = match task {
-            ManipTask::ChestPush | ManipTask::Push => (GRIPPER_START_LOW, 0.0),
-            ManipTask::Reach => (GRIPPER_START, 0.0),
-            ManipTask::ChestPick | ManipTask::BlockStack { .. } => (GRIPPER_START, MAX_WIDTH),
-        };
-        let area = if matches!(task, ManipTask::BlockStack { .. }) { STACK_BLOCK_AREA } else { CHEST_BLOCK_AREA };
+        let (start, width) = setup.start;
         let mut taken = vec![[start[0], start[1]]];
         let mut blocks = Vec::new();
         for _ in 0..task.num_blocks() {
-            let p = sample_apart(&mut rng, area, &taken, SPAWN_SEPARATION);
+            let p = sample_apart(&mut rng, setup.block_area, &taken, SPAWN_SEPARATION);
             taken.push(p);
             blocks.push([p[0], p[1], BLOCK_REST_Z]);
         }
         self.order = (0..blocks.len()).collect();
-        let goal = match task {
-            ManipTask::ChestPush => vec![DOOR_TRAVEL, CHEST_TARGET[0], CHEST_TARGET[1], CHEST_TARGET[2]]
-                .into_iter()
-                .chain([CHEST_TARGET[0] + 0.03, CHEST_TARGET[1], CHEST_TARGET[2]])
-                .collect(),
-            ManipTask::ChestPick => {
-                let mut g = vec![LID_TRAVEL];
-                g.extend(CHEST_TARGET);
-                g.extend(ABOVE_CHEST);
-                g.push(RELEASED_WIDTH);
-                g
-            }
-            ManipTask::BlockStack { blocks: n } => {
-                self.order.shuffle(&mut rng);
-                let t = sample_apart(&mut rng, area, &taken[1..], TARGET_SEPARATION);
-                let mut g = Vec::new();
-                for k in 0..n {
-                    g.extend([t[0], t[1], BLOCK_REST_Z + 2.0 * BLOCK_HALF * k as f32]);
-                }
-                let top = &g[g.len() - 3..].to_vec();
-                g.extend_from_slice(top);
-                g.push(GRASPED_WIDTH);
-                g
-            }
-            ManipTask::Reach => (0..3).map(|i| rng.random_range(WORKSPACE[i][0]..WORKSPACE[i][1])).collect(),
-            ManipTask::Push => {
-                let t = sample_apart(&mut rng, CHEST_BLOCK_AREA, &taken[1..], 0.05);
-                vec![t[0], t[1], BLOCK_REST_Z]
-            }
-        };
+        let goal = task.definition().final_goal(task.num_blocks(), &mut rng, &taken[1..], &mut self.order);
         self.final_goal = goal.clone();
         self.desired_goal = goal;
-        Scene::new(self.config.physics, task.chest(), start, width, &blocks)
+        Scene::new(self.config.physics, setup.chest, start, width, &blocks)
     }
 
     /// The achieved goal of a scene, by the task's layout.
@@ -285,7 +248,7 @@ impl ManipEnv {
         for &b in &self.order {
             g.extend(scene.block(b));
         }
-        if task != ManipTask::Push {
+        if task.setup().gripper_in_goal {
             g.extend(scene.tip());
         }
         if task.uses_fingers() {

@@ -21,7 +21,7 @@
 //! use cairn_env::GoalEnv;
 //! use cairn_manip::{ManipEnv, ManipTask, scripted::ScriptedSolver};
 //!
-//! let mut env = ManipEnv::new(ManipTask::BlockStack { blocks: 2 })?;
+//! let mut env = ManipEnv::new(ManipTask::block_stack(2))?;
 //! let mut solver = ScriptedSolver::new(&env)?;
 //! let first = env.reset(7);
 //! assert_eq!((first.observation.len(), first.desired_goal.len()), (40, 10));
@@ -43,11 +43,13 @@ mod config;
 mod env;
 mod error;
 pub mod geometry;
+mod moves;
 pub mod render;
 pub mod robustness;
 pub mod scene;
 pub mod scripted;
 mod task;
+mod tasks;
 
 pub use config::PhysicsConfig;
 pub use env::{
@@ -55,4 +57,4 @@ pub use env::{
 };
 pub use error::ManipError;
 pub use scene::{ChestKind, Scene};
-pub use task::{BLOCK_ROLES, ManipTask, TASK_NAMES};
+pub use task::{BLOCK_ROLES, MAX_BLOCKS, ManipTask, block_stack_decomposition};

@@ -8,7 +8,7 @@
 //! ```
 //! use cairn_env::GoalEnv;
 //! use cairn_manip::{ManipEnv, ManipTask, render::{Camera, render_env}};
-//! let mut env = ManipEnv::new(ManipTask::ChestPick).unwrap();
+//! let mut env = ManipEnv::new(ManipTask::CHEST_PICK).unwrap();
 //! env.reset(1);
 //! let frame = render_env(&env, &Camera::front(160, 120)).unwrap();
 //! assert_eq!(frame.dimensions(), (160, 120));
@@ -308,7 +308,7 @@ mod tests {
 
     #[test]
     fn a_frame_shows_the_table_blocks_and_markers() {
-        let mut env = ManipEnv::new(ManipTask::BlockStack { blocks: 2 }).unwrap();
+        let mut env = ManipEnv::new(ManipTask::block_stack(2)).unwrap();
         env.reset(4);
         let img = render_env(&env, &Camera::front(200, 150)).unwrap();
         let sky = Rgb([237u8, 240, 245]);

@@ -1,4 +1,7 @@
-//! The tasks: names, layouts, thresholds and decompositions.
+//! The tasks as values: a [`ManipTask`] is a family (`tasks/`: its scene, goal, solver and decomposition) and a
+//! block count; names, layouts, thresholds and decompositions follow from them.
+
+use std::borrow::Cow;
 
 use cairn_demo::Decomposition;
 use cairn_env::{ActionSpace, EnvError, Layout};
@@ -6,170 +9,167 @@ use serde::{Deserialize, Serialize};
 
 use crate::ManipError;
 use crate::scene::ChestKind;
+use crate::tasks::{FAMILIES, Family, Setup, block_stack, chest_pick, chest_push, push, reach};
 
-/// The names of the blocks' roles in BlockStack's goal (the block that goes down first is `first_block`), up to
-/// [`MAX_BLOCKS`].
-pub const BLOCK_ROLES: [&str; MAX_BLOCKS] =
-    ["first_block", "second_block", "third_block", "fourth_block", "fifth_block", "sixth_block"];
-/// The most blocks a BlockStack has (Li et al., ICRA 2020, stack six).
-pub const MAX_BLOCKS: usize = 6;
-/// The ordinal words of the subgoal names (`grasp-first`, `place-sixth`).
-const ORDINALS: [&str; MAX_BLOCKS] = ["first", "second", "third", "fourth", "fifth", "sixth"];
+pub use crate::tasks::block_stack::{BLOCK_ROLES, MAX_BLOCKS, block_stack_decomposition};
 
-/// The decomposition of ChestPush: open the door, get behind the block, push it in.
-pub const CHEST_PUSH: &str = include_str!("../decompositions/chest-push.toml");
-/// The decomposition of ChestPick: open the lid, grasp the block, carry it above the chest, drop it in.
-pub const CHEST_PICK: &str = include_str!("../decompositions/chest-pick.toml");
-/// The decomposition of BlockStack (two blocks): grasp the first, place it, grasp the second, place it on top.
-pub const BLOCK_STACK: &str = include_str!("../decompositions/block-stack.toml");
-/// The decomposition of BlockStack with three blocks.
-pub const BLOCK_STACK_3: &str = include_str!("../decompositions/block-stack-3.toml");
-/// The decomposition of Reach (one subgoal: the final goal).
-pub const REACH: &str = include_str!("../decompositions/reach.toml");
-/// The decomposition of Push (one subgoal: the final goal).
-pub const PUSH: &str = include_str!("../decompositions/push.toml");
-
-/// One of the manipulation tasks.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum ManipTask {
-    /// Open the chest's sliding front door, push the block in (3 actions, goal 7, observation 44, threshold 0.05).
-    ChestPush,
-    /// Slide the lid back, pick the block up and drop it in (4 actions, goal 8, observation 44, threshold 0.03).
-    ChestPick,
-    /// Stack `blocks` blocks (2, the paper's, to 6) in a random order on a random target (4 actions, goal
-    /// 3 n + 4, observation 8 + 16 n, threshold 0.03, [`ManipTask::episode_steps`] steps).
-    BlockStack {
-        /// Number of blocks, 2 to [`MAX_BLOCKS`].
-        blocks: usize,
-    },
-    /// Sanity task: move the tip to a random point (3 actions, goal 3, observation 8, threshold 0.05).
-    Reach,
-    /// Sanity task: push one block to a random point on the table (3 actions, goal 3, observation 24, threshold
-    /// 0.05).
-    Push,
+/// One of the manipulation tasks: a family of `tasks/` (ChestPush, ChestPick, BlockStack, Reach, Push) with its
+/// number of blocks. Made by the constants ([`ManipTask::CHEST_PUSH`], ...), [`ManipTask::block_stack`] or
+/// [`ManipTask::from_name`]; listed by [`ManipTask::all`]; serialised as its name.
+#[derive(Clone, Copy)]
+pub struct ManipTask {
+    family: &'static dyn Family,
+    blocks: usize,
 }
 
-/// The task names [`ManipTask::from_name`] knows.
-pub const TASK_NAMES: [&str; 9] = [
-    "chest-push",
-    "chest-pick",
-    "block-stack",
-    "block-stack-3",
-    "block-stack-4",
-    "block-stack-5",
-    "block-stack-6",
-    "reach",
-    "push",
-];
+impl PartialEq for ManipTask {
+    fn eq(&self, other: &Self) -> bool {
+        self.family.id() == other.family.id() && self.blocks == other.blocks
+    }
+}
+
+impl Eq for ManipTask {}
+
+impl std::fmt::Debug for ManipTask {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ManipTask({})", self.name())
+    }
+}
+
+impl std::fmt::Display for ManipTask {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+impl Serialize for ManipTask {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.serialize_str(&self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for ManipTask {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(deserializer)?;
+        Self::from_name(&name).map_err(serde::de::Error::custom)
+    }
+}
 
 impl ManipTask {
-    /// Every task of the crate, BlockStack with 2 to 6 blocks.
-    pub const ALL: [ManipTask; 9] = [
-        ManipTask::ChestPush,
-        ManipTask::ChestPick,
-        ManipTask::BlockStack { blocks: 2 },
-        ManipTask::BlockStack { blocks: 3 },
-        ManipTask::BlockStack { blocks: 4 },
-        ManipTask::BlockStack { blocks: 5 },
-        ManipTask::BlockStack { blocks: 6 },
-        ManipTask::Reach,
-        ManipTask::Push,
-    ];
+    /// Open the chest's sliding front door, push the block in (3 actions, goal 7, observation 44, threshold 0.05).
+    pub const CHEST_PUSH: Self = Self { family: &chest_push::ChestPush, blocks: 1 };
+    /// Slide the lid back, pick the block up and drop it in (4 actions, goal 8, observation 44, threshold 0.03).
+    pub const CHEST_PICK: Self = Self { family: &chest_pick::ChestPick, blocks: 1 };
+    /// Sanity task: move the tip to a random point (3 actions, goal 3, observation 8, threshold 0.05).
+    pub const REACH: Self = Self { family: &reach::Reach, blocks: 0 };
+    /// Sanity task: push one block to a random point on the table (3 actions, goal 3, observation 24, threshold
+    /// 0.05).
+    pub const PUSH: Self = Self { family: &push::Push, blocks: 1 };
+
+    /// Stack `blocks` blocks (2, the paper's, to [`MAX_BLOCKS`]) in a random order on a random target (4 actions,
+    /// goal 3 n + 4, observation 8 + 16 n, threshold 0.03, [`ManipTask::episode_steps`] steps); a count out of that
+    /// range is refused by [`ManipTask::validate`] (and every env made of it).
+    #[must_use]
+    pub const fn block_stack(blocks: usize) -> Self {
+        Self { family: &block_stack::BlockStack, blocks }
+    }
+
+    /// Every task of the crate, family by family (BlockStack with 2 to 6 blocks).
+    #[must_use]
+    pub fn all() -> Vec<Self> {
+        FAMILIES.iter().flat_map(|&family| family.blocks().map(move |blocks| Self { family, blocks })).collect()
+    }
+
+    /// The names of every task, as [`ManipTask::all`] lists them (what [`ManipTask::from_name`] knows; it also
+    /// takes `block-stack-2` for `block-stack`).
+    #[must_use]
+    pub fn names() -> Vec<String> {
+        Self::all().iter().map(Self::name).collect()
+    }
 
     /// The task's name: `chest-push`, `chest-pick`, `block-stack` (two blocks), `block-stack-3`, `reach`, `push`.
     #[must_use]
     pub fn name(&self) -> String {
-        match self {
-            ManipTask::ChestPush => "chest-push".into(),
-            ManipTask::ChestPick => "chest-pick".into(),
-            ManipTask::BlockStack { blocks: 2 } => "block-stack".into(),
-            ManipTask::BlockStack { blocks } => format!("block-stack-{blocks}"),
-            ManipTask::Reach => "reach".into(),
-            ManipTask::Push => "push".into(),
-        }
+        self.family.name(self.blocks)
+    }
+
+    /// The name of the task's family (`block-stack` for every BlockStack).
+    #[must_use]
+    pub fn family(&self) -> &'static str {
+        self.family.id()
     }
 
     /// What the task is, in one line (what `cairn tasks` prints).
     #[must_use]
     pub fn description(&self) -> String {
-        match self {
-            ManipTask::ChestPush => {
-                "ChestPush (rapier3d): open the sliding door, push the block into the chest (DDPG, SAC)".into()
-            }
-            ManipTask::ChestPick => {
-                "ChestPick (rapier3d): slide the lid open, pick the block, drop it in the chest (DDPG, SAC)".into()
-            }
-            ManipTask::BlockStack { blocks: 2 } => {
-                "BlockStack (rapier3d): stack 2 blocks on a target, random order (DDPG, SAC)".into()
-            }
-            ManipTask::BlockStack { blocks } => format!("BlockStack with {blocks} blocks (rapier3d)"),
-            ManipTask::Reach => "Reach (rapier3d): move the gripper to a point, a sanity task".into(),
-            ManipTask::Push => "Push (rapier3d): push a block to a point, a sanity task".into(),
-        }
+        self.family.description(self.blocks)
     }
 
-    /// The task of a name (see [`TASK_NAMES`]; `block-stack-2` is `block-stack`).
+    /// The task of a name (see [`ManipTask::names`]; `block-stack-2` is `block-stack`).
     ///
     /// # Errors
     /// [`ManipError::UnknownTask`] naming the known ones.
     pub fn from_name(name: &str) -> Result<Self, ManipError> {
-        let task = match name {
-            "chest-push" => ManipTask::ChestPush,
-            "chest-pick" => ManipTask::ChestPick,
-            "block-stack" | "block-stack-2" => ManipTask::BlockStack { blocks: 2 },
-            _ if let Some(n) = name.strip_prefix("block-stack-").and_then(|n| n.parse::<usize>().ok())
-                && (3..=MAX_BLOCKS).contains(&n) =>
-            {
-                ManipTask::BlockStack { blocks: n }
-            }
-            "reach" => ManipTask::Reach,
-            "push" => ManipTask::Push,
-            _ => {
-                return Err(ManipError::UnknownTask { name: name.into(), known: TASK_NAMES.join(", ") });
-            }
-        };
-        Ok(task)
+        let name = if name == "block-stack-2" { "block-stack" } else { name };
+        Self::all()
+            .into_iter()
+            .find(|t| t.name() == name)
+            .ok_or_else(|| ManipError::UnknownTask { name: name.into(), known: Self::names().join(", ") })
     }
 
-    /// Checks the block count.
+    /// Checks the block count against the family's.
     ///
     /// # Errors
     /// [`ManipError::InvalidConfig`] for BlockStack with fewer than 2 or more than [`MAX_BLOCKS`] blocks.
     pub fn validate(&self) -> Result<(), ManipError> {
-        match self {
-            ManipTask::BlockStack { blocks } if !(2..=MAX_BLOCKS).contains(blocks) => Err(ManipError::InvalidConfig {
-                key: "blocks".into(),
-                value: blocks.to_string(),
-                allowed: format!("2 to {MAX_BLOCKS}"),
-            }),
-            _ => Ok(()),
+        let range = self.family.blocks();
+        if range.contains(&self.blocks) {
+            return Ok(());
         }
+        Err(ManipError::InvalidConfig {
+            key: "blocks".into(),
+            value: self.blocks.to_string(),
+            allowed: format!("{} to {}", range.start(), range.end()),
+        })
+    }
+
+    pub(crate) fn setup(&self) -> Setup {
+        self.family.setup()
+    }
+
+    pub(crate) fn definition(&self) -> &'static dyn Family {
+        self.family
     }
 
     /// Number of blocks in the scene.
     #[must_use]
     pub fn num_blocks(&self) -> usize {
-        match self {
-            ManipTask::ChestPush | ManipTask::ChestPick | ManipTask::Push => 1,
-            ManipTask::BlockStack { blocks } => *blocks,
-            ManipTask::Reach => 0,
-        }
+        self.blocks
     }
 
     /// The chest of the scene.
     #[must_use]
     pub fn chest(&self) -> ChestKind {
-        match self {
-            ManipTask::ChestPush => ChestKind::Door,
-            ManipTask::ChestPick => ChestKind::Lid,
-            _ => ChestKind::None,
-        }
+        self.setup().chest
     }
 
     /// Whether the fourth action (finger width) exists; the pushing tasks keep the fingers closed.
     #[must_use]
     pub fn uses_fingers(&self) -> bool {
-        matches!(self, ManipTask::ChestPick | ManipTask::BlockStack { .. })
+        self.setup().fingers
+    }
+
+    /// Whether the task is a sanity check (Reach, Push) rather than one of the paper's or beyond.
+    #[must_use]
+    pub fn is_sanity(&self) -> bool {
+        self.family.sanity()
+    }
+
+    /// The epochs the task sets under the built-in profiles (`(profile, epochs)`; a profile's own `[epochs]` line
+    /// wins): BlockStack of 4 to 6 blocks has issue 41's.
+    #[must_use]
+    pub fn budgets(&self) -> Vec<(&'static str, usize)> {
+        self.family.budgets(self.blocks)
     }
 
     /// The action space: a box of 3 or 4 entries in [-1, 1].
@@ -181,22 +181,18 @@ impl ManipTask {
     /// The reference's distance threshold on the whole goal vector.
     #[must_use]
     pub fn threshold(&self) -> f32 {
-        match self {
-            ManipTask::ChestPush | ManipTask::Reach | ManipTask::Push => 0.05,
-            ManipTask::ChestPick | ManipTask::BlockStack { .. } => 0.03,
-        }
+        self.setup().threshold
     }
 
-    /// The names of the blocks' goal components, in role order.
+    /// The names of the blocks' goal components, in role order (`block` for a task of one block).
     #[must_use]
     pub fn block_names(&self) -> Vec<&'static str> {
-        match self {
-            ManipTask::BlockStack { blocks } => BLOCK_ROLES[..*blocks].to_vec(),
-            ManipTask::Reach => Vec::new(),
-            _ => vec!["block"],
+        match self.blocks {
+            0 => Vec::new(),
+            1 => vec!["block"],
+            n => BLOCK_ROLES[..n.min(MAX_BLOCKS)].to_vec(),
         }
     }
-
     /// The goal layout (chest-push `door: 1, block: 3, gripper: 3`; chest-pick adds `finger: 1`; block-stack
     /// `first_block: 3, second_block: 3, gripper: 3, finger: 1`; reach `gripper: 3`; push `block: 3`).
     ///
@@ -208,7 +204,7 @@ impl ManipTask {
             parts.push(("door".into(), 1));
         }
         parts.extend(self.block_names().into_iter().map(|b| (b.to_string(), 3)));
-        if !matches!(self, ManipTask::Push) {
+        if self.setup().gripper_in_goal {
             parts.push(("gripper".into(), 3));
         }
         if self.uses_fingers() {
@@ -252,25 +248,14 @@ impl ManipTask {
     /// 16 more per block beyond the paper's 2 (a grasp and a place take the scripted solver about 15 steps).
     #[must_use]
     pub fn episode_steps(&self) -> usize {
-        match self {
-            ManipTask::BlockStack { blocks } if *blocks > 2 => 50 + 16 * (blocks - 2),
-            _ => 50,
-        }
+        self.family.episode_steps(self.blocks)
     }
 
     /// The text of the task's decomposition: one of this crate's files (`decompositions/`), or, for BlockStack of
     /// 4 to 6 blocks, [`block_stack_decomposition`]'s (the files of 2 and 3 blocks are what it writes for them).
     #[must_use]
-    pub fn decomposition_source(&self) -> std::borrow::Cow<'static, str> {
-        match self {
-            ManipTask::ChestPush => CHEST_PUSH.into(),
-            ManipTask::ChestPick => CHEST_PICK.into(),
-            ManipTask::BlockStack { blocks: 2 } => BLOCK_STACK.into(),
-            ManipTask::BlockStack { blocks: 3 } => BLOCK_STACK_3.into(),
-            ManipTask::BlockStack { blocks } => block_stack_decomposition(*blocks).into(),
-            ManipTask::Reach => REACH.into(),
-            ManipTask::Push => PUSH.into(),
-        }
+    pub fn decomposition_source(&self) -> Cow<'static, str> {
+        self.family.decomposition(self.blocks)
     }
 
     /// The task's decomposition, parsed from [`ManipTask::decomposition_source`].
@@ -282,38 +267,6 @@ impl ManipTask {
     }
 }
 
-/// The decomposition of BlockStack with `n` blocks (2 to [`MAX_BLOCKS`]), as TOML: for each block in role order,
-/// grasp it (the gripper at the block, the fingers closed on it) and place it (the block at its final place, the
-/// gripper at that place); the blocks placed stay final, the others are free. The last place is the final task.
-#[must_use]
-pub fn block_stack_decomposition(n: usize) -> String {
-    let n = n.clamp(2, MAX_BLOCKS);
-    let name = if n == 2 { "block-stack".to_string() } else { format!("block-stack-{n}") };
-    let mut text = format!(
-        "# BlockStack with {n} blocks, made from n by cairn_manip::block_stack_decomposition: grasp and place each \
-         block in turn.\ntask = \"{name}\"\n"
-    );
-    for k in 0..n {
-        for place in [false, true] {
-            let last = place && k == n - 1;
-            let verb = if place { "place" } else { "grasp" };
-            text.push_str(&format!("\n[[subgoal]]\nname = \"{verb}-{}\"\n[subgoal.goal]\n", ORDINALS[k]));
-            for (j, role) in BLOCK_ROLES[..n].iter().enumerate() {
-                let settled = j < k || (place && j == k);
-                text.push_str(&format!("{role} = \"{}\"\n", if settled { "final" } else { "now" }));
-            }
-            let gripper = match (last, place) {
-                (true, _) => "\"final\"".to_string(),
-                (false, true) => format!("{{ final = \"{}\" }}", BLOCK_ROLES[k]),
-                (false, false) => format!("{{ now = \"{}\" }}", BLOCK_ROLES[k]),
-            };
-            text.push_str(&format!("gripper = {gripper}\n"));
-            text.push_str(if last { "finger = \"final\"\n" } else { "finger = { constant = [0.03] }\n" });
-        }
-    }
-    text
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -321,39 +274,42 @@ mod tests {
     #[test]
     fn the_paper_sizes() {
         let dims = |t: ManipTask| (t.observation_layout().unwrap().dim(), t.goal_layout().unwrap().dim());
-        assert_eq!(dims(ManipTask::ChestPush), (44, 7));
-        assert_eq!(dims(ManipTask::ChestPick), (44, 8));
-        assert_eq!(dims(ManipTask::BlockStack { blocks: 2 }), (40, 10));
-        assert_eq!(dims(ManipTask::BlockStack { blocks: 3 }), (56, 13));
-        assert_eq!(ManipTask::ChestPush.goal_layout().unwrap().to_string(), "door: 1, block: 3, gripper: 3");
-        assert_eq!(ManipTask::ChestPick.goal_layout().unwrap().to_string(), "door: 1, block: 3, gripper: 3, finger: 1");
+        assert_eq!(dims(ManipTask::CHEST_PUSH), (44, 7));
+        assert_eq!(dims(ManipTask::CHEST_PICK), (44, 8));
+        assert_eq!(dims(ManipTask::block_stack(2)), (40, 10));
+        assert_eq!(dims(ManipTask::block_stack(3)), (56, 13));
+        assert_eq!(ManipTask::CHEST_PUSH.goal_layout().unwrap().to_string(), "door: 1, block: 3, gripper: 3");
         assert_eq!(
-            ManipTask::BlockStack { blocks: 2 }.goal_layout().unwrap().to_string(),
+            ManipTask::CHEST_PICK.goal_layout().unwrap().to_string(),
+            "door: 1, block: 3, gripper: 3, finger: 1"
+        );
+        assert_eq!(
+            ManipTask::block_stack(2).goal_layout().unwrap().to_string(),
             "first_block: 3, second_block: 3, gripper: 3, finger: 1"
         );
     }
 
     #[test]
     fn names_round_trip_and_decompositions_bind() {
-        for task in ManipTask::ALL {
+        for task in ManipTask::all() {
             assert_eq!(ManipTask::from_name(&task.name()).unwrap(), task);
             let d = task.decomposition().unwrap();
             d.bind(&task.goal_layout().unwrap(), &task.observation_layout().unwrap()).unwrap();
         }
         assert!(ManipTask::from_name("juggle").unwrap_err().to_string().contains("chest-pick"));
-        assert!(ManipTask::BlockStack { blocks: 7 }.validate().is_err());
-        assert!(ManipTask::BlockStack { blocks: 1 }.validate().is_err());
+        assert!(ManipTask::block_stack(7).validate().is_err());
+        assert!(ManipTask::block_stack(1).validate().is_err());
         assert!(ManipTask::from_name("block-stack-7").is_err() && ManipTask::from_name("block-stack-1").is_err());
-        assert_eq!(ManipTask::from_name("block-stack-6").unwrap(), ManipTask::BlockStack { blocks: 6 });
+        assert_eq!(ManipTask::from_name("block-stack-6").unwrap(), ManipTask::block_stack(6));
     }
 
     #[test]
     fn the_decomposition_made_from_n_is_the_shipped_file_for_two_and_three_blocks() {
-        for (n, file) in [(2, BLOCK_STACK), (3, BLOCK_STACK_3)] {
+        for (n, file) in [(2, block_stack::DECOMPOSITION), (3, block_stack::DECOMPOSITION_3)] {
             let made = Decomposition::from_toml_str(&block_stack_decomposition(n)).unwrap();
             assert_eq!(made, Decomposition::from_toml_str(file).unwrap(), "{n} blocks");
         }
-        let six = ManipTask::BlockStack { blocks: 6 };
+        let six = ManipTask::block_stack(6);
         let d = six.decomposition().unwrap();
         assert_eq!(d.subgoals.len(), 12);
         assert_eq!(d.subgoals[11].name.as_deref(), Some("place-sixth"));

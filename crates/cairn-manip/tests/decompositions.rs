@@ -1,7 +1,7 @@
 //! The shipped decompositions bind to their tasks' real layouts and compute the subgoals the paper describes.
 
 use cairn_demo::BoundDecomposition;
-use cairn_manip::{ManipTask, TASK_NAMES};
+use cairn_manip::ManipTask;
 use proptest::prelude::*;
 
 fn bind_task(task: ManipTask) -> BoundDecomposition {
@@ -15,8 +15,14 @@ fn bind(name: &str) -> BoundDecomposition {
 
 #[test]
 fn every_task_binds_with_its_subgoals() {
-    let labels: Vec<(&str, Vec<String>)> = TASK_NAMES.iter().map(|&n| (n, bind(n).labels())).collect();
-    let count = |name: &str| labels.iter().find(|(n, _)| *n == name).unwrap().1.len();
+    let labels: Vec<(String, Vec<String>)> = ManipTask::names()
+        .into_iter()
+        .map(|n| {
+            let l = bind(&n).labels();
+            (n, l)
+        })
+        .collect();
+    let count = |name: &str| labels.iter().find(|(n, _)| n == name).unwrap().1.len();
     assert_eq!(
         ["chest-push", "chest-pick", "block-stack", "block-stack-3", "reach", "push"].map(count),
         [3, 4, 4, 6, 1, 1]
@@ -74,8 +80,8 @@ fn block_stack_follows_the_roles() {
 
 #[test]
 fn the_two_block_file_on_the_three_block_layout_is_told_what_is_missing() {
-    let three = ManipTask::BlockStack { blocks: 3 };
-    let two = ManipTask::BlockStack { blocks: 2 }.decomposition().unwrap();
+    let three = ManipTask::block_stack(3);
+    let two = ManipTask::block_stack(2).decomposition().unwrap();
     let e = two.bind(&three.goal_layout().unwrap(), &three.observation_layout().unwrap()).unwrap_err().to_string();
     assert!(e.contains("subgoal 0 (`grasp-first`)") && e.contains("`third_block`"), "{e}");
 }
@@ -84,10 +90,10 @@ fn the_two_block_file_on_the_three_block_layout_is_told_what_is_missing() {
 fn a_decomposition_read_from_a_file_names_the_file_in_binding_errors() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("two-blocks.toml");
-    std::fs::write(&path, ManipTask::BlockStack { blocks: 2 }.decomposition_source().as_bytes()).unwrap();
+    std::fs::write(&path, ManipTask::block_stack(2).decomposition_source().as_bytes()).unwrap();
     let read = cairn_demo::Decomposition::from_file(&path).unwrap();
-    assert_eq!(read, ManipTask::BlockStack { blocks: 2 }.decomposition().unwrap());
-    let three = ManipTask::BlockStack { blocks: 3 };
+    assert_eq!(read, ManipTask::block_stack(2).decomposition().unwrap());
+    let three = ManipTask::block_stack(3);
     let e = read.bind(&three.goal_layout().unwrap(), &three.observation_layout().unwrap()).unwrap_err().to_string();
     assert!(e.starts_with(&format!("`{}`: subgoal 0", path.display())), "{e}");
 }
@@ -99,10 +105,10 @@ fn vector(len: usize) -> impl Strategy<Value = Vec<f32>> {
 proptest! {
     #[test]
     fn the_last_subgoal_of_every_task_is_the_final_goal(
-        name in proptest::sample::select(TASK_NAMES.to_vec()),
+        name in proptest::sample::select(ManipTask::names()),
         seed in vector(120),
     ) {
-        let d = bind(name);
+        let d = bind(&name);
         let (g, o) = (d.goal_dim(), d.observation_dim());
         let achieved = &seed[..g];
         let final_goal = &seed[g..2 * g];

@@ -6,11 +6,11 @@
 use cairn_env::GoalEnv;
 use cairn_manip::{ManipConfig, ManipEnv, ManipTask, PhysicsConfig, robustness, scripted};
 
-const PAPER_TASKS: [ManipTask; 3] = [ManipTask::ChestPush, ManipTask::ChestPick, ManipTask::BlockStack { blocks: 2 }];
+const PAPER_TASKS: [ManipTask; 3] = [ManipTask::CHEST_PUSH, ManipTask::CHEST_PICK, ManipTask::block_stack(2)];
 
 #[test]
 fn every_task_keeps_the_contract() {
-    for task in ManipTask::ALL {
+    for task in ManipTask::all() {
         robustness::conformance(task, 0..3).unwrap_or_else(|e| panic!("{}: {e}", task.name()));
     }
 }
@@ -18,9 +18,9 @@ fn every_task_keeps_the_contract() {
 #[test]
 fn the_paper_layouts() {
     for (task, obs, goal, actions, threshold) in [
-        (ManipTask::ChestPush, 44, "door: 1, block: 3, gripper: 3", 3, 0.05),
-        (ManipTask::ChestPick, 44, "door: 1, block: 3, gripper: 3, finger: 1", 4, 0.03),
-        (ManipTask::BlockStack { blocks: 2 }, 40, "first_block: 3, second_block: 3, gripper: 3, finger: 1", 4, 0.03),
+        (ManipTask::CHEST_PUSH, 44, "door: 1, block: 3, gripper: 3", 3, 0.05),
+        (ManipTask::CHEST_PICK, 44, "door: 1, block: 3, gripper: 3, finger: 1", 4, 0.03),
+        (ManipTask::block_stack(2), 40, "first_block: 3, second_block: 3, gripper: 3, finger: 1", 4, 0.03),
     ] {
         let env = ManipEnv::new(task).unwrap();
         let spec = env.spec();
@@ -35,7 +35,7 @@ fn the_paper_layouts() {
 
 #[test]
 fn resets_are_deterministic_and_seeds_differ() {
-    for task in ManipTask::ALL {
+    for task in ManipTask::all() {
         let mut a = ManipEnv::new(task).unwrap();
         let mut b = ManipEnv::new(task).unwrap();
         assert_eq!(a.reset(5), b.reset(5));
@@ -45,7 +45,7 @@ fn resets_are_deterministic_and_seeds_differ() {
 
 #[test]
 fn bad_actions_are_errors_and_change_nothing() {
-    let mut env = ManipEnv::new(ManipTask::ChestPick).unwrap();
+    let mut env = ManipEnv::new(ManipTask::CHEST_PICK).unwrap();
     assert!(env.step(&[0.0; 4]).is_err(), "before reset");
     env.reset(1);
     let before = env.observe().unwrap();
@@ -58,9 +58,9 @@ fn bad_actions_are_errors_and_change_nothing() {
 
 #[test]
 fn bad_configs_name_the_key() {
-    let mut config = ManipConfig::new(ManipTask::BlockStack { blocks: 7 });
+    let mut config = ManipConfig::new(ManipTask::block_stack(7));
     assert!(ManipEnv::with_config(config).unwrap_err().to_string().contains("blocks"));
-    config.task = ManipTask::Reach;
+    config.task = ManipTask::REACH;
     config.physics = PhysicsConfig { palm_max_speed: 0.0, ..PhysicsConfig::default() };
     assert!(ManipEnv::with_config(config).unwrap_err().to_string().contains("palm_max_speed"));
 }
@@ -68,7 +68,7 @@ fn bad_configs_name_the_key() {
 /// 20 seeds per task; the 500-seed figures (>= 95 %) are in the README and the ignored test below.
 #[test]
 fn scripted_solvers_solve_the_tasks() {
-    for task in ManipTask::ALL {
+    for task in ManipTask::all() {
         let report = scripted::evaluate(task, 1000..1020).unwrap();
         println!("{}: {}/{} failures {:?}", report.task, report.solved, report.episodes, report.failures);
         assert!(report.solved >= 18, "{}: {}/20, failures {:?}", report.task, report.solved, report.failures);
@@ -77,7 +77,7 @@ fn scripted_solvers_solve_the_tasks() {
 
 #[test]
 fn random_actions_break_nothing() {
-    for task in ManipTask::ALL {
+    for task in ManipTask::all() {
         let report = robustness::random_run(task, 20_000, 3).unwrap_or_else(|e| panic!("{}: {e}", task.name()));
         assert_eq!(report.steps, 20_000);
     }
@@ -86,7 +86,7 @@ fn random_actions_break_nothing() {
 #[test]
 #[ignore = "500 seeds per task, about 15 s in release"]
 fn scripted_solvers_on_500_seeds() {
-    for task in ManipTask::ALL {
+    for task in ManipTask::all() {
         let report = scripted::evaluate(task, 0..500).unwrap();
         println!("{}: {:.1} % failures {:?}", report.task, 100.0 * report.rate(), report.failures);
         if PAPER_TASKS.contains(&task) {
@@ -98,7 +98,7 @@ fn scripted_solvers_on_500_seeds() {
 #[test]
 #[ignore = "1e6 random steps per task, a few minutes in release"]
 fn a_million_random_steps_per_task() {
-    for task in ManipTask::ALL {
+    for task in ManipTask::all() {
         let report = robustness::random_run(task, 1_000_000, 11).unwrap_or_else(|e| panic!("{}: {e}", task.name()));
         println!("{}: {report:?}", task.name());
     }
@@ -106,7 +106,7 @@ fn a_million_random_steps_per_task() {
 
 #[test]
 fn the_door_latches_exactly_at_its_open_limit() {
-    for (task, open) in [(ManipTask::ChestPush, 0.12), (ManipTask::ChestPick, 0.10)] {
+    for (task, open) in [(ManipTask::CHEST_PUSH, 0.12), (ManipTask::CHEST_PICK, 0.10)] {
         let mut env = ManipEnv::new(task).unwrap();
         let mut solver = scripted::ScriptedSolver::new(&env).unwrap();
         env.reset(2);
@@ -133,7 +133,7 @@ fn episodes_render_to_png_and_gif() {
     use cairn_manip::render::{Camera, record_scripted, save_gif, save_png};
     let dir = std::env::temp_dir().join(format!("cairn-manip-render-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut short = ManipConfig::new(ManipTask::ChestPush);
+    let mut short = ManipConfig::new(ManipTask::CHEST_PUSH);
     short.max_steps = 4;
     let mut env_short = ManipEnv::with_config(short).unwrap();
     let views = record_scripted(&mut env_short, 0, &[Camera::front(96, 72), Camera::side(96, 72)]).unwrap();

@@ -91,13 +91,15 @@ pub const PAPER_TASKS: [&str; 6] =
 #[must_use]
 pub fn catalogue() -> Vec<Task> {
     let mut tasks: Vec<Task> = PAPER_SIZES.iter().map(|&(size, _)| door_key(size)).collect();
-    for task in cairn_manip::ManipTask::ALL {
-        let entry = manipulation(&task.name());
-        tasks.push(match task {
-            cairn_manip::ManipTask::Reach | cairn_manip::ManipTask::Push => sanity_budgets(entry),
-            cairn_manip::ManipTask::BlockStack { blocks } if blocks > 3 => long_stack_budgets(entry, blocks),
-            _ => entry,
-        });
+    for task in cairn_manip::ManipTask::all() {
+        let mut entry = manipulation(&task.name());
+        if task.is_sanity() {
+            entry = sanity_budgets(entry);
+        }
+        for (profile, epochs) in task.budgets() {
+            entry = entry.with_epochs(profile, epochs);
+        }
+        tasks.push(entry);
     }
     tasks.push(sanity_budgets(
         Task::single_goal("point-reach", || Box::new(PointReach::new()))
@@ -114,13 +116,6 @@ pub fn catalogue() -> Vec<Task> {
 /// the profiles' `[epochs]` tables (a profile line, where one is added, wins).
 fn sanity_budgets(task: Task) -> Task {
     task.with_epochs("smoke", 2).with_epochs("quick", 3).with_epochs("paper", 10).with_epochs("fast", 5)
-}
-
-/// The budgets of BlockStack with 4 to 6 blocks (issue 41's, frozen before any run): the paper profile's 101
-/// epochs of its BlockStack; under `fast` 50 epochs of 320 episodes per block (BlockStack-2 and -3 have 120, in
-/// `profiles/fast.toml`), the horizon growing with the stack.
-fn long_stack_budgets(task: Task, blocks: usize) -> Task {
-    task.with_epochs("smoke", 2).with_epochs("quick", 10).with_epochs("paper", 101).with_epochs("fast", 50 * blocks)
 }
 
 /// The names of [`catalogue`], in its order.

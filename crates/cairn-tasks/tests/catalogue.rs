@@ -14,8 +14,8 @@ fn every_task_binds_its_decomposition_and_names_are_unique() {
     names.sort_unstable();
     names.dedup();
     assert_eq!(names.len(), tasks.len());
-    for name in cairn_manip::TASK_NAMES {
-        assert!(names.contains(&name), "the manipulation task {name} has a catalogue entry");
+    for name in cairn_manip::ManipTask::names() {
+        assert!(names.contains(&name.as_str()), "the manipulation task {name} has a catalogue entry");
     }
 }
 

@@ -1,6 +1,6 @@
 //! The `cairn` command line: train, evaluate, render and benchmark goal-conditioned agents; list tasks.
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::num::NonZeroUsize;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -503,16 +503,26 @@ fn task_infos() -> Result<Vec<TaskInfo>> {
 
 fn list_tasks(json: bool) -> Result<()> {
     let infos = task_infos()?;
-    if json {
-        println!("{}", serde_json::to_string_pretty(&infos)?);
-        return Ok(());
+    // Written, not printed: a reader that stops early (`cairn tasks | head`) closes the pipe, an error to end
+    // on quietly rather than a panic.
+    let mut out = std::io::stdout().lock();
+    let written =
+        if json { writeln!(out, "{}", serde_json::to_string_pretty(&infos)?) } else { write_tasks(&mut out, &infos) };
+    match written {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        other => Ok(other?),
     }
-    println!(
+}
+
+fn write_tasks(out: &mut impl std::io::Write, infos: &[TaskInfo]) -> std::io::Result<()> {
+    writeln!(
+        out,
         "{:<14} {:>4} {:>12} {:>5} {:>6} {:>9}  {:<40} {:<9} subgoals",
         "task", "obs", "action", "goal", "steps", "threshold", "goal layout", "algos"
-    );
-    for t in &infos {
-        println!(
+    )?;
+    for t in infos {
+        writeln!(
+            out,
             "{:<14} {:>4} {:>12} {:>5} {:>6} {:>9.4}  {:<40} {:<9} {}",
             t.name,
             t.observation,
@@ -523,11 +533,11 @@ fn list_tasks(json: bool) -> Result<()> {
             t.goal_layout,
             t.algorithms.join(","),
             t.subgoals.join(" -> ")
-        );
+        )?;
     }
-    println!();
-    for t in &infos {
-        println!("{}: {}", t.name, t.description);
+    writeln!(out)?;
+    for t in infos {
+        writeln!(out, "{}: {}", t.name, t.description)?;
     }
     Ok(())
 }
