@@ -152,7 +152,8 @@ pub fn time_act(
 
 /// The learner benchmark of `cairn bench learner`: DDPG (1 critic, the peer's math; and 2, the reference's) and SAC
 /// updates at batch 128 and 256, and acting at batch 1 and 16, with the peer's shapes; then the paper's DDPG and SAC
-/// updates with ChestPush's shapes ([`PAPER_SHAPES`]), without and with 16 demonstration rows. `cairn bench training` times the update inside a real run.
+/// updates with ChestPush's shapes ([`PAPER_SHAPES`]), as the reference makes them, with issue 42's cheaper actor
+/// updates each alone, and with 16 demonstration rows. `cairn bench training` times the update inside a real run.
 ///
 /// # Errors
 /// A learner error.
@@ -183,6 +184,17 @@ pub fn learner_suite(device: &Device, rounds: usize, updates_per_round: usize) -
     out.push(time_updates(&mut ddpg, "ChestPush DDPG (2 critics, paper)", 128, rounds, updates_per_round)?);
     let mut sac = Sac::new(PAPER_SHAPES, SacConfig::default(), 0, device)?;
     out.push(time_updates(&mut sac, "ChestPush SAC (2 critics, paper)", 128, rounds, updates_per_round)?);
+    // Issue 42's cheaper updates, each alone: the actor every second update (TD3's delay), the actor through the
+    // first critic only (TD3's Q1).
+    let delayed = DdpgConfig { actor_interval: 2, ..DdpgConfig::default() };
+    let mut ddpg = Ddpg::new(PAPER_SHAPES, delayed, 0, device)?;
+    out.push(time_updates(&mut ddpg, "ChestPush DDPG (paper, actor every 2nd)", 128, rounds, updates_per_round)?);
+    let first = DdpgConfig { actor_value: crate::ActorValue::First, ..DdpgConfig::default() };
+    let mut ddpg = Ddpg::new(PAPER_SHAPES, first, 0, device)?;
+    out.push(time_updates(&mut ddpg, "ChestPush DDPG (paper, actor on Q1)", 128, rounds, updates_per_round)?);
+    let first = SacConfig { actor_value: crate::ActorValue::First, ..SacConfig::default() };
+    let mut sac = Sac::new(PAPER_SHAPES, first, 0, device)?;
+    out.push(time_updates(&mut sac, "ChestPush SAC (paper, actor on Q1)", 128, rounds, updates_per_round)?);
     // With motion-level demonstrations: 16 of the 128 rows (the default share, 0.125) cloned through the Q-filter.
     let mut ddpg = Ddpg::new(PAPER_SHAPES, DdpgConfig::default(), 0, device)?;
     out.push(time_mixed_updates(&mut ddpg, "ChestPush DDPG (2 critics, paper)", (128, 16), rounds, updates_per_round)?);

@@ -28,7 +28,8 @@ pub(crate) struct CloningUpdate {
 
 impl Demonstrations {
     /// `weight x mean over demonstration rows of mask x |pi(s) - a|^2`, the mask 1 where the Q-filter keeps the row
-    /// (`Q(s, a) > Q(s, pi(s))`, both by the critics' minimum, off the graph): the term to add to the actor's loss.
+    /// (`Q(s, a) > Q(s, pi(s))`, both by the value the actor climbs, off the graph): the term to add to the actor's
+    /// loss.
     ///
     /// # Shapes
     /// - state: `[batch, state]`; policy_action: `[batch, action]`, on the graph (the cloning gradient goes
@@ -39,7 +40,7 @@ impl Demonstrations {
         state: &Tensor<2>,
         policy_action: &Tensor<2>,
         policy_q: &Tensor<2>,
-        critics: &Critics,
+        (critics, value): (&Critics, crate::ActorValue),
         device: &Device,
     ) -> (Tensor<1>, CloningUpdate) {
         let batch = state.dims()[0];
@@ -48,8 +49,8 @@ impl Demonstrations {
         let action = policy_action.clone().narrow(0, from, rows);
         let squared = (action - self.actions.clone()).square().sum_dim(1);
         let mask: Vec<f32> = if self.config.q_filter {
-            let demonstrated =
-                to_vec(critics.min(&Tensor::cat(vec![state, self.actions.clone()], 1)).without_autodiff());
+            let input = Tensor::cat(vec![state, self.actions.clone()], 1);
+            let demonstrated = to_vec(critics.for_actor(&input, value).without_autodiff());
             let own = to_vec(policy_q.clone().narrow(0, from, rows).without_autodiff());
             demonstrated.iter().zip(&own).map(|(d, o)| if d > o { 1.0 } else { 0.0 }).collect()
         } else {
@@ -90,7 +91,8 @@ mod tests {
             actions: tensor(demonstrated.clone(), 3, &device),
             config: CloningConfig { weight: 2.0, q_filter: true },
         };
-        let (term, measured) = demonstrations.term(&state, &policy_action, &policy_q, &critics, &device);
+        let (term, measured) =
+            demonstrations.term(&state, &policy_action, &policy_q, (&critics, crate::ActorValue::Min), &device);
         let q = |a: f32| {
             let input = Tensor::cat(vec![state.clone().narrow(0, 5, 1), tensor(vec![a], 1, &device)], 1);
             to_vec(critics.min(&input))[0]
@@ -102,7 +104,8 @@ mod tests {
         assert!((scalar(term) - 2.0 * expected).abs() < 1e-4);
 
         let unfiltered = Demonstrations { config: CloningConfig { weight: 1.0, q_filter: false }, ..demonstrations };
-        let (_, measured) = unfiltered.term(&state, &policy_action, &policy_q, &critics, &device);
+        let (_, measured) =
+            unfiltered.term(&state, &policy_action, &policy_q, (&critics, crate::ActorValue::Min), &device);
         assert_eq!(measured.accepted, 1.0);
         assert!((measured.loss - (0.9f32 - -0.6).powi(2) / 3.0).abs() < 1e-5);
     }

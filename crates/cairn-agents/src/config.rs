@@ -124,6 +124,18 @@ impl CloningConfig {
     }
 }
 
+/// Which value of the critic ensemble the actor's loss climbs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ActorValue {
+    /// The minimum over the critics (the reference's, for DDPG and SAC).
+    #[default]
+    Min,
+    /// The first critic alone (TD3's `Q1`, Fujimoto et al. 2018): the actor's pass goes through one critic, not
+    /// all (issue 42's lever: a cheaper update).
+    First,
+}
+
 /// DDPG (with a critic ensemble and its minimum, as the reference: TD3 without target smoothing or delay).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -136,11 +148,23 @@ pub struct DdpgConfig {
     pub action_l2: f32,
     /// Behaviour cloning on demonstration rows (acts only where a batch has them).
     pub cloning: CloningConfig,
+    /// The actor (and its target) is updated every this many critic updates (reference: 1, every update; TD3's
+    /// delayed policy updates: 2; issue 42's lever: fewer actor passes).
+    pub actor_interval: u64,
+    /// The value the actor climbs (reference: the critics' minimum).
+    pub actor_value: ActorValue,
 }
 
 impl Default for DdpgConfig {
     fn default() -> Self {
-        Self { learner: LearnerConfig::default(), critics: 2, action_l2: 0.0, cloning: CloningConfig::default() }
+        Self {
+            learner: LearnerConfig::default(),
+            critics: 2,
+            action_l2: 0.0,
+            cloning: CloningConfig::default(),
+            actor_interval: 1,
+            actor_value: ActorValue::Min,
+        }
     }
 }
 
@@ -156,6 +180,9 @@ impl DdpgConfig {
         }
         if !(self.action_l2 >= 0.0 && self.action_l2.is_finite()) {
             return Err(out_of_range("ddpg.action_l2", self.action_l2, ">= 0"));
+        }
+        if self.actor_interval == 0 {
+            return Err(out_of_range("ddpg.actor_interval", 0, ">= 1"));
         }
         self.cloning.validate("ddpg.cloning")
     }
@@ -183,6 +210,8 @@ pub struct SacConfig {
     pub log_std_max: f32,
     /// Behaviour cloning of the policy's mean action on demonstration rows (acts only where a batch has them).
     pub cloning: CloningConfig,
+    /// The value the actor climbs (reference: the critics' minimum).
+    pub actor_value: ActorValue,
 }
 
 impl Default for SacConfig {
@@ -197,6 +226,7 @@ impl Default for SacConfig {
             log_std_min: -6.0,
             log_std_max: 1.0,
             cloning: CloningConfig::default(),
+            actor_value: ActorValue::Min,
         }
     }
 }

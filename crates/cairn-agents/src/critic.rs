@@ -36,6 +36,16 @@ impl Critics {
         self.nets.iter().map(|net| net.forward(input.clone())).collect()
     }
 
+    /// The value the actor climbs: the minimum over critics ([`ActorValue::Min`]), or the first critic's
+    /// ([`ActorValue::First`], TD3's), `[batch, 1]`.
+    #[must_use]
+    pub fn for_actor(&self, input: &Tensor<2>, value: crate::ActorValue) -> Tensor<2> {
+        match value {
+            crate::ActorValue::Min => self.min(input),
+            crate::ActorValue::First => self.nets[0].forward(input.clone()),
+        }
+    }
+
     /// The minimum over critics, `[batch, 1]`.
     #[must_use]
     pub fn min(&self, input: &Tensor<2>) -> Tensor<2> {

@@ -60,7 +60,7 @@ mod policy;
 mod polyak;
 
 pub use actor_critic::{ActorCritic, Ddpg, Sac};
-pub use config::{CloningConfig, DdpgConfig, DqnConfig, LearnerConfig, SacConfig};
+pub use config::{ActorValue, CloningConfig, DdpgConfig, DqnConfig, LearnerConfig, SacConfig};
 pub use critic::Critics;
 pub use denormals::{FloatMode, FlushGuard, flush_denormals, flush_denormals_scoped};
 pub use dqn::Dqn;

@@ -92,6 +92,10 @@ pub struct DeterministicPolicy {
     optimizer: ModuleOptimizer,
     learning_rate: f64,
     action_l2: f32,
+    actor_interval: u64,
+    actor_value: crate::ActorValue,
+    /// Whether the last update stepped the actor (its target then moves).
+    stepped: bool,
 }
 
 impl Policy for DeterministicPolicy {
@@ -113,6 +117,9 @@ impl Policy for DeterministicPolicy {
             optimizer: crate::optim::adam(),
             learning_rate: config.learner.learning_rate,
             action_l2: config.action_l2,
+            actor_interval: config.actor_interval,
+            actor_value: config.actor_value,
+            stepped: false,
         }
     }
 
@@ -125,18 +132,22 @@ impl Policy for DeterministicPolicy {
         state: &Tensor<2>,
         critics: &Critics,
         demonstrations: Option<&Demonstrations>,
-        _: u64,
+        update: u64,
         train: &Device,
         _: &mut ChaCha8Rng,
     ) -> Result<Option<PolicyUpdate>, AgentError> {
+        self.stepped = update.is_multiple_of(self.actor_interval);
+        if !self.stepped {
+            return Ok(None);
+        }
         let action = self.actor.forward(state.clone()).tanh();
-        let q = critics.min(&Tensor::cat(vec![state.clone(), action.clone()], 1));
+        let q = critics.for_actor(&Tensor::cat(vec![state.clone(), action.clone()], 1), self.actor_value);
         let mut loss = q.clone().mean().neg();
         if self.action_l2 > 0.0 {
             loss = loss + action.clone().square().mean().mul_scalar(self.action_l2);
         }
         let cloning = demonstrations.map(|d| {
-            let (term, measured) = d.term(state, &action, &q, critics, train);
+            let (term, measured) = d.term(state, &action, &q, (critics, self.actor_value), train);
             loss = loss.clone() + term;
             measured
         });
@@ -151,7 +162,11 @@ impl Policy for DeterministicPolicy {
         self.actor.valid().forward(state).tanh()
     }
 
+    /// Moves the target actor after an update that stepped the actor (TD3 moves it with the delayed policy).
     fn soft_update(&mut self, tau: f32) {
+        if !self.stepped {
+            return;
+        }
         let target = std::mem::replace(&mut self.target, Mlp::empty());
         self.target = polyak_update(target, &self.actor, tau);
     }
@@ -209,6 +224,7 @@ pub struct GaussianPolicy {
     target_entropy: f32,
     learn_temperature: bool,
     actor_interval: u64,
+    actor_value: crate::ActorValue,
 }
 
 /// `log pi(tanh(u))` for `u = mean + exp(log_std) * noise`, with the tanh change-of-variables correction, summed
@@ -271,6 +287,7 @@ impl Policy for GaussianPolicy {
             target_entropy: config.target_entropy.unwrap_or(-(shapes.action_dim as f32)),
             learn_temperature: config.learn_temperature,
             actor_interval: config.actor_interval,
+            actor_value: config.actor_value,
         }
     }
 
@@ -303,11 +320,11 @@ impl Policy for GaussianPolicy {
         let (mean, log_std) = self.mean_log_std(&self.actor, state.clone());
         let noise = self.noise(state.dims()[0], train, rng);
         let (action, log_prob) = squashed_gaussian(mean.clone(), log_std, noise);
-        let q = critics.min(&Tensor::cat(vec![state.clone(), action], 1));
+        let q = critics.for_actor(&Tensor::cat(vec![state.clone(), action], 1), self.actor_value);
         let mut loss = (log_prob.clone().mul_scalar(alpha) - q.clone()).mean();
         // The policy's mean action is cloned; the filter weighs the demonstrated action against a sampled one.
         let cloning = demonstrations.map(|d| {
-            let (term, measured) = d.term(state, &mean.tanh(), &q, critics, train);
+            let (term, measured) = d.term(state, &mean.tanh(), &q, (critics, self.actor_value), train);
             loss = loss.clone() + term;
             measured
         });

@@ -323,3 +323,46 @@ fn the_q_filter_reports_the_share_it_keeps_and_a_zero_weight_is_no_cloning() {
     let too_many = a.update(&cairn_agents::TransitionBatch { demonstrations: 17, ..batch(&data, &dones, 16) });
     assert!(too_many.unwrap_err().to_string().contains("demonstration"));
 }
+
+#[test]
+fn a_delayed_ddpg_actor_steps_every_interval_and_the_first_critic_is_the_minimum_of_one() {
+    let d = device();
+    let shapes = AgentShapes { observation_dim: 4, goal_dim: 2, action_dim: 2 };
+    let data = batch_data(shapes, 16, false);
+    let dones = vec![false; 16];
+    let delayed = DdpgConfig { actor_interval: 2, ..small_ddpg() };
+    let mut ddpg = Ddpg::new(shapes, delayed, 5, &d).unwrap();
+    let stepped: Vec<bool> =
+        (0..6).map(|_| ddpg.update(&batch(&data, &dones, 16)).unwrap().actor_loss.is_some()).collect();
+    assert_eq!(stepped, [true, false, true, false, true, false]);
+    // A skipped update leaves the actor (and so its actions) as they were.
+    let before = ddpg.act(&data[0], &data[1], ActMode::Deterministic).unwrap();
+    ddpg.update(&batch(&data, &dones, 16)).unwrap();
+    assert_ne!(ddpg.act(&data[0], &data[1], ActMode::Deterministic).unwrap(), before, "update 6 steps the actor");
+    let before = ddpg.act(&data[0], &data[1], ActMode::Deterministic).unwrap();
+    ddpg.update(&batch(&data, &dones, 16)).unwrap();
+    assert_eq!(ddpg.act(&data[0], &data[1], ActMode::Deterministic).unwrap(), before, "update 7 does not");
+
+    // With one critic, climbing the first critic is climbing the minimum.
+    let one = |value| DdpgConfig { critics: 1, actor_value: value, ..small_ddpg() };
+    let mut min = Ddpg::new(shapes, one(cairn_agents::ActorValue::Min), 5, &d).unwrap();
+    let mut first = Ddpg::new(shapes, one(cairn_agents::ActorValue::First), 5, &d).unwrap();
+    for _ in 0..3 {
+        assert_eq!(min.update(&batch(&data, &dones, 16)).unwrap(), first.update(&batch(&data, &dones, 16)).unwrap());
+    }
+    // With two, the actors part.
+    let two = |value| DdpgConfig { actor_value: value, ..small_ddpg() };
+    let mut min = Ddpg::new(shapes, two(cairn_agents::ActorValue::Min), 5, &d).unwrap();
+    let mut first = Ddpg::new(shapes, two(cairn_agents::ActorValue::First), 5, &d).unwrap();
+    let (a, b) = (min.update(&batch(&data, &dones, 16)).unwrap(), first.update(&batch(&data, &dones, 16)).unwrap());
+    assert_ne!(a.actor_loss, b.actor_loss);
+    let err = toml::from_str::<DdpgConfig>("actor_value = \"mean\"").unwrap_err().to_string();
+    assert!(err.contains("mean"), "{err}");
+    assert!(
+        DdpgConfig { actor_interval: 0, ..DdpgConfig::default() }
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("ddpg.actor_interval")
+    );
+}
