@@ -370,6 +370,9 @@ fn variant(name: &str) -> &'static str {
         "vanilla" => "vanilla",
         "ad" | "AD" => "ad",
         "adae" | "AD+AE" => "adae",
+        "ae" | "AE" => "ae",
+        "mo" | "MO" => "mo",
+        "admo" | "AD+MO" => "admo",
         other => panic!("`{other}` is not a variant"),
     }
 }
