@@ -54,6 +54,7 @@ pub mod describe;
 pub mod evidence;
 pub mod exact;
 mod figure;
+pub mod horizons;
 mod profiles;
 pub mod runs;
 pub mod scores;
@@ -292,7 +293,19 @@ pub fn write_report(runs_dir: &Path, out: &Path, options: &Options) -> Result<Wr
             Err(error) => page.figure_errors.push(format!("profiles: {error}")),
         }
     }
+    let horizon_points = horizons::points(&discovery.runs);
+    let horizons = horizons::applies(&horizon_points);
+    if horizons {
+        match horizons::write(out, &horizon_points) {
+            Ok(size) => page.figures.push(("horizons.png".to_string(), size)),
+            Err(error) => page.figure_errors.push(format!("horizons: {error}")),
+        }
+    }
     let mut report = table::render(matrix, discovery, &page);
+    if horizons {
+        report.push('\n');
+        report.push_str(&horizons::table(&horizon_points));
+    }
     if !estimates.cells.is_empty() {
         report.push('\n');
         report.push_str(&section::render(estimates));

@@ -43,7 +43,9 @@ where
         "Performance profiles: share of runs with final score > tau, 95 % bootstrap bands ({PROFILE_REPLICATES} replicates)"
     );
     header.draw_text(&title, &font(15), (12, 8))?;
-    let variants: Vec<String> = ["vanilla", "ad", "adae"].map(String::from).to_vec();
+    let mut variants: Vec<String> = cells.iter().map(|c| c.cell.variant.clone()).collect();
+    variants.sort_by(|a, b| crate::runs::compare_names(&crate::runs::VARIANT_ORDER, a, b));
+    variants.dedup();
     let mut x = 12;
     for variant in &variants {
         let colour = variant_colour(&variants, variant);
