@@ -8,7 +8,7 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::figure::{HEADER, PANEL, Result, font, variant_colour, write_both};
+use crate::figure::{HEADER, PANEL, Result, draw_legend, font, variant_colour, write_both};
 use crate::runs::Run;
 
 /// One run's place in the picture.
@@ -169,14 +169,7 @@ where
             chart.draw_series(values.iter().map(|&s| Circle::new((n as f64, s), 3, colour.filled())))?;
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(font(12))
-        .background_style(WHITE.mix(0.9))
-        .border_style(RGBColor(200, 200, 200))
-        .draw()?;
-    Ok(())
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 12)
 }
 
 #[cfg(test)]

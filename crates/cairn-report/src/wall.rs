@@ -8,7 +8,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::ReportError;
-use crate::figure::{Result, font, write_both};
+use crate::figure::{Result, draw_legend, font, write_both};
 use crate::runs::parse_metrics;
 
 /// One labelled curve: (minutes, success) points.
@@ -84,14 +84,7 @@ where
             .label(curve.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .label_font(font(13))
-        .background_style(WHITE.mix(0.9))
-        .border_style(RGBColor(200, 200, 200))
-        .draw()?;
-    Ok(())
+    draw_legend(&mut chart, SeriesLabelPosition::LowerRight, 13)
 }
 
 #[cfg(test)]

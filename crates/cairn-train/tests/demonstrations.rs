@@ -2,30 +2,16 @@
 //! like the rest of a run; refused where they cannot apply.
 
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use cairn_train::{Algo, Quiet, TrainError, Trainer, Variant};
 
 mod common;
-use common::{shipped_task as task, smoke_config as config};
+use common::{StopAfterFirstCycle, metrics_without_wall_time, shipped_task as task, smoke_config as config};
 
 fn events(dir: &Path) -> Vec<serde_json::Value> {
     let text = std::fs::read_to_string(dir.join(cairn_run_dir::EVENTS)).unwrap();
     text.lines().map(|l| serde_json::from_str(l).unwrap()).collect()
-}
-
-fn metrics_without_wall_time(dir: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join(cairn_run_dir::METRICS)).unwrap();
-    cairn_run_dir::without_wall_clock(&text).into_iter().skip(1).collect()
-}
-
-/// Raises the stop flag after the first cycle, as a Ctrl-C then would.
-struct StopAfterFirstCycle<'a>(&'a AtomicBool);
-
-impl cairn_train::Observer for StopAfterFirstCycle<'_> {
-    fn cycle(&mut self, _progress: &cairn_train::Progress) {
-        self.0.store(true, Ordering::SeqCst);
-    }
 }
 
 #[test]

@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 use cairn_train::{Algo, Profile, Quiet, RunConfig, TrainConfig, TrainError, Trainer, Variant, resolve};
 
 mod common;
-use common::{shipped_task as task, smoke_config as config};
+use common::{StopAfterFirstCycle, metrics_without_wall_time, shipped_task as task, smoke_config as config};
 
 fn create(config: TrainConfig, out: &Path) -> Result<Trainer, TrainError> {
     Trainer::create(task(&config), config, out)
@@ -31,12 +31,6 @@ fn train(config: TrainConfig, out: &Path) -> Trainer {
 fn committed_checkpoint(dir: &Path) -> std::path::PathBuf {
     let name = std::fs::read_to_string(dir.join("checkpoints/LATEST")).unwrap();
     dir.join("checkpoints").join(name.trim())
-}
-
-/// The rows of `metrics.csv` (header left out) without the wall-clock column.
-fn metrics_without_wall_time(dir: &Path) -> Vec<String> {
-    let text = std::fs::read_to_string(dir.join(cairn_run_dir::METRICS)).unwrap();
-    cairn_run_dir::without_wall_clock(&text).into_iter().skip(1).collect()
 }
 
 #[test]
@@ -83,15 +77,6 @@ fn one_seed_gives_identical_metrics() {
     let ta = train(c.clone(), a.path());
     let tb = train(c, b.path());
     assert_eq!(metrics_without_wall_time(ta.dir()), metrics_without_wall_time(tb.dir()));
-}
-
-/// Raises the stop flag after the first cycle, as a Ctrl-C then would.
-struct StopAfterFirstCycle<'a>(&'a AtomicBool);
-
-impl cairn_train::Observer for StopAfterFirstCycle<'_> {
-    fn cycle(&mut self, _progress: &cairn_train::Progress) {
-        self.0.store(true, std::sync::atomic::Ordering::SeqCst);
-    }
 }
 
 #[test]
