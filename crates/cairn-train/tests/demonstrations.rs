@@ -115,3 +115,15 @@ fn demonstrations_are_refused_where_they_cannot_apply_naming_the_key() {
     let missing = refusal("chest-push", Algo::DDPG, Variant::Mo, &["demonstrations.from=\"/no/such/file.jsonl\""]);
     assert!(missing.contains("/no/such/file.jsonl"), "{missing}");
 }
+
+#[test]
+fn admo_trains_on_every_manipulation_task() {
+    for name in cairn_manip::ManipTask::names() {
+        let c = config(&name, Algo::DDPG, Variant::Admo, &["demonstrations.episodes=2", "run.epochs=1"]);
+        let out = tempfile::tempdir().unwrap();
+        let mut trainer = Trainer::create(task(&c), c, out.path()).unwrap();
+        let summary = trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+        assert!(summary.finished, "{name}");
+        assert_eq!(events(trainer.dir())[0]["demonstrations"]["episodes"], 2, "{name}");
+    }
+}
