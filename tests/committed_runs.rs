@@ -61,16 +61,18 @@ fn every_committed_report_is_what_the_report_makes_of_its_runs_today() {
         let out = tempfile::tempdir().unwrap();
         // From the workspace root with the relative path, as the report was made (it names its runs directory).
         let root = workspace_root();
-        let status = Command::new(&xtask)
-            .current_dir(&root)
-            .args(["report", "--runs"])
-            .arg(dir.strip_prefix(&root).unwrap())
-            .arg("--out")
-            .arg(out.path())
-            .output()
-            .unwrap();
-        assert!(status.status.success(), "{}: {}", dir.display(), String::from_utf8_lossy(&status.stderr));
         let committed = std::fs::read_to_string(dir.join("report.md")).unwrap();
+        // A report made against baseline runs names them in its section's heading.
+        let baseline = committed.lines().find_map(|line| {
+            line.strip_prefix("## Against the baseline runs in `").and_then(|rest| rest.strip_suffix('`'))
+        });
+        let mut command = Command::new(&xtask);
+        command.current_dir(&root).args(["report", "--runs"]).arg(dir.strip_prefix(&root).unwrap());
+        if let Some(baseline) = baseline {
+            command.args(["--baseline", baseline]);
+        }
+        let status = command.arg("--out").arg(out.path()).output().unwrap();
+        assert!(status.status.success(), "{}: {}", dir.display(), String::from_utf8_lossy(&status.stderr));
         let today = std::fs::read_to_string(out.path().join("report.md")).unwrap();
         assert!(
             committed == today,

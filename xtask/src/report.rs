@@ -22,13 +22,18 @@ pub struct ReportArgs {
     /// relative table and `fig3-relative.png` / `.svg`.
     #[arg(long, visible_alias = "relative-to", value_name = "FILE")]
     pub ceilings: Option<PathBuf>,
+    /// A directory of baseline runs of the same cells (the hand-written decomposition's, today's defaults'): adds
+    /// a section comparing each cell found in both, P(here > baseline) and the episodes to 0.9 of each.
+    #[arg(long, value_name = "DIR")]
+    pub baseline: Option<PathBuf>,
 }
 
 /// Runs `cargo xtask report`.
 pub fn run(args: &ReportArgs) -> Result<()> {
     let out = args.out.clone().unwrap_or_else(|| args.runs.clone());
     let ceilings = args.ceilings.as_deref().map(cairn_report::Ceilings::read).transpose()?;
-    let options = cairn_report::Options { smoothing: args.smoothing as usize, ceilings };
+    let options =
+        cairn_report::Options { smoothing: args.smoothing as usize, ceilings, baseline: args.baseline.clone() };
     let written = cairn_report::write_report(&args.runs, &out, &options)?;
     eprintln!(
         "report: {} runs in {} cells ({} unfinished or without data, {} missing); wrote {} and {} figures",

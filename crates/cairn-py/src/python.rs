@@ -442,18 +442,25 @@ fn read_metrics<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<(Vec<String>, Bo
 /// The report's numbers for the runs under `dirs` (`cairn_rl.report`): `scores.json`'s JSON text, which
 /// `cairn_rl.report` parses. The same code as `cargo xtask report` (`cairn-report`), so the two agree.
 #[pyfunction]
-#[pyo3(signature = (dirs, smoothing))]
-fn report(py: Python<'_>, dirs: Vec<PathBuf>, smoothing: usize) -> PyResult<String> {
+#[pyo3(signature = (dirs, smoothing, baseline=None))]
+fn report(py: Python<'_>, dirs: Vec<PathBuf>, smoothing: usize, baseline: Option<PathBuf>) -> PyResult<String> {
     if smoothing == 0 {
         return Err(PyValueError::new_err("smoothing must be at least 1 (epochs)"));
     }
-    let options = cairn_report::Options { smoothing, ceilings: None };
+    let with_baseline = baseline.is_some();
+    let options = cairn_report::Options { smoothing, baseline, ..cairn_report::Options::default() };
     let analysis = py.detach(|| cairn_report::analyse(&dirs, &options)).map_err(|error| match error {
         cairn_report::ReportError::NoRunsDirectory(_) => PyFileNotFoundError::new_err(error.to_string()),
         cairn_report::ReportError::Io { .. } => PyOSError::new_err(error.to_string()),
         _ => PyValueError::new_err(error.to_string()),
     })?;
-    Ok(cairn_report::evidence::to_json(&analysis.estimates))
+    if !with_baseline {
+        return Ok(cairn_report::evidence::to_json(&analysis.estimates));
+    }
+    // Plain data: serialising cannot fail.
+    let mut value = serde_json::to_value(&analysis.estimates).unwrap_or_default();
+    value["against"] = serde_json::to_value(&analysis.against).unwrap_or_default();
+    Ok(value.to_string())
 }
 
 /// A decomposition inferred from successful episodes (`cairn_rl.decompose`): recorded from `task`'s scripted

@@ -43,6 +43,7 @@
 
 #![warn(missing_docs)]
 
+pub mod baseline;
 pub mod bootstrap;
 pub mod cell_estimates;
 pub mod cells;
@@ -182,11 +183,13 @@ pub struct Options {
     pub smoothing: usize,
     /// Success ceilings, for the relative table and figure.
     pub ceilings: Option<Ceilings>,
+    /// A directory of baseline runs of the same cells ([`baseline`]): each cell found in both is compared with it.
+    pub baseline: Option<PathBuf>,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Self { smoothing: DEFAULT_SMOOTHING, ceilings: None }
+        Self { smoothing: DEFAULT_SMOOTHING, ceilings: None, baseline: None }
     }
 }
 
@@ -201,6 +204,8 @@ pub struct Analysis {
     pub matrix: Matrix,
     /// The interval estimates, exact tests and claims.
     pub estimates: evidence::Estimates,
+    /// The cells against [`Options::baseline`]'s (empty without one).
+    pub against: Vec<baseline::Against>,
 }
 
 /// Reads every run directory under each of `dirs` and computes the report's numbers.
@@ -217,8 +222,16 @@ pub fn analyse(dirs: &[impl AsRef<Path>], options: &Options) -> Result<Analysis,
     discovery.runs.sort_by(|a, b| runs::compare_ids(&a.id, &b.id));
     let window = options.smoothing.max(1);
     let matrix = Matrix::build(&discovery.runs, window);
-    let estimates = evidence::estimate(&evidence::cells(&discovery.runs, window), window);
-    Ok(Analysis { discovery, matrix, estimates })
+    let cells = evidence::cells(&discovery.runs, window);
+    let estimates = evidence::estimate(&cells, window);
+    let against = match &options.baseline {
+        Some(dir) => {
+            let base = runs::discover(dir)?;
+            baseline::against(&cells, &evidence::cells(&base.runs, window))
+        }
+        None => Vec::new(),
+    };
+    Ok(Analysis { discovery, matrix, estimates, against })
 }
 
 /// What [`write_report`] wrote.
@@ -312,6 +325,10 @@ pub fn write_report(runs_dir: &Path, out: &Path, options: &Options) -> Result<Wr
         let scores_path = out.join("scores.json");
         fs::write(&scores_path, evidence::to_json(estimates))
             .map_err(|e| ReportError::io("cannot write", &scores_path, &e))?;
+    }
+    if let Some(dir) = &options.baseline {
+        report.push('\n');
+        report.push_str(&baseline::table(&analysis.against, &dir.display().to_string()));
     }
     let report_path = out.join("report.md");
     fs::write(&report_path, report).map_err(|e| ReportError::io("cannot write", &report_path, &e))?;

@@ -46,7 +46,7 @@ fn a_smoothed_tie_at_the_threshold_reaches_it_and_equal_shares_tie() {
         // The same last-5 share in another order: a tie, not a win either way.
         write_run(runs.path(), "vanilla", seed, &[0, 27, 27, 29, 27, 25], None);
     }
-    let analysis = analyse(&[runs.path()], &Options { smoothing: 2, ceilings: None }).unwrap();
+    let analysis = analyse(&[runs.path()], &Options { smoothing: 2, ..Options::default() }).unwrap();
     let ad = analysis.estimates.cells.iter().find(|c| c.cell.variant == "ad").unwrap();
     let time = ad.cell.runs[0].time;
     assert_eq!(

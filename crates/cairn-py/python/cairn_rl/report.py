@@ -12,7 +12,9 @@ from .errors import InputError
 PathLike = Union[str, "os.PathLike[str]"]
 
 
-def report(dirs: Union[PathLike, Iterable[PathLike]], smoothing: int = 5) -> dict[str, Any]:
+def report(
+    dirs: Union[PathLike, Iterable[PathLike]], smoothing: int = 5, baseline: PathLike | None = None
+) -> dict[str, Any]:
     """The interval estimates, exact tests and claims of the runs under ``dirs`` (run directories
     ``task__algo__variant__seed``, found up to three folders deep), as ``scores.json`` holds them.
 
@@ -24,6 +26,9 @@ def report(dirs: Union[PathLike, Iterable[PathLike]], smoothing: int = 5) -> dic
     ``claims`` (the paper's claims a row per task and algorithm, with the exact p-value, Holm's correction within the
     claim and over all rows, and the verdict). An unbounded interval end (a median not reached, a ratio over no
     spread) is ``None``. ``smoothing`` is the trailing window of tests, in epochs, that decides the episodes to 0.9.
+    With ``baseline`` (a directory of runs of the same cells: the hand-written decomposition's, another profile's),
+    ``against`` holds each cell found in both: P(here > baseline) with its interval and exact p-value, both sides
+    scored by one estimator, and each side's median episodes to 0.9 with their ratio.
 
     Raises ``FileNotFoundError`` for a directory that does not exist, ``ValueError`` for ``smoothing < 1``.
     """
@@ -32,4 +37,5 @@ def report(dirs: Union[PathLike, Iterable[PathLike]], smoothing: int = 5) -> dic
     paths = [os.fspath(d) for d in dirs]
     if isinstance(smoothing, bool) or not isinstance(smoothing, int) or smoothing < 1:
         raise InputError(f"smoothing must be an integer of at least 1 (epochs), not {smoothing!r}")
-    return json.loads(_native.report(paths, smoothing))
+    base = None if baseline is None else os.fspath(baseline)
+    return json.loads(_native.report(paths, smoothing, base))

@@ -55,6 +55,19 @@ def test_three_seeds_all_above_give_one_split_in_twenty(tmp_path: Path) -> None:
     assert vanilla["median_time"]["point"] is None
 
 
+def test_a_baseline_directory_compares_the_cells_both_have(tmp_path: Path) -> None:
+    for seed in (1, 2, 3):
+        write_run(tmp_path / "new", "ad", seed, [27, 29, 30, 30, 30, 30])
+        write_run(tmp_path / "old", "ad", seed, [10, 28, 29, 30, 30, 29])
+        write_run(tmp_path / "old", "vanilla", seed, [0, 0, 0, 0, 0, 0])
+    numbers = cairn_rl.report(tmp_path / "new", baseline=tmp_path / "old")
+    [row] = numbers["against"]
+    assert (row["variant"], row["source"], row["improvement"]["point"]) == ("ad", "last_epochs", 1.0)
+    assert row["p"]["p"] == pytest.approx(1 / 20)
+    assert row["ratio"] < 1.0, "reached sooner here"
+    assert "against" not in cairn_rl.report(tmp_path / "new")
+
+
 def test_the_numbers_are_the_committed_reports() -> None:
     committed = json.loads((REPO / "docs/results/fast/scores.json").read_text())
     assert cairn_rl.report(REPO / "docs/results/fast") == committed
