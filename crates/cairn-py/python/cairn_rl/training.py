@@ -137,7 +137,9 @@ def train(
     """Trains one configuration and seed into ``out/task__algo__variant__seed``, exactly as ``cairn train`` with the
     same options does (the same ``metrics.csv``).
 
-    ``overrides`` are ``--set`` pairs, as a mapping (``{"schedule.batch_size": 256}``) or ``"key=value"`` strings.
+    ``variant`` is one of ``vanilla``, ``ad``, ``adae``, ``ae``, ``mo`` and ``admo`` (motion-level demonstrations,
+    with or without abstract ones: ``[demonstrations]``). ``overrides`` are ``--set`` pairs, as a mapping
+    (``{"schedule.batch_size": 256}``) or ``"key=value"`` strings.
     Unknown keys and out-of-range values raise ``ConfigError`` (a ``ValueError``) naming the key. Ctrl-C or SIGTERM
     checkpoints the run and raises ``Interrupted``. ``quiet=False`` prints a line per epoch on standard error.
     Failures are ``cairn_rl.errors.CairnError``s: ``RunBusy``, ``RunExists``, ``Diverged``, ``OutOfMemory``, ...
