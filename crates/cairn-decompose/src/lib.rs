@@ -105,6 +105,12 @@ pub enum DecomposeError {
         /// The task.
         task: String,
     },
+    /// The task has no closed-loop expert to record from (`--closed-loop`).
+    #[error("task `{task}` has no closed-loop expert: record it open loop (its plan replayed), or from a file")]
+    NoExpert {
+        /// The task.
+        task: String,
+    },
     /// Too few of the solver's episodes succeeded (noisy actions make open-loop solvers fail).
     #[error("task `{task}`: {got} of {wanted} episodes succeeded in {tried} tries; lower the noise or ask for fewer")]
     TooFewSuccesses {

@@ -20,11 +20,15 @@ pub struct RecordOptions {
     pub noise: f32,
     /// Seeds tried at most, a multiple of `episodes`, before giving up (noisy open-loop solvers fail often).
     pub attempts_per_episode: usize,
+    /// Record the task's closed-loop expert ([`cairn_demo::ExpertEnv`]: the scripted solver deciding every action
+    /// from the state it is in, so that it corrects the noise) instead of replaying its plan with noise added.
+    /// The same episodes without noise.
+    pub closed_loop: bool,
 }
 
 impl Default for RecordOptions {
     fn default() -> Self {
-        Self { episodes: 3, first_seed: 1, noise: 0.0, attempts_per_episode: 50 }
+        Self { episodes: 3, first_seed: 1, noise: 0.0, attempts_per_episode: 50, closed_loop: false }
     }
 }
 
@@ -55,10 +59,10 @@ pub type Acting<'a> = dyn FnMut(u64, usize, &GoalObservation) -> Option<Vec<f32>
 
 /// Plays `act` (with noise on every action, which the next observation sees) in `env` from `seed`; the recorded
 /// states, and whether it ended at its goal.
-fn play(
-    env: &mut dyn GoalEnv,
+fn play<E: GoalEnv + ?Sized>(
+    env: &mut E,
     seed: u64,
-    act: &mut Acting<'_>,
+    act: &mut dyn FnMut(&mut E, u64, usize, &GoalObservation) -> Option<Vec<f32>>,
     noise: f32,
     rng: &mut ChaCha8Rng,
 ) -> (RecordedEpisode, bool) {
@@ -73,7 +77,7 @@ fn play(
     record(&now, &mut episode);
     let mut success = false;
     for t in 0..env.spec().max_episode_steps {
-        let Some(action) = act(seed, t, &now) else { break };
+        let Some(action) = act(env, seed, t, &now) else { break };
         let applied = noisy(&action, &space, noise, rng);
         let Ok(step) = env.step(&applied) else { break };
         now = step.observation.clone();
@@ -93,6 +97,12 @@ fn play(
 /// [`DecomposeError::NoSolver`] when the task has none; [`DecomposeError::TooFewSuccesses`] when fewer than
 /// `options.episodes` succeed within the attempts.
 pub fn record(task: &Task, options: &RecordOptions) -> Result<Episodes, DecomposeError> {
+    if options.closed_loop {
+        let Some(mut env) = task.make_expert_env() else {
+            return Err(DecomposeError::NoExpert { task: task.name().into() });
+        };
+        return record_in(task, env.as_mut(), options, &mut |env, _, _, _| env.expert_action());
+    }
     if !task.has_scripted() {
         return Err(DecomposeError::NoSolver { task: task.name().into() });
     }
@@ -113,6 +123,16 @@ pub fn record(task: &Task, options: &RecordOptions) -> Result<Episodes, Decompos
 /// [`DecomposeError::TooFewSuccesses`] when fewer than `options.episodes` succeed within the attempts.
 pub fn record_acting(task: &Task, options: &RecordOptions, act: &mut Acting<'_>) -> Result<Episodes, DecomposeError> {
     let mut env = task.make_env();
+    record_in(task, env.as_mut(), options, &mut |_, seed, t, now| act(seed, t, now))
+}
+
+/// Successful episodes of `task` in `env`, acted by `act` (which may ask the env: a closed-loop expert).
+fn record_in<E: GoalEnv + ?Sized>(
+    task: &Task,
+    env: &mut E,
+    options: &RecordOptions,
+    act: &mut dyn FnMut(&mut E, u64, usize, &GoalObservation) -> Option<Vec<f32>>,
+) -> Result<Episodes, DecomposeError> {
     let mut episodes = Episodes::for_spec(env.spec());
     episodes.task = Some(task.name().into());
     let mut rng = ChaCha8Rng::seed_from_u64(options.first_seed ^ u64::from(options.noise.to_bits()));
@@ -123,7 +143,7 @@ pub fn record_acting(task: &Task, options: &RecordOptions, act: &mut Acting<'_>)
             break;
         }
         tried += 1;
-        let (episode, success) = play(env.as_mut(), seed, act, options.noise, &mut rng);
+        let (episode, success) = play(env, seed, act, options.noise, &mut rng);
         if success {
             episodes.episodes.push(episode);
         }

@@ -61,3 +61,26 @@ fn noisy_chest_pick_episodes_keep_the_carry_over_the_chest() {
     let release = inferred.evidence.iter().find(|e| e.what.contains("block settle")).expect(&text);
     assert!(release.spread <= 0.15, "settling spread {}:\n{text}", release.spread);
 }
+
+/// ChestPush from three episodes with noise 0.3 on every action, recorded in closed loop (the solver decides each
+/// action from the state it is in, as a teleoperator corrects): the replayed plan never succeeds at that noise,
+/// the closed loop does, and the hand-written stages are there: the gripper at the door's keypoint as the door
+/// opens, the gripper at the block as it moves, the final task; the clean episodes replay the plan exactly.
+#[test]
+fn closed_loop_episodes_at_noise_0_3_keep_chest_push_s_stages() {
+    let task = cairn_tasks::find("chest-push").unwrap();
+    let noisy = RecordOptions { episodes: 3, noise: 0.3, attempts_per_episode: 10, ..RecordOptions::default() };
+    assert!(record(&task, &noisy).is_err(), "the plan replayed with noise 0.3 fails");
+    let closed = RecordOptions { closed_loop: true, ..noisy };
+    let episodes = record(&task, &closed).unwrap();
+    let (inferred, text) = decompose(&episodes).unwrap();
+    let seen = |what: &str| inferred.evidence.iter().any(|e| e.what.contains(what) && e.episodes == 3);
+    assert!(seen("gripper at the observation's door_keypoint_0"), "{text}");
+    assert!(seen("gripper at block as it moves"), "{text}");
+    assert!(seen("door settle"), "{text}");
+    let clean = |closed_loop| record(&task, &RecordOptions { closed_loop, ..RecordOptions::default() }).unwrap();
+    assert_eq!(clean(true), clean(false), "without noise, the closed loop is the plan");
+    let no_expert = cairn_tasks::find("door-key-15").unwrap();
+    let refused = record(&no_expert, &RecordOptions { closed_loop: true, ..RecordOptions::default() }).unwrap_err();
+    assert!(refused.to_string().contains("no closed-loop expert"), "{refused}");
+}

@@ -150,4 +150,4 @@ pub use decomposition::{Decomposition, Origin, Source, Subgoal};
 pub use demonstrator::{Demonstrator, EpisodeTracker, Plan};
 pub use error::DemoError;
 pub use rollout::{Recording, Rollout, RolloutStep, record_episode};
-pub use task::Task;
+pub use task::{ExpertEnv, Task};

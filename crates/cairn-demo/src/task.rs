@@ -14,6 +14,18 @@ type EnvFactory = dyn Fn() -> Box<dyn GoalEnv> + Send + Sync;
 /// The actions of a scripted episode from a reset seed ([`Task::with_scripted`]).
 type Solver = dyn Fn(u64) -> Result<Vec<Vec<f32>>, String> + Send + Sync;
 
+/// An env that knows an expert's next action in the state it stands in: a scripted solver in closed loop. It
+/// decides from where the env is, so noise on the actions taken does not derail it as it does a replayed plan
+/// ([`Task::with_expert`]; `cairn record --closed-loop`).
+pub trait ExpertEnv: GoalEnv {
+    /// The expert's action in the current state (within the action space), or `None` where it has none (before
+    /// the first reset, or where it gives up).
+    fn expert_action(&mut self) -> Option<Vec<f32>>;
+}
+
+/// Builds a fresh env with its expert ([`Task::with_expert`]).
+type ExpertFactory = dyn Fn() -> Box<dyn ExpertEnv> + Send + Sync;
+
 /// What a trainer needs to know about a task: a name, how to build its env (one per lockstep slot and per test
 /// episode), and the subgoal sequence of its abstract demonstrations.
 ///
@@ -49,6 +61,7 @@ pub struct Task {
     decomposition: Decomposition,
     epochs: BTreeMap<String, usize>,
     solver: Option<Arc<Solver>>,
+    expert: Option<Arc<ExpertFactory>>,
     views: Vec<(String, Arc<EnvFactory>)>,
     action_names: Vec<String>,
 }
@@ -61,6 +74,7 @@ impl fmt::Debug for Task {
             .field("decomposition", &self.decomposition)
             .field("epochs", &self.epochs)
             .field("scripted", &self.solver.is_some())
+            .field("expert", &self.expert.is_some())
             .field("views", &self.views())
             .finish_non_exhaustive()
     }
@@ -80,6 +94,7 @@ impl Task {
             decomposition,
             epochs: BTreeMap::new(),
             solver: None,
+            expert: None,
             views: Vec::new(),
             action_names: Vec::new(),
         }
@@ -147,6 +162,26 @@ impl Task {
         let scripted = |message: String| DemoError::Scripted { task: self.name.clone(), message };
         let solve = self.solver.as_ref().ok_or_else(|| scripted("the task has none".into()))?;
         solve(seed).map_err(scripted)
+    }
+
+    /// The same task with a closed-loop expert: `make` builds envs like the task's own that also give the
+    /// expert's action in every state ([`ExpertEnv`]), so that noisy demonstrations still succeed.
+    #[must_use]
+    pub fn with_expert(mut self, make: impl Fn() -> Box<dyn ExpertEnv> + Send + Sync + 'static) -> Self {
+        self.expert = Some(Arc::new(make));
+        self
+    }
+
+    /// Whether the task has a closed-loop expert ([`Task::with_expert`]).
+    #[must_use]
+    pub fn has_expert(&self) -> bool {
+        self.expert.is_some()
+    }
+
+    /// A fresh env with the task's closed-loop expert, where it has one.
+    #[must_use]
+    pub fn make_expert_env(&self) -> Option<Box<dyn ExpertEnv>> {
+        self.expert.as_ref().map(|make| make())
     }
 
     /// The same task with another view: `make` builds envs like the task's own whose [`GoalEnv::render`] draws

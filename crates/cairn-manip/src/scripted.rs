@@ -199,3 +199,62 @@ pub fn evaluate_env(env: &mut ManipEnv, seeds: std::ops::Range<u64>) -> Result<S
     report.mean_steps = steps as f64 / report.solved.max(1) as f64;
     Ok(report)
 }
+
+/// A task's env with its scripted solver in closed loop ([`cairn_demo::ExpertEnv`]): the solver decides every
+/// action from the state the env stands in, so noise on the actions taken (a noisy demonstration) is corrected at
+/// the next step instead of derailing a replayed plan. Resetting the env resets the solver.
+pub struct ExpertManipEnv {
+    env: ManipEnv,
+    solver: ScriptedSolver,
+}
+
+impl ExpertManipEnv {
+    /// The env of `task` (default physics) with its solver.
+    ///
+    /// # Errors
+    /// An invalid task, or a decomposition that does not bind (a bug; tested).
+    pub fn new(task: ManipTask) -> Result<Self, ManipError> {
+        let env = ManipEnv::new(task)?;
+        let solver = ScriptedSolver::new(&env)?;
+        Ok(Self { env, solver })
+    }
+
+    /// The env.
+    #[must_use]
+    pub fn env(&self) -> &ManipEnv {
+        &self.env
+    }
+}
+
+impl GoalEnv for ExpertManipEnv {
+    fn spec(&self) -> &cairn_env::EnvSpec {
+        self.env.spec()
+    }
+
+    fn reset(&mut self, seed: u64) -> cairn_env::GoalObservation {
+        self.solver.reset();
+        self.env.reset(seed)
+    }
+
+    fn step(&mut self, action: &[f32]) -> Result<cairn_env::Step, cairn_env::EnvError> {
+        self.env.step(action)
+    }
+
+    fn set_desired_goal(&mut self, goal: &[f32]) -> Result<(), cairn_env::EnvError> {
+        self.env.set_desired_goal(goal)
+    }
+
+    fn observe(&self) -> Result<cairn_env::GoalObservation, cairn_env::EnvError> {
+        self.env.observe()
+    }
+
+    fn render(&self) -> Option<cairn_env::Frame> {
+        self.env.render()
+    }
+}
+
+impl cairn_demo::ExpertEnv for ExpertManipEnv {
+    fn expert_action(&mut self) -> Option<Vec<f32>> {
+        self.solver.act(&self.env).ok()
+    }
+}

@@ -464,10 +464,11 @@ fn report(py: Python<'_>, dirs: Vec<PathBuf>, smoothing: usize, baseline: Option
 }
 
 /// A decomposition inferred from successful episodes (`cairn_rl.decompose`): recorded from `task`'s scripted
-/// solver or from the policy of the trained run `run` (`episodes`, `noise`, `seed`), or read from the file
+/// solver (in closed loop with `closed_loop`) or from the policy of the trained run `run` (`episodes`, `noise`,
+/// `seed`), or read from the file
 /// `from_file`; written to `out` when given. Returns the TOML text.
 #[pyfunction]
-#[pyo3(signature = (task, episodes, noise, seed, from_file, out, run=None))]
+#[pyo3(signature = (task, episodes, noise, seed, from_file, out, run=None, closed_loop=false))]
 #[allow(clippy::too_many_arguments)]
 fn decompose(
     py: Python<'_>,
@@ -478,10 +479,12 @@ fn decompose(
     from_file: Option<PathBuf>,
     out: Option<PathBuf>,
     run: Option<PathBuf>,
+    closed_loop: bool,
 ) -> PyResult<String> {
     let value = |e: String| raise(crate::error::Kind::Input, e, None);
     py.detach(|| {
-        let options = cairn_decompose::RecordOptions { episodes, first_seed: seed, noise, ..Default::default() };
+        let options =
+            cairn_decompose::RecordOptions { episodes, first_seed: seed, noise, closed_loop, ..Default::default() };
         let recorded = match (&from_file, &run, &task) {
             (Some(path), _, _) => cairn_decompose::Episodes::read_file(path).map_err(|e| e.to_string())?,
             (None, Some(dir), _) => {

@@ -78,6 +78,7 @@ fn manipulation(name: &str) -> Task {
     Task::new(name, make, task.decomposition().expect("the shipped file parses (tested)"))
         .with_description(description)
         .with_scripted(move |seed| cairn_manip::scripted::episode_actions(task, seed).map_err(|e| e.to_string()))
+        .with_expert(move || Box::new(cairn_manip::scripted::ExpertManipEnv::new(task).expect("a built-in task")))
         .with_view("front", view(Camera::front))
         .with_view("side", view(Camera::side))
 }

@@ -40,11 +40,15 @@ pub struct DemonstrationsConfig {
     pub first_seed: u64,
     /// A file of recorded episodes with actions (JSON lines, `cairn record`'s format) instead of the solver.
     pub from: Option<String>,
+    /// Record the solver in closed loop (deciding every action from the state, correcting the noise) instead of
+    /// replaying its plan with `noise` added; the same episodes without noise (default off: the plan, as recorded
+    /// before the option existed).
+    pub closed_loop: bool,
 }
 
 impl Default for DemonstrationsConfig {
     fn default() -> Self {
-        Self { episodes: 100, batch_share: 0.125, noise: 0.0, first_seed: 1_000_000, from: None }
+        Self { episodes: 100, batch_share: 0.125, noise: 0.0, first_seed: 1_000_000, from: None, closed_loop: false }
     }
 }
 
@@ -119,10 +123,12 @@ impl Demonstrations {
                     episodes: config.episodes,
                     first_seed: config.first_seed,
                     noise: config.noise,
+                    closed_loop: config.closed_loop,
                     ..cairn_decompose::RecordOptions::default()
                 };
                 let recorded = cairn_decompose::record(task, &options).map_err(|e| fail(e.to_string()))?;
-                (recorded, format!("task `{}`'s scripted solver, seeds from {}", task.name(), config.first_seed))
+                let how = if config.closed_loop { " in closed loop" } else { "" };
+                (recorded, format!("task `{}`'s scripted solver{how}, seeds from {}", task.name(), config.first_seed))
             }
         };
         recorded.episodes.truncate(config.episodes);

@@ -28,6 +28,10 @@ pub struct Source {
     /// The first reset seed of the recorded episodes.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Record the task's scripted solver in closed loop (deciding every action from the state, so that it
+    /// corrects the noise) instead of replaying its plan with noise added: noisy demonstrations that still succeed.
+    #[arg(long, conflicts_with = "run")]
+    closed_loop: bool,
 }
 
 /// Options of `cairn record`.
@@ -46,7 +50,7 @@ pub struct DecomposeArgs {
     #[command(flatten)]
     source: Source,
     /// A file of recorded episodes (`cairn record`'s format) instead of the task's solver.
-    #[arg(long, conflicts_with_all = ["noise", "run"])]
+    #[arg(long, conflicts_with_all = ["noise", "run", "closed_loop"])]
     from: Option<PathBuf>,
     /// Where to write the decomposition [default: print it].
     #[arg(long)]
@@ -61,6 +65,7 @@ fn recorded(source: &Source) -> Result<Episodes> {
         episodes: source.episodes as usize,
         first_seed: source.seed,
         noise: source.noise,
+        closed_loop: source.closed_loop,
         ..RecordOptions::default()
     };
     if let Some(dir) = &source.run {

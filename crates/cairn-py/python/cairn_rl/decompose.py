@@ -21,8 +21,10 @@ def decompose(
     from_file: Optional[PathLike] = None,
     out: Optional[PathLike] = None,
     run: Optional[PathLike] = None,
+    closed_loop: bool = False,
 ) -> tuple[str, Optional[Path]]:
-    """Infers a decomposition from successful episodes: ``episodes`` recorded from ``task``'s scripted solver, or
+    """Infers a decomposition from successful episodes: ``episodes`` recorded from ``task``'s scripted solver (with
+    ``closed_loop=True`` deciding every action from the state, so that it corrects the noise), or
     from the policy of the trained run directory ``run`` (closed loop; with ``noise`` on its actions, from reset
     seed ``seed`` on), or read from ``from_file`` (JSON lines: a header with the
     layouts and the success threshold, then one line per step; ``docs/decompose.md``). Returns the TOML text, each
@@ -39,5 +41,5 @@ def decompose(
     source = None if from_file is None else os.fspath(from_file)
     target = None if out is None else os.fspath(out)
     policy = None if run is None else os.fspath(run)
-    text = _native.decompose(task, episodes, float(noise), int(seed), source, target, policy)
+    text = _native.decompose(task, episodes, float(noise), int(seed), source, target, policy, bool(closed_loop))
     return text, None if target is None else Path(target)

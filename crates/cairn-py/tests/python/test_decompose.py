@@ -57,3 +57,10 @@ def test_a_trained_runs_policy_records_the_episodes(tmp_path: Path) -> None:
         assert "task = \"door-key-15\"" in text and "in 1 of 1 episodes" in text
     with pytest.raises(cairn_rl.errors.InputError, match="config.toml"):
         cairn_rl.decompose(run=tmp_path / "no-run")
+
+
+def test_closed_loop_records_chest_push_at_a_noise_the_replayed_plan_does_not_survive():
+    text, _ = cairn_rl.decompose("chest-push", episodes=3, noise=0.3, closed_loop=True)
+    assert "gripper at block as it moves: in 3 of 3" in text
+    with pytest.raises(ValueError, match="closed-loop expert"):
+        cairn_rl.decompose("door-key-15", closed_loop=True)
