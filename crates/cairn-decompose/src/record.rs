@@ -57,12 +57,15 @@ fn noisy(action: &[f32], space: &ActionSpace, noise: f32, rng: &mut ChaCha8Rng) 
 /// ([`record`]); a trained policy another (`cairn record --run DIR`).
 pub type Acting<'a> = dyn FnMut(u64, usize, &GoalObservation) -> Option<Vec<f32>> + 'a;
 
+/// What acts inside the recorder: as [`Acting`], with the env to ask (a closed-loop expert asks it).
+type ActingIn<'a, E> = dyn FnMut(&mut E, u64, usize, &GoalObservation) -> Option<Vec<f32>> + 'a;
+
 /// Plays `act` (with noise on every action, which the next observation sees) in `env` from `seed`; the recorded
 /// states, and whether it ended at its goal.
 fn play<E: GoalEnv + ?Sized>(
     env: &mut E,
     seed: u64,
-    act: &mut dyn FnMut(&mut E, u64, usize, &GoalObservation) -> Option<Vec<f32>>,
+    act: &mut ActingIn<'_, E>,
     noise: f32,
     rng: &mut ChaCha8Rng,
 ) -> (RecordedEpisode, bool) {
@@ -131,7 +134,7 @@ fn record_in<E: GoalEnv + ?Sized>(
     task: &Task,
     env: &mut E,
     options: &RecordOptions,
-    act: &mut dyn FnMut(&mut E, u64, usize, &GoalObservation) -> Option<Vec<f32>>,
+    act: &mut ActingIn<'_, E>,
 ) -> Result<Episodes, DecomposeError> {
     let mut episodes = Episodes::for_spec(env.spec());
     episodes.task = Some(task.name().into());
