@@ -173,13 +173,25 @@ pub fn expand(selection: &Selection, registry: &Registry) -> Result<(Vec<Cell>, 
             notes.push(format!("{t} pairs with none of the chosen algorithms ({}): no cell for it", list(&algos)));
         }
     }
+    // Motion-level demonstrations need continuous actions and a scripted solver to record from.
+    let motion = |v: &Variant| matches!(v, Variant::Mo | Variant::Admo);
+    if variants.iter().any(motion) {
+        let mut without: Vec<&TaskName> = pairs.iter().map(|(t, _)| t).filter(|t| !registry.demonstrable(t)).collect();
+        without.dedup();
+        for t in without {
+            notes.push(format!("{t} cannot replay motion-level demonstrations: no mo or admo cell for it"));
+        }
+    }
     let mut cells = Vec::new();
     for i in 0..seeds {
         for (task, algo) in &pairs {
-            for &variant in &variants {
+            for &variant in variants.iter().filter(|v| !motion(v) || registry.demonstrable(task)) {
                 cells.push(Cell { task: task.clone(), algo: algo.clone(), variant, seed: seed(i) });
             }
         }
+    }
+    if cells.is_empty() {
+        bail!("no valid cell: the chosen variants need tasks with continuous actions and a scripted solver");
     }
     Ok((cells, notes))
 }
@@ -263,6 +275,16 @@ mod tests {
     fn zero_seeds_and_empty_lists_are_errors() {
         assert!(expand(&Selection { seeds: Some(0), ..Default::default() }, &paper_registry()).is_err());
         assert!(expand(&Selection { variants: Some(vec![]), ..Default::default() }, &paper_registry()).is_err());
+        // Motion-level demonstrations: no DoorKey cell (discrete), no point-reach cell (no solver), each said.
+        let motion =
+            Selection { variants: Some(vec![Variant::Ad, Variant::Admo]), seeds: Some(1), ..Default::default() };
+        let (cells, notes) = expand(&motion, &paper_registry()).unwrap();
+        assert_eq!(cells.iter().filter(|c| c.variant == Variant::Admo).count(), 3 * 2, "{cells:?}");
+        assert_eq!(cells.iter().filter(|c| c.variant == Variant::Ad).count(), 3 + 3 * 2);
+        assert_eq!(notes.iter().filter(|n| n.contains("motion-level")).count(), 3, "{notes:?}");
+        let dqn_only =
+            Selection { algos: Some(vec![algo("dqn")]), variants: Some(vec![Variant::Mo]), ..Default::default() };
+        assert!(expand(&dqn_only, &paper_registry()).is_err());
     }
 
     #[test]

@@ -17,6 +17,12 @@ struct Entry {
     algorithms: Vec<String>,
     #[serde(default)]
     paper: bool,
+    /// The action space in words (`discrete(3)`, `box(4)`).
+    #[serde(default)]
+    action: String,
+    /// Whether the task has a scripted solver (the source of motion-level demonstrations).
+    #[serde(default)]
+    scripted: bool,
 }
 
 /// The catalogue: every shipped task with its algorithms.
@@ -88,6 +94,13 @@ impl Registry {
         self.tasks.iter().any(|t| t.name == task.0 && t.algorithms.contains(&algo.0))
     }
 
+    /// Whether `task` can be trained with motion-level demonstrations (`mo`, `admo`): continuous actions and a
+    /// scripted solver to record them from.
+    #[must_use]
+    pub fn demonstrable(&self, task: &TaskName) -> bool {
+        self.tasks.iter().any(|t| t.name == task.0 && t.scripted && !t.action.starts_with("discrete"))
+    }
+
     /// The tasks `algo` pairs with, comma separated (for messages).
     #[must_use]
     pub fn tasks_of(&self, algo: &Algo) -> String {
@@ -123,13 +136,13 @@ impl Registry {
 pub fn paper_registry() -> Registry {
     Registry::from_json(
         r#"[
-        {"name": "door-key-15", "algorithms": ["dqn"], "paper": true},
-        {"name": "door-key-25", "algorithms": ["dqn"], "paper": true},
-        {"name": "door-key-35", "algorithms": ["dqn"], "paper": true},
-        {"name": "chest-push", "algorithms": ["ddpg", "sac"], "paper": true},
-        {"name": "chest-pick", "algorithms": ["ddpg", "sac"], "paper": true},
-        {"name": "block-stack", "algorithms": ["ddpg", "sac"], "paper": true},
-        {"name": "point-reach", "algorithms": ["ddpg", "sac"], "paper": false}
+        {"name": "door-key-15", "algorithms": ["dqn"], "paper": true, "action": "discrete(3)", "scripted": true},
+        {"name": "door-key-25", "algorithms": ["dqn"], "paper": true, "action": "discrete(3)", "scripted": true},
+        {"name": "door-key-35", "algorithms": ["dqn"], "paper": true, "action": "discrete(3)", "scripted": true},
+        {"name": "chest-push", "algorithms": ["ddpg", "sac"], "paper": true, "action": "box(3)", "scripted": true},
+        {"name": "chest-pick", "algorithms": ["ddpg", "sac"], "paper": true, "action": "box(4)", "scripted": true},
+        {"name": "block-stack", "algorithms": ["ddpg", "sac"], "paper": true, "action": "box(4)", "scripted": true},
+        {"name": "point-reach", "algorithms": ["ddpg", "sac"], "paper": false, "action": "box(2)"}
     ]"#,
     )
     .expect("a valid catalogue")
