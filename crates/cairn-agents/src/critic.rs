@@ -36,8 +36,8 @@ impl Critics {
         self.nets.iter().map(|net| net.forward(input.clone())).collect()
     }
 
-    /// The value the actor climbs: the minimum over critics ([`ActorValue::Min`]), or the first critic's
-    /// ([`ActorValue::First`], TD3's), `[batch, 1]`.
+    /// The value the actor climbs: the minimum over critics ([`ActorValue::Min`](crate::ActorValue::Min)), or the first critic's
+    /// ([`ActorValue::First`](crate::ActorValue::First), TD3's), `[batch, 1]`.
     #[must_use]
     pub fn for_actor(&self, input: &Tensor<2>, value: crate::ActorValue) -> Tensor<2> {
         match value {

@@ -18,7 +18,7 @@ pub struct CellEstimates {
     pub mean: Estimate,
     /// Their interquartile mean.
     pub iqm: Estimate,
-    /// The Kaplan-Meier median of the episodes to [`TARGET`], with its interval.
+    /// The Kaplan-Meier median of the episodes to [`TARGET`](crate::scores::TARGET), with its interval.
     pub median_time: Option<Median>,
     /// The processors its runs were created on, with how many runs each (`unrecorded` before provenance).
     pub processors: Vec<(String, usize)>,

@@ -27,7 +27,7 @@
 //! `[tabular-q]` table against the public API only and trains it on the lever corridor (`cargo run --release
 //! --example own_learner`; `tests/own_learner.rs` checks that the trainer acts with it, updates it, checkpoints
 //! and resumes it). An agent may explore with a strategy of its own too, any
-//! [`Exploration`](cairn_explore::Exploration) made from its own table: `agent.with_own_exploration(own)` with an
+//! [`Exploration`] made from its own table: `agent.with_own_exploration(own)` with an
 //! [`OwnExploration`] (the example's `exploration.rs`, `[last-test-epsilon]`; its per-subtask parameters become the
 //! run's `metrics.csv` columns and its state is checkpointed).
 //!

@@ -84,7 +84,7 @@ impl Trainer {
 
     /// Continues the run of `task` in `dir` from its last checkpoint (or from the start if it has none yet). The
     /// task is the one the run was created with: its name is checked against `config.toml`, its env's spec
-    /// against the checkpoint's. [`read_config`](crate::run_dir::read_config) gives the task's name first.
+    /// against the checkpoint's. [`read_config`](crate::read_config) gives the task's name first.
     ///
     /// # Errors
     /// A missing or malformed `config.toml`, a corrupt checkpoint, a lost one (files that show committed epochs
