@@ -97,9 +97,10 @@ impl LearnerConfig {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct CloningConfig {
-    /// Weight of the cloning term against the actor's `-mean Q` (Nair et al.: `lambda2 N_D / lambda1` = 0.0078 x
-    /// 128 / 0.001, about 1000, their summed cloning loss over 128 demonstration rows against the Q term's weight
-    /// 0.001; 0 turns cloning off, leaving the demonstrations as replayed experience only).
+    /// Weight of the cloning term against the actor's `-mean Q`: 100, tuned on seeds 1 and 2 (ChestPush DDPG
+    /// `admo`, `docs/results.md` "Motion-level demonstrations": the first test at 0.9 after 3 epochs on both,
+    /// against 6 and 9 with AD alone; 1000, Nair et al.'s `lambda2 N_D / lambda1` = 0.0078 x 128 / 0.001, was
+    /// slower than AD, 10 in between). 0 turns cloning off, leaving the demonstrations as replayed experience only.
     pub weight: f32,
     /// Clone only where `Q(s, a_demo) > Q(s, pi(s))` (Nair et al.'s Q-filter: on).
     pub q_filter: bool,
@@ -107,7 +108,7 @@ pub struct CloningConfig {
 
 impl Default for CloningConfig {
     fn default() -> Self {
-        Self { weight: 1000.0, q_filter: true }
+        Self { weight: 100.0, q_filter: true }
     }
 }
 
