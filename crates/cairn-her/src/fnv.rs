@@ -5,14 +5,17 @@ const PRIME: u64 = 0x0000_0100_0000_01b3;
 
 /// An incremental FNV-1a 64 hash (Fowler, Noll, Vo): feeding bytes in pieces gives the hash of their concatenation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Fnv1a64(u64);
+pub struct Fnv1a64(u64);
 
 impl Fnv1a64 {
-    pub(crate) const fn new() -> Self {
+    /// The hash of no bytes.
+    #[must_use]
+    pub const fn new() -> Self {
         Self(OFFSET_BASIS)
     }
 
-    pub(crate) fn update(&mut self, bytes: &[u8]) {
+    /// Feeds `bytes`.
+    pub fn update(&mut self, bytes: &[u8]) {
         let mut hash = self.0;
         for &byte in bytes {
             hash ^= u64::from(byte);
@@ -21,8 +24,16 @@ impl Fnv1a64 {
         self.0 = hash;
     }
 
-    pub(crate) const fn finish(&self) -> u64 {
+    /// The hash of the bytes fed so far.
+    #[must_use]
+    pub const fn finish(&self) -> u64 {
         self.0
+    }
+}
+
+impl Default for Fnv1a64 {
+    fn default() -> Self {
+        Self::new()
     }
 }
 

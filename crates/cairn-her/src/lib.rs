@@ -138,5 +138,6 @@ pub use batch::Batch;
 pub use buffer::ReplayBuffer;
 pub use config::{GoalStrategy, HerConfig, MAX_CAPACITY};
 pub use error::HerError;
+pub use fnv::Fnv1a64;
 pub use persist::{FORMAT_VERSION, MAGIC};
 pub use shapes::{MAX_DIM, Shapes};

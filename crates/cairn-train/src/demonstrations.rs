@@ -12,7 +12,7 @@ use std::path::Path;
 
 use cairn_demo::Task;
 use cairn_env::EnvSpec;
-use cairn_her::{HerConfig, ReplayBuffer, Shapes};
+use cairn_her::{Fnv1a64, HerConfig, ReplayBuffer, Shapes};
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
@@ -143,15 +143,15 @@ impl Demonstrations {
         let states: usize = episodes.iter().map(|e| e.len() + 1).sum();
         let capacity = states + 1;
         let mut buffer = ReplayBuffer::new(Shapes::of_spec(spec), HerConfig { capacity, ..*her })?;
-        let mut digest = Digest::default();
+        let mut digest = Fnv1a64::new();
         for episode in &episodes {
             buffer.push(episode)?;
-            digest.floats(&episode.observations);
-            digest.floats(&episode.achieved_goals);
-            digest.floats(&episode.desired_goals);
-            digest.floats(&episode.actions);
+            hash_floats(&mut digest, &episode.observations);
+            hash_floats(&mut digest, &episode.achieved_goals);
+            hash_floats(&mut digest, &episode.desired_goals);
+            hash_floats(&mut digest, &episode.actions);
         }
-        Ok(Self { buffer, rows: config.rows(batch_size), episodes: episodes.len(), source, digest: digest.0 })
+        Ok(Self { buffer, rows: config.rows(batch_size), episodes: episodes.len(), source, digest: digest.finish() })
     }
 }
 
@@ -173,23 +173,10 @@ fn read(path: &Path, spec: &EnvSpec) -> Result<cairn_decompose::Episodes, String
     Ok(episodes)
 }
 
-/// FNV-1a over the bits of floats.
-#[derive(Debug)]
-struct Digest(u64);
-
-impl Default for Digest {
-    fn default() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Digest {
-    fn floats(&mut self, values: &[f32]) {
-        for value in values {
-            for byte in value.to_bits().to_le_bytes() {
-                self.0 = (self.0 ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3);
-            }
-        }
+/// Feeds the bits of `values` (little-endian) to `hash`.
+fn hash_floats(hash: &mut Fnv1a64, values: &[f32]) {
+    for value in values {
+        hash.update(&value.to_bits().to_le_bytes());
     }
 }
 
