@@ -10,7 +10,7 @@ use serde::Serialize;
 use crate::checkpoint::{self, Writer};
 use crate::cloning::Demonstrations;
 use crate::critic::CriticCore;
-use crate::inputs::{InputStage, column, continues, to_vec};
+use crate::inputs::{InputStage, bootstrap_discounts, column, to_vec};
 use crate::learner::check_rows;
 use crate::policy::{DeterministicPolicy, GaussianPolicy, Policy};
 use crate::{
@@ -106,7 +106,7 @@ where
             next_q = next_q - penalty;
         }
         let rewards = column(batch.rewards, &self.device);
-        let target = rewards + continues(batch.dones, &self.device) * next_q.mul_scalar(self.learner.gamma);
+        let target = rewards + bootstrap_discounts(batch, self.learner.gamma, &self.device) * next_q;
         match self.learner.target_range() {
             Some((low, high)) => target.clamp(low, high),
             None => target,
@@ -186,6 +186,10 @@ where
 
     fn updates(&self) -> u64 {
         self.updates
+    }
+
+    fn discount(&self) -> Option<f32> {
+        Some(self.learner.gamma)
     }
 
     fn save(&self, dir: &Path) -> Result<(), AgentError> {

@@ -73,6 +73,7 @@ impl Data {
             next_goals: &self.values[5],
             dones: &self.dones,
             demonstrations,
+            return_steps: &[],
         }
     }
 }

@@ -9,7 +9,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::checkpoint::{self, Writer};
-use crate::inputs::{InputStage, column, continues, scalar};
+use crate::inputs::{InputStage, bootstrap_discounts, column, scalar};
 use crate::learner::check_rows;
 use crate::{
     ActMode, AgentError, AgentShapes, DqnConfig, Learner, Mlp, MlpConfig, Normalizer, TransitionBatch, UpdateStats,
@@ -125,7 +125,7 @@ impl Learner for Dqn {
             next_target.max_dim(1)
         };
         let mut target = column(batch.rewards, &self.device)
-            + continues(batch.dones, &self.device) * next_q.mul_scalar(self.config.learner.gamma);
+            + bootstrap_discounts(batch, self.config.learner.gamma, &self.device) * next_q;
         if let Some((low, high)) = self.config.learner.target_range() {
             target = target.clamp(low, high);
         }
@@ -148,6 +148,10 @@ impl Learner for Dqn {
 
     fn updates(&self) -> u64 {
         self.updates
+    }
+
+    fn discount(&self) -> Option<f32> {
+        Some(self.config.learner.gamma)
     }
 
     fn save(&self, dir: &Path) -> Result<(), AgentError> {

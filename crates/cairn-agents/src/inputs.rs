@@ -48,6 +48,9 @@ pub struct TransitionBatch<'a> {
     /// How many of the rows, at the end of the batch, are demonstrations: the continuous learners add the
     /// behaviour-cloning term of their `cloning` configuration on them; 0 for none.
     pub demonstrations: usize,
+    /// `len`, or empty for one step everywhere: the transitions `m` each row's reward sums (n-step returns, `cairn-her`'s
+    /// `n_step`), so its bootstrap is discounted by `gamma^m`. At least 1.
+    pub return_steps: &'a [u32],
 }
 
 impl<'a> From<&'a cairn_her::Batch> for TransitionBatch<'a> {
@@ -62,6 +65,7 @@ impl<'a> From<&'a cairn_her::Batch> for TransitionBatch<'a> {
             next_goals: batch.next_goals(),
             dones: batch.dones(),
             demonstrations: 0,
+            return_steps: batch.return_steps(),
         }
     }
 }
@@ -81,6 +85,16 @@ impl TransitionBatch<'_> {
         check_input("batch rewards", self.rewards, n)?;
         if self.dones.len() != n {
             return Err(AgentError::Shape { what: "batch dones", expected: n, got: self.dones.len() });
+        }
+        if !self.return_steps.is_empty() && self.return_steps.len() != n {
+            return Err(AgentError::Shape { what: "batch return steps", expected: n, got: self.return_steps.len() });
+        }
+        if let Some(&steps) = self.return_steps.iter().find(|&&m| m == 0) {
+            return Err(AgentError::Shape {
+                what: "batch return steps (each at least 1)",
+                expected: 1,
+                got: steps as usize,
+            });
         }
         if self.demonstrations > n {
             return Err(AgentError::Shape {
@@ -143,10 +157,13 @@ impl InputStage {
     }
 }
 
-/// `[rows, 1]`: 0 where the transition is terminal, 1 where bootstrapping continues.
-pub(crate) fn continues(dones: &[bool], device: &Device) -> Tensor<2> {
-    let values: Vec<f32> = dones.iter().map(|&d| if d { 0.0 } else { 1.0 }).collect();
-    Tensor::from_data(TensorData::new(values, [dones.len(), 1]), device)
+/// `[rows, 1]`: the bootstrap's factor, 0 where the transition is terminal, else `gamma^m` for a row of `m` return
+/// steps (`gamma` for a one-step row).
+pub(crate) fn bootstrap_discounts(batch: &TransitionBatch<'_>, gamma: f32, device: &Device) -> Tensor<2> {
+    let steps = |i: usize| batch.return_steps.get(i).map_or(1, |&m| m as i32);
+    let values: Vec<f32> =
+        batch.dones.iter().enumerate().map(|(i, &d)| if d { 0.0 } else { gamma.powi(steps(i)) }).collect();
+    Tensor::from_data(TensorData::new(values, [batch.dones.len(), 1]), device)
 }
 
 /// A column tensor `[rows, 1]` from a slice.

@@ -90,6 +90,12 @@ pub trait Learner: Send {
     /// Updates done so far.
     fn updates(&self) -> u64;
 
+    /// The discount `gamma` of the learner's targets, which an n-step replay (`cairn-her`'s `n_step`) must sum its
+    /// rewards with; `None` (the default) for a learner that does not say, which then trains on one-step rows only.
+    fn discount(&self) -> Option<f32> {
+        None
+    }
+
     /// Writes a checkpoint directory (replacing an existing one only once the new one is complete).
     ///
     /// # Errors

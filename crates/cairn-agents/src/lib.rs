@@ -33,6 +33,7 @@
 //!     next_goals: &[1.0, 1.0],
 //!     dones: &[false],
 //!     demonstrations: 0,
+//!     return_steps: &[], // one-step targets
 //! };
 //! let stats = ddpg.update(&batch).unwrap();
 //! assert!(stats.critic_loss.is_finite());

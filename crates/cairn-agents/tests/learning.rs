@@ -85,7 +85,7 @@ fn train_and_test(env: &mut dyn GoalEnv, learner: &mut dyn Learner, behaviour: B
     let spec = env.spec().clone();
     // k = 0 means no relabelling at all (the negative control).
     let strategy = if setup.her_k == 0 { GoalStrategy::None } else { GoalStrategy::Future };
-    let her = HerConfig { capacity: 100_000, strategy, k: setup.her_k.max(1), terminal_on_success: true };
+    let her = HerConfig { capacity: 100_000, strategy, k: setup.her_k.max(1), terminal_on_success: true, n_step: 1 };
     let mut buffer = ReplayBuffer::new(Shapes::of_spec(&spec), her).unwrap();
     let mut batch = Batch::new();
     let mut rng = ChaCha8Rng::seed_from_u64(5);

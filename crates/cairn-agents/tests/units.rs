@@ -103,6 +103,7 @@ fn batch<'a>(data: &'a [Vec<f32>; 7], dones: &'a [bool], rows: usize) -> cairn_a
         next_goals: &data[5],
         dones,
         demonstrations: 0,
+        return_steps: &[],
     }
 }
 
@@ -365,4 +366,61 @@ fn a_delayed_ddpg_actor_steps_every_interval_and_the_first_critic_is_the_minimum
             .to_string()
             .contains("ddpg.actor_interval")
     );
+}
+
+#[test]
+fn an_n_step_row_bootstraps_with_gamma_to_the_power_of_its_steps_for_every_learner() {
+    let d = device();
+    let shapes = AgentShapes { observation_dim: 4, goal_dim: 2, action_dim: 3 };
+    let rows = 16;
+    let (continuous, discrete) = (batch_data(shapes, rows, false), batch_data(shapes, rows, true));
+    let mut dones = vec![false; rows];
+    dones[3] = true;
+    let (twos, ones) = (vec![2_u32; rows], vec![1_u32; rows]);
+    let gamma = 0.9_f32;
+    let with_steps = |data, steps| cairn_agents::TransitionBatch { return_steps: steps, ..batch(data, &dones, rows) };
+    // Two steps at gamma bootstrap as one step at gamma^2; all-ones steps are the one-step update.
+    let ddpg = |g: f32| {
+        let mut c = small_ddpg();
+        c.learner.gamma = g;
+        Ddpg::new(shapes, c, 9, &d).unwrap()
+    };
+    let sac = |g: f32| {
+        let mut c = SacConfig::default();
+        c.learner.hidden = vec![32, 32];
+        c.learner.gamma = g;
+        Sac::new(shapes, c, 9, &d).unwrap()
+    };
+    let dqn = |g: f32| {
+        let mut c = DqnConfig::default();
+        c.learner.hidden = vec![32, 32];
+        c.learner.gamma = g;
+        Dqn::new(shapes, c, 9, &d).unwrap()
+    };
+    assert_eq!(
+        ddpg(gamma).update(&with_steps(&continuous, &twos)).unwrap(),
+        ddpg(gamma.powi(2)).update(&with_steps(&continuous, &[])).unwrap()
+    );
+    assert_eq!(
+        ddpg(gamma).update(&with_steps(&continuous, &ones)).unwrap(),
+        ddpg(gamma).update(&with_steps(&continuous, &[])).unwrap()
+    );
+    assert_ne!(
+        ddpg(gamma).update(&with_steps(&continuous, &twos)).unwrap(),
+        ddpg(gamma).update(&with_steps(&continuous, &[])).unwrap(),
+        "the steps change the target"
+    );
+    assert_eq!(
+        sac(gamma).update(&with_steps(&continuous, &twos)).unwrap(),
+        sac(gamma.powi(2)).update(&with_steps(&continuous, &[])).unwrap()
+    );
+    assert_eq!(
+        dqn(gamma).update(&with_steps(&discrete, &twos)).unwrap(),
+        dqn(gamma.powi(2)).update(&with_steps(&discrete, &[])).unwrap()
+    );
+    for bad in [vec![2_u32; rows - 1], vec![0_u32; rows]] {
+        let refused = cairn_agents::TransitionBatch { return_steps: &bad, ..batch(&continuous, &dones, rows) };
+        let message = ddpg(gamma).update(&refused).unwrap_err().to_string();
+        assert!(message.contains("return steps"), "{message}");
+    }
 }

@@ -9,7 +9,7 @@ use crate::Shapes;
 ///
 /// # Shapes
 /// With `n = len()`: observations and next observations `n x observation_dim`; goals, next goals and next achieved
-/// goals `n x goal_dim`; actions `n x action_dim`; rewards, dones, subtasks and the diagnostics `n`.
+/// goals `n x goal_dim`; actions `n x action_dim`; rewards, dones, return steps, subtasks and the diagnostics `n`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Batch {
     pub(crate) shapes: Option<Shapes>,
@@ -26,6 +26,7 @@ pub struct Batch {
     pub(crate) episode_ids: Vec<u64>,
     pub(crate) steps: Vec<u32>,
     pub(crate) goal_sources: Vec<Option<u32>>,
+    pub(crate) return_steps: Vec<u32>,
 }
 
 impl Batch {
@@ -55,6 +56,7 @@ impl Batch {
             episode_ids: Vec::with_capacity(n),
             steps: Vec::with_capacity(n),
             goal_sources: Vec::with_capacity(n),
+            return_steps: Vec::with_capacity(n),
         }
     }
 
@@ -75,6 +77,7 @@ impl Batch {
         self.episode_ids.resize(len, 0);
         self.steps.resize(len, 0);
         self.goal_sources.resize(len, None);
+        self.return_steps.resize(len, 1);
     }
 
     /// Rows in the batch.
@@ -101,7 +104,8 @@ impl Batch {
         &self.observations
     }
 
-    /// `len x observation_dim`: the observation of state `s_{t+1}`.
+    /// `len x observation_dim`: the observation of state `s_{t+1}` (of `s_{t+m}` for a row of
+    /// [`Batch::return_steps`] `m`; so for every `next_*` below).
     #[must_use]
     pub fn next_observations(&self) -> &[f32] {
         &self.next_observations
@@ -133,7 +137,8 @@ impl Batch {
         &self.actions
     }
 
-    /// `len`: the reward function on (next achieved goal, next goal).
+    /// `len`: the reward function on (next achieved goal, next goal); for an n-step row
+    /// ([`crate::HerConfig::n_step`]) the discounted sum of its steps' rewards.
     #[must_use]
     pub fn rewards(&self) -> &[f32] {
         &self.rewards
@@ -168,6 +173,14 @@ impl Batch {
     #[must_use]
     pub fn goal_sources(&self) -> &[Option<u32>] {
         &self.goal_sources
+    }
+
+    /// `len`: the steps `m` each row's reward sums before its next state `s_{t+m}` (its bootstrap is discounted by
+    /// `gamma^m`): 1 for one-step sampling, at most [`crate::HerConfig::n_step`], fewer where the episode ended or a
+    /// step was terminal first.
+    #[must_use]
+    pub fn return_steps(&self) -> &[u32] {
+        &self.return_steps
     }
 
     /// The fraction of rows whose goal was relabelled.
@@ -259,6 +272,7 @@ impl Batch {
             (self.episode_ids.as_ptr() as usize, self.episode_ids.capacity()),
             (self.steps.as_ptr() as usize, self.steps.capacity()),
             (self.goal_sources.as_ptr() as usize, self.goal_sources.capacity()),
+            (self.return_steps.as_ptr() as usize, self.return_steps.capacity()),
         ]
     }
 }

@@ -6,6 +6,9 @@ use cairn_env::Episode;
 
 use crate::{HerConfig, HerError, Shapes};
 
+/// The paper's `gamma`, the n-step discount until [`ReplayBuffer::set_discount`] is called.
+const DEFAULT_DISCOUNT: f32 = 0.98;
+
 /// The bookkeeping of one state row: which episode it belongs to and where in it.
 ///
 /// 24 bytes: 19 used, 5 of padding.
@@ -52,6 +55,8 @@ pub struct ReplayBuffer {
     pub(crate) transitions: usize,
     /// The id the next pushed episode gets.
     pub(crate) next_episode_id: u64,
+    /// The discount of n-step rewards (`config.n_step > 1`).
+    pub(crate) discount: f32,
 }
 
 impl ReplayBuffer {
@@ -74,7 +79,18 @@ impl ReplayBuffer {
         let mut meta = Vec::new();
         meta.try_reserve_exact(capacity).map_err(|_| too_big())?;
         meta.resize(capacity, RowMeta::default());
-        Ok(Self { shapes, config, values, meta, tail: 0, rows: 0, episodes: 0, transitions: 0, next_episode_id: 0 })
+        Ok(Self {
+            shapes,
+            config,
+            values,
+            meta,
+            tail: 0,
+            rows: 0,
+            episodes: 0,
+            transitions: 0,
+            next_episode_id: 0,
+            discount: DEFAULT_DISCOUNT,
+        })
     }
 
     /// The bytes a buffer of `capacity` state rows of `shapes` holds: `capacity * shapes.row_bytes()`.
@@ -105,6 +121,30 @@ impl ReplayBuffer {
     #[must_use]
     pub fn config(&self) -> &HerConfig {
         &self.config
+    }
+
+    /// The discount `gamma` of the rewards an n-step row sums ([`HerConfig::n_step`]); unused for one-step rows.
+    /// Default 0.98, the paper's `gamma`; set the learner's with [`ReplayBuffer::set_discount`].
+    #[must_use]
+    pub fn discount(&self) -> f32 {
+        self.discount
+    }
+
+    /// Sets the discount of n-step rewards: the learner's `gamma`, so that a row's summed reward and its bootstrap
+    /// `gamma^m` agree. Not saved with the buffer and not compared by `==` (a learner's setting, not contents).
+    ///
+    /// # Errors
+    /// [`HerError::InvalidConfig`] (key `discount`) unless `0 < gamma < 1`.
+    pub fn set_discount(&mut self, gamma: f32) -> Result<(), HerError> {
+        if !(gamma > 0.0 && gamma < 1.0) {
+            return Err(HerError::InvalidConfig {
+                key: "discount",
+                value: gamma.to_string(),
+                allowed: "0 < gamma < 1 (the learner's discount)",
+            });
+        }
+        self.discount = gamma;
+        Ok(())
     }
 
     /// State rows preallocated.

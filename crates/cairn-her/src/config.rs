@@ -98,11 +98,20 @@ pub struct HerConfig {
     /// Whether a transition whose recomputed reward is 0 (the goal reached) is terminal for bootstrapping. Default
     /// true, the reference's choice. A time limit is never terminal either way.
     pub terminal_on_success: bool,
+    /// Steps of reward a sampled row sums before it bootstraps: the row's reward is `r_t + gamma r_{t+1} + ... +
+    /// gamma^(m-1) r_{t+m-1}` and its next state `s_{t+m}`, with `m = n_step`, or fewer where the episode ends or a
+    /// step is terminal first ([`crate::Batch::return_steps`] says how many; `gamma` is the buffer's
+    /// [`crate::ReplayBuffer::discount`]). Every step's reward is recomputed for the row's goal, the relabelled one
+    /// or each step's own desired goal. Default 1, the paper's and the reference's one-step target; n-step targets in
+    /// HER are Yang et al.'s (2021) "multi-step HER": a faster spread of the sparse reward, biased off-policy. A
+    /// sampling setting: a saved buffer does not store it, and [`crate::ReplayBuffer::load_expecting`] takes the
+    /// expected one. Allowed: `1 ..= 100`.
+    pub n_step: u32,
 }
 
 impl Default for HerConfig {
     fn default() -> Self {
-        Self { capacity: 204_000, strategy: GoalStrategy::Future, k: 4, terminal_on_success: true }
+        Self { capacity: 204_000, strategy: GoalStrategy::Future, k: 4, terminal_on_success: true, n_step: 1 }
     }
 }
 
@@ -135,6 +144,13 @@ impl HerConfig {
                 allowed: "1..=1000000 relabelled goals per original (use strategy `none` to turn relabelling off)",
             });
         }
+        if !(1..=100).contains(&self.n_step) {
+            return Err(HerError::InvalidConfig {
+                key: "n_step",
+                value: self.n_step.to_string(),
+                allowed: "1..=100 steps of reward before the bootstrap (1: the paper's one-step target)",
+            });
+        }
         Ok(())
     }
 }
@@ -150,6 +166,7 @@ mod tests {
         assert_eq!(config.strategy, GoalStrategy::Future);
         assert_eq!(config.k, 4);
         assert!(config.terminal_on_success);
+        assert_eq!(config.n_step, 1);
         assert!((config.relabel_fraction() - 0.8).abs() < 1e-12);
         config.validate().unwrap();
     }
@@ -161,6 +178,8 @@ mod tests {
             (HerConfig { capacity: 1, ..HerConfig::default() }, "`capacity` = 1"),
             (HerConfig { k: 0, ..HerConfig::default() }, "`k` = 0"),
             (HerConfig { k: 1_000_001, ..HerConfig::default() }, "`k` = 1000001"),
+            (HerConfig { n_step: 0, ..HerConfig::default() }, "`n_step` = 0"),
+            (HerConfig { n_step: 101, ..HerConfig::default() }, "`n_step` = 101"),
         ] {
             let message = config.validate().unwrap_err().to_string();
             assert!(message.contains(key), "{message}");
@@ -170,7 +189,8 @@ mod tests {
 
     #[test]
     fn serde_round_trip_and_unknown_keys() {
-        let config = HerConfig { capacity: 1000, strategy: GoalStrategy::Episode, k: 2, terminal_on_success: false };
+        let config =
+            HerConfig { capacity: 1000, strategy: GoalStrategy::Episode, k: 2, terminal_on_success: false, n_step: 3 };
         let text = serde_json::to_string(&config).unwrap();
         assert_eq!(serde_json::from_str::<HerConfig>(&text).unwrap(), config);
         assert_eq!(serde_json::from_str::<HerConfig>("{}").unwrap(), HerConfig::default());

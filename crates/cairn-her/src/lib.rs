@@ -32,6 +32,12 @@
 //!   choice) and the reward is 0, or when the row keeps its original goal, is its episode's last transition and the
 //!   episode `terminated`. A time limit is never terminal.
 //!
+//! With [`HerConfig::n_step`] `n > 1` a row sums the next `m <= n` transitions of its episode: `reward = r_t + gamma
+//! r_{t+1} + ... + gamma^(m-1) r_{t+m-1}`, each `r` by the rule above for the row's goal (the relabelled goal, or each
+//! state's own desired goal), `gamma` the buffer's [`ReplayBuffer::discount`]; it stops early at the episode's last
+//! transition or a `done` step, and its next state, next goal and `done` are those of `s_{t+m}`
+//! ([`Batch::return_steps`] holds `m`; the learner bootstraps with `gamma^m`). Its first step alone is the one-step row.
+//!
 //! # Memory layout
 //! One ring of [`HerConfig::capacity`] state rows, allocated once in [`ReplayBuffer::new`]. An episode of `T`
 //! transitions occupies `T + 1` consecutive rows (wrapping at the end of the ring), one per state; the row of `s_t`

@@ -72,7 +72,9 @@ impl ReplayBuffer {
         })
     }
 
-    /// Loads a buffer saved by [`ReplayBuffer::save`], which must hold vectors of `shapes`.
+    /// Loads a buffer saved by [`ReplayBuffer::save`], which must hold vectors of `shapes`. Its
+    /// [`HerConfig::n_step`], a sampling setting the file does not hold, is 1 (see
+    /// [`ReplayBuffer::load_expecting`]), and its discount the default.
     ///
     /// # Errors
     /// [`HerError::ShapeMismatch`] naming both shapes for a buffer of other shapes; [`HerError::NotABufferFile`],
@@ -126,12 +128,17 @@ impl ReplayBuffer {
         if header.shapes != shapes {
             return Err(HerError::ShapeMismatch { path: path.to_path_buf(), expected: shapes, found: header.shapes });
         }
-        if let Some(expected) = config.filter(|&c| *c != header.config) {
-            return Err(HerError::ConfigMismatch {
-                path: path.to_path_buf(),
-                expected: *expected,
-                found: header.config,
-            });
+        // `n_step` shapes sampling only and is not stored: the expected configuration's is taken.
+        let mut header = header;
+        if let Some(expected) = config {
+            header.config.n_step = expected.n_step;
+            if *expected != header.config {
+                return Err(HerError::ConfigMismatch {
+                    path: path.to_path_buf(),
+                    expected: *expected,
+                    found: header.config,
+                });
+            }
         }
         header.shapes.validate().map_err(|e| corrupt(e.to_string()))?;
         header.config.validate().map_err(|e| corrupt(e.to_string()))?;
@@ -312,7 +319,7 @@ impl Header {
         let next_episode_id = fields.u64().ok_or_else(short)?;
         Ok(Self {
             shapes,
-            config: HerConfig { capacity, strategy, k, terminal_on_success },
+            config: HerConfig { capacity, strategy, k, terminal_on_success, n_step: 1 },
             rows,
             episodes,
             transitions,

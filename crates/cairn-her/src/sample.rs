@@ -5,6 +5,18 @@ use rand::Rng;
 
 use crate::{Batch, GoalStrategy, HerError, ReplayBuffer};
 
+/// What [`ReplayBuffer::n_step_return`] finds for one row.
+struct NStepReturn {
+    /// The ring row of the state the row bootstraps from, `s_{t+steps}`.
+    last: usize,
+    /// The discounted sum of the steps' rewards.
+    reward: f32,
+    /// Whether a step was terminal (no bootstrap).
+    done: bool,
+    /// Transitions summed.
+    steps: u32,
+}
+
 impl ReplayBuffer {
     /// Samples `batch_size` transitions into `batch`, relabelling goals by the configured strategy and recomputing
     /// rewards with `reward` on the next achieved goal.
@@ -137,10 +149,12 @@ impl ReplayBuffer {
             batch.next_observations[i * o..(i + 1) * o].copy_from_slice(&following[..o]);
             batch.next_achieved_goals[i * g..(i + 1) * g].copy_from_slice(&following[achieved..achieved + g]);
             batch.actions[i * a..(i + 1) * a].copy_from_slice(&current[action..action + a]);
-            match source {
-                Some(s) => {
-                    let start = if row >= t { row - t } else { row + capacity - t };
-                    let source_row = self.ring(start + s);
+            let relabelled_row = source.map(|s| {
+                let start = if row >= t { row - t } else { row + capacity - t };
+                self.ring(start + s)
+            });
+            match relabelled_row {
+                Some(source_row) => {
                     let goal = &self.values[source_row * width + achieved..source_row * width + achieved + g];
                     batch.goals[i * g..(i + 1) * g].copy_from_slice(goal);
                     batch.next_goals[i * g..(i + 1) * g].copy_from_slice(goal);
@@ -154,8 +168,24 @@ impl ReplayBuffer {
             batch.episode_ids[i] = meta.episode_id;
             batch.steps[i] = meta.step;
             batch.goal_sources[i] = source.map(|s| s as u32);
+            batch.return_steps[i] = 1;
             // Termination counts only for the original goal: a relabelled goal ends nothing by itself.
             batch.dones[i] = source.is_none() && meta.terminated && t + 1 == len;
+            if self.config.n_step > 1 {
+                let n_step = self.n_step_return(row, relabelled_row, reward);
+                let last = &self.values[n_step.last * width..(n_step.last + 1) * width];
+                batch.next_observations[i * o..(i + 1) * o].copy_from_slice(&last[..o]);
+                batch.next_achieved_goals[i * g..(i + 1) * g].copy_from_slice(&last[achieved..achieved + g]);
+                if relabelled_row.is_none() {
+                    batch.next_goals[i * g..(i + 1) * g].copy_from_slice(&last[desired..desired + g]);
+                }
+                batch.rewards[i] = n_step.reward;
+                batch.dones[i] = n_step.done;
+                batch.return_steps[i] = n_step.steps;
+            }
+        }
+        if self.config.n_step > 1 {
+            return;
         }
 
         // For both kinds of row the reward's goal is the next goal: the desired goal of s_{t+1}, or the relabelled one.
@@ -168,6 +198,41 @@ impl ReplayBuffer {
         if self.config.terminal_on_success {
             for (done, &r) in batch.dones[from..].iter_mut().zip(&batch.rewards[from..]) {
                 *done |= r == 0.0;
+            }
+        }
+    }
+
+    /// The n-step return of the transition leaving ring row `row`: the rewards of up to `n_step` transitions of its
+    /// episode, each recomputed for the relabelled goal of ring row `relabelled_row` or, for the original goal, for
+    /// the desired goal of the state it reaches, discounted by [`ReplayBuffer::discount`]. It stops after the
+    /// episode's last transition and after a terminal one (by the one-step rule), so its first step alone is exactly
+    /// the one-step row.
+    fn n_step_return(
+        &self,
+        row: usize,
+        relabelled_row: Option<usize>,
+        reward: &(impl RewardFunction + ?Sized),
+    ) -> NStepReturn {
+        let g = self.shapes.goal_dim;
+        let (achieved, desired) = (self.shapes.achieved_offset(), self.shapes.desired_offset());
+        let width = self.shapes.row_width();
+        let meta = self.meta[row];
+        let (t, len) = (meta.step as usize, meta.episode_len as usize);
+        let goal_of = |r: usize, offset: usize| &self.values[r * width + offset..r * width + offset + g];
+        let n_step = self.config.n_step as usize;
+        let (mut total, mut scale, mut steps, mut at) = (0.0_f32, 1.0_f32, 0_usize, row);
+        loop {
+            let next = self.ring(at + 1);
+            let goal = relabelled_row.map_or_else(|| goal_of(next, desired), |source| goal_of(source, achieved));
+            let r = reward.reward(goal_of(next, achieved), goal);
+            total += scale * r;
+            scale *= self.discount;
+            steps += 1;
+            at = next;
+            let done = (relabelled_row.is_none() && meta.terminated && t + steps == len)
+                || (self.config.terminal_on_success && r == 0.0);
+            if done || steps == n_step || t + steps == len {
+                return NStepReturn { last: at, reward: total, done, steps: steps as u32 };
             }
         }
     }
@@ -205,7 +270,7 @@ impl ReplayBuffer {
 
 #[cfg(test)]
 mod tests {
-    use cairn_env::{Episode, GoalObservation, SparseReward};
+    use cairn_env::{Episode, GoalObservation, RewardFunction, SparseReward};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
@@ -328,6 +393,70 @@ mod tests {
         let refused = other.sample_append(2, &mut ChaCha8Rng::seed_from_u64(0), &reward, &mut batch);
         assert!(matches!(refused, Err(HerError::BatchShapes { .. })), "{refused:?}");
         assert_eq!(batch, before);
+    }
+
+    #[test]
+    fn n_step_rows_sum_the_one_step_rewards_of_their_episode_and_draw_nothing_more() {
+        let reward = SparseReward::new(0.5);
+        for terminal_on_success in [true, false] {
+            let config = |n_step| HerConfig { capacity: 256, terminal_on_success, n_step, ..HerConfig::default() };
+            let (mut one, mut three) = (buffer(config(1)), buffer(config(3)));
+            three.set_discount(0.9).unwrap();
+            let lens = [1, 2, 5, 12, 3, 30, 7];
+            for (i, len) in lens.into_iter().enumerate() {
+                one.push(&marked(len, i as f32, i % 2 == 0)).unwrap();
+                three.push(&marked(len, i as f32, i % 2 == 0)).unwrap();
+            }
+            let one_step = one.sample(600, &mut ChaCha8Rng::seed_from_u64(5), &reward).unwrap();
+            let batch = three.sample(600, &mut ChaCha8Rng::seed_from_u64(5), &reward).unwrap();
+            assert_eq!((batch.steps(), batch.goal_sources()), (one_step.steps(), one_step.goal_sources()));
+            let mut longer = 0;
+            for i in 0..batch.len() {
+                let (marker, t) = (batch.observation(i)[0], batch.steps()[i] as usize);
+                let len = lens[marker as usize];
+                // Each step's goal: the relabelled state's achieved goal, or the desired goal of the state reached.
+                let goal_at = |u: usize| match batch.goal_sources()[i] {
+                    Some(s) => [marker, s as f32],
+                    None => [marker, 1000.0 + u as f32],
+                };
+                let (mut expected, mut scale, mut m, mut done) = (0.0_f32, 1.0_f32, 0, false);
+                while m < 3 && t + m < len && !done {
+                    let r = reward.reward(&[marker, (t + m + 1) as f32], &goal_at(t + m + 1));
+                    expected += scale * r;
+                    scale *= 0.9;
+                    m += 1;
+                    let terminated = marker as usize % 2 == 0 && batch.goal_sources()[i].is_none();
+                    done = (terminated && t + m == len) || (terminal_on_success && r == 0.0);
+                }
+                assert_eq!(batch.return_steps()[i] as usize, m, "row {i}");
+                assert!((batch.rewards()[i] - expected).abs() < 1e-6, "row {i}: {} != {expected}", batch.rewards()[i]);
+                assert_eq!(batch.dones()[i], done, "row {i}");
+                assert_eq!(batch.next_observation(i), &[marker, (t + m) as f32]);
+                assert_eq!(batch.next_achieved_goal(i), &[marker, (t + m) as f32]);
+                assert_eq!(batch.next_goal(i), &goal_at(t + m));
+                if m == 1 {
+                    assert_eq!(
+                        (batch.rewards()[i], batch.dones()[i], batch.next_goal(i)),
+                        (one_step.rewards()[i], one_step.dones()[i], one_step.next_goal(i)),
+                        "a one-step row of an n-step sample is the one-step row"
+                    );
+                }
+                longer += usize::from(m == 3);
+            }
+            assert!(longer > 100, "{longer} rows summed three steps");
+            assert!(one_step.return_steps().iter().all(|&m| m == 1));
+        }
+    }
+
+    #[test]
+    fn the_discount_must_be_a_discount() {
+        let mut b = buffer(HerConfig::default());
+        assert_eq!(b.discount(), 0.98);
+        for bad in [0.0, 1.0, -0.5, f32::NAN] {
+            let message = b.set_discount(bad).unwrap_err().to_string();
+            assert!(message.contains("discount"), "{message}");
+        }
+        assert_eq!(b.discount(), 0.98);
     }
 
     #[test]

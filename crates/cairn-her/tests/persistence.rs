@@ -13,7 +13,7 @@ use rand_chacha::ChaCha8Rng;
 
 /// A buffer that has wrapped around: its oldest row is not ring row 0.
 fn wrapped_buffer() -> ReplayBuffer {
-    let config = HerConfig { capacity: 40, strategy: GoalStrategy::Future, k: 3, terminal_on_success: true };
+    let config = HerConfig { capacity: 40, strategy: GoalStrategy::Future, k: 3, terminal_on_success: true, n_step: 1 };
     let mut model = Modelled::new(MARKED, config);
     for n in 0..13 {
         model.push(marked_episode(1 + (n * 7) % 11, n as u64, n % 4 == 0, n as u64));
@@ -199,4 +199,14 @@ fn a_file_of_another_configuration_is_refused_before_it_is_allocated() {
     let err = ReplayBuffer::load_expecting(&path, MARKED, &other).unwrap_err();
     assert!(matches!(err, HerError::ConfigMismatch { .. }), "{err}");
     assert!(err.to_string().contains("replay.bin") && err.to_string().contains("1099511627776"), "{err}");
+}
+
+#[test]
+fn the_n_step_setting_is_the_loader_s_not_the_file_s() {
+    let buffer = wrapped_buffer();
+    let (_dir, path, _) = saved(&buffer);
+    let three = HerConfig { n_step: 3, ..*buffer.config() };
+    let loaded = ReplayBuffer::load_expecting(&path, MARKED, &three).unwrap();
+    assert_eq!(loaded.config(), &three);
+    assert_eq!(ReplayBuffer::load(&path, MARKED).unwrap().config().n_step, 1);
 }

@@ -21,7 +21,7 @@ fn strategy() -> impl Strategy<Value = GoalStrategy> {
 
 fn config() -> impl Strategy<Value = HerConfig> {
     (8usize..80, strategy(), 1u32..8, any::<bool>()).prop_map(|(capacity, strategy, k, terminal_on_success)| {
-        HerConfig { capacity, strategy, k, terminal_on_success }
+        HerConfig { capacity, strategy, k, terminal_on_success, n_step: 1 }
     })
 }
 

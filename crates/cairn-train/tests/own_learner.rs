@@ -195,6 +195,12 @@ fn the_learners_own_table_is_checked_naming_the_key() {
     let unknown = err(&["tabular-q.alpha=0.1"]);
     assert!(unknown.contains("[tabular-q]") && unknown.contains("alpha"), "{unknown}");
     let section = err(&["tabular.learning_rate=0.1"]);
+    // n-step rewards need the learner's discount, which this one does not report.
+    let out = tempfile::tempdir().unwrap();
+    let n_step = run::config(&tabular::agent(), Variant::Ad, 11, 1, &["her.n_step=3".into()]).unwrap();
+    let refused = Trainer::setup(experiment::task().unwrap(), tabular::agent()).create(n_step, out.path());
+    let message = refused.err().expect("no discount, no n-step rows").to_string();
+    assert!(message.contains("her.n_step") && message.contains("Learner::discount"), "{message}");
     assert!(section.contains("unknown key `tabular`"), "{section}");
     // A set value lands in the learner's configuration.
     let config = run::config(&tabular::agent(), Variant::Ad, 11, 1, &["tabular-q.learning_rate=0.25".into()]).unwrap();

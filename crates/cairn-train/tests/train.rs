@@ -416,3 +416,24 @@ fn a_full_disk_stops_the_run_keeps_its_checkpoint_and_resumes_to_the_same_metric
     assert!(resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap().finished);
     assert_eq!(metrics_without_wall_time(&dir), reference);
 }
+
+#[test]
+fn an_n_step_run_is_not_the_one_step_run_and_resumes_to_the_same_metrics() {
+    let c = config("point-reach", Algo::SAC, Variant::Ad, &["run.epochs=3", "her.n_step=3"]);
+    let straight = tempfile::tempdir().unwrap();
+    let reference = metrics_without_wall_time(train(c.clone(), straight.path()).dir());
+    let one_step = tempfile::tempdir().unwrap();
+    let one = config("point-reach", Algo::SAC, Variant::Ad, &["run.epochs=3"]);
+    assert_ne!(metrics_without_wall_time(train(one, one_step.path()).dir()), reference);
+
+    let broken = tempfile::tempdir().unwrap();
+    let mut trainer = create(c, broken.path()).unwrap();
+    let dir = trainer.dir().to_path_buf();
+    let stop = AtomicBool::new(false);
+    trainer.run(&mut StopAfterFirstCycle(&stop), &stop).unwrap_err();
+    drop(trainer);
+    let mut resumed = resume(&dir).unwrap();
+    assert_eq!(resumed.config().her.n_step, 3);
+    resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert_eq!(metrics_without_wall_time(&dir), reference);
+}

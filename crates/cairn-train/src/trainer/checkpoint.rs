@@ -160,6 +160,9 @@ impl Trainer {
         if with_replay {
             self.buffer =
                 ReplayBuffer::load_expecting(dir.join(REPLAY), Shapes::of_spec(&self.spec), &self.config.her)?;
+            if let Some(gamma) = self.learner.discount() {
+                self.buffer.set_discount(gamma)?;
+            }
         }
         self.learner.load(&dir.join(LEARNER))?;
         if let Some(record) = state.record {

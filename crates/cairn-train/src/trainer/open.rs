@@ -14,7 +14,7 @@ use cairn_run_dir::{
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::setup::{Parts, make_learner};
+use super::setup::{Parts, make_learner, n_step_discount};
 use super::{Accumulator, Progress, Setup, Trainer, UpdateClock};
 use crate::agent::Agent;
 use crate::demonstrations::Demonstrations;
@@ -255,12 +255,20 @@ impl Trainer {
         } else {
             cairn_her::HerConfig { capacity: spec.max_episode_steps + 1, ..config.her }
         };
-        let buffer = ReplayBuffer::new(Shapes::of_spec(&spec), her)?;
+        let discount = n_step_discount(&config, learner.as_ref())?;
+        let mut buffer = ReplayBuffer::new(Shapes::of_spec(&spec), her)?;
+        if let Some(gamma) = discount {
+            buffer.set_discount(gamma)?;
+        }
         let demonstrations = if with_replay && config.run.variant.replays_demonstrations() {
             // Replayed as episodes of the final task (the last subtask), which their desired goals are.
             let final_subtask = u16::try_from(subgoal_count - 1).unwrap_or(u16::MAX);
             let (d, s) = (&config.demonstrations, &config.schedule);
-            Some(Demonstrations::load(d, &config.her, s.batch_size, &task, &spec, final_subtask)?)
+            let mut demonstrations = Demonstrations::load(d, &config.her, s.batch_size, &task, &spec, final_subtask)?;
+            if let Some(gamma) = discount {
+                demonstrations.buffer.set_discount(gamma)?;
+            }
+            Some(demonstrations)
         } else {
             None
         };

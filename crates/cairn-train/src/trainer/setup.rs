@@ -32,6 +32,24 @@ pub(super) fn make_learner(
     agent.learner(&config.agent_table(), &inputs)
 }
 
+/// The discount an n-step replay (`her.n_step > 1`) sums its rewards with: the learner's `gamma`, so the summed
+/// rewards and the learner's `gamma^m` bootstrap agree; `None` for a learner that reports none, which may only train
+/// on one-step rows.
+///
+/// # Errors
+/// [`TrainError::OutOfRange`] for `her.n_step > 1` with a learner that reports no discount.
+pub(super) fn n_step_discount(config: &TrainConfig, learner: &dyn Learner) -> Result<Option<f32>, TrainError> {
+    let discount = learner.discount();
+    if discount.is_none() && config.her.n_step > 1 {
+        return Err(TrainError::OutOfRange {
+            key: "her.n_step".into(),
+            value: config.her.n_step.to_string(),
+            allowed: "1 for a learner that reports no discount (`Learner::discount`), which n-step rewards need".into(),
+        });
+    }
+    Ok(discount)
+}
+
 /// What a run is made of besides its task (`agent: None`: the shipped agent of `run.algo`), and whether a resume
 /// may fall back to an older checkpoint.
 #[derive(Clone, Default)]
