@@ -37,11 +37,13 @@ pub struct BenchOptions {
     pub iterations: u32,
     /// Seed of the synthetic data and of sampling. Default 0.
     pub seed: u64,
+    /// Rewards summed a row ([`HerConfig::n_step`]). Default 1, the paper's one-step rows.
+    pub n_step: u32,
 }
 
 impl Default for BenchOptions {
     fn default() -> Self {
-        Self { shapes: CHEST_PUSH, capacity: 1_000_000, episode_len: 50, iterations: 1000, seed: 0 }
+        Self { shapes: CHEST_PUSH, capacity: 1_000_000, episode_len: 50, iterations: 1000, seed: 0, n_step: 1 }
     }
 }
 
@@ -74,12 +76,12 @@ pub struct SamplingBench {
 }
 
 impl SamplingBench {
-    /// Builds and fills a buffer as `options` say (default HER configuration apart from the capacity).
+    /// Builds and fills a buffer as `options` say (default HER configuration apart from the capacity and `n_step`).
     ///
     /// # Errors
     /// Out-of-range options (as [`HerError::InvalidConfig`] or [`HerError::InvalidShape`]) or an allocation failure.
     pub fn new(options: &BenchOptions) -> Result<Self, HerError> {
-        let config = HerConfig { capacity: options.capacity, ..HerConfig::default() };
+        let config = HerConfig { capacity: options.capacity, n_step: options.n_step, ..HerConfig::default() };
         let mut buffer = ReplayBuffer::new(options.shapes, config)?;
         if options.episode_len == 0 || options.episode_len >= options.capacity {
             return Err(HerError::InvalidConfig {

@@ -3,11 +3,12 @@
 use cairn_env::{
     EnvError, EnvSpec, EpisodeClock, Frame, GoalEnv, GoalObservation, RewardFunction, SparseReward, Step, make_step,
 };
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::{ACTION_SCALE, BLOCK_HALF, BLOCK_REST_Z, MAX_WIDTH, SPAWN_SEPARATION};
+use crate::placement::sample_apart;
 use crate::scene::{ChestKind, Scene};
 use crate::{ManipError, ManipTask, PhysicsConfig};
 
@@ -91,7 +92,7 @@ pub struct ManipEnv {
     final_goal: Vec<f32>,
     desired_goal: Vec<f32>,
     clock: EpisodeClock,
-    camera: crate::render::Camera,
+    camera: crate::draw::Camera,
 }
 
 impl std::fmt::Debug for ManipEnv {
@@ -102,27 +103,6 @@ impl std::fmt::Debug for ManipEnv {
             .field("scene", &self.scene)
             .finish_non_exhaustive()
     }
-}
-
-fn sample_xy(rng: &mut ChaCha8Rng, area: [[f32; 2]; 2]) -> [f32; 2] {
-    [rng.random_range(area[0][0]..area[0][1]), rng.random_range(area[1][0]..area[1][1])]
-}
-
-fn far_from(p: [f32; 2], others: &[[f32; 2]], d: f32) -> bool {
-    others.iter().all(|o| (p[0] - o[0]).hypot(p[1] - o[1]) >= d)
-}
-
-/// Rejection sampling with a bounded number of tries (the areas are large enough that it never runs out; the
-/// last candidate is taken if it does).
-pub(crate) fn sample_apart(rng: &mut ChaCha8Rng, area: [[f32; 2]; 2], others: &[[f32; 2]], d: f32) -> [f32; 2] {
-    let mut p = sample_xy(rng, area);
-    for _ in 0..1000 {
-        if far_from(p, others, d) {
-            break;
-        }
-        p = sample_xy(rng, area);
-    }
-    p
 }
 
 impl ManipEnv {
@@ -166,15 +146,33 @@ impl ManipEnv {
             final_goal: Vec::new(),
             desired_goal: Vec::new(),
             clock: EpisodeClock::new(),
-            camera: crate::render::Camera::front(RENDER_WIDTH, RENDER_HEIGHT),
+            camera: crate::draw::Camera::front(RENDER_WIDTH, RENDER_HEIGHT),
         })
     }
 
     /// The same env drawing [`GoalEnv::render`]'s pictures with `camera` instead of the front camera.
     #[must_use]
-    pub fn with_camera(mut self, camera: crate::render::Camera) -> Self {
+    pub fn with_camera(mut self, camera: crate::draw::Camera) -> Self {
         self.camera = camera;
         self
+    }
+
+    /// The desired goal's block positions, with the physical index of each block (for its colour).
+    pub(crate) fn goal_blocks(&self) -> Vec<(usize, [f32; 3])> {
+        let layout = &self.spec().goal_layout;
+        let goal = self.desired_goal();
+        self.task()
+            .block_names()
+            .iter()
+            .zip(self.block_order())
+            .filter_map(|(name, &block)| layout.slice(goal, name).ok().map(|s| (block, [s[0], s[1], s[2]])))
+            .collect()
+    }
+
+    /// The scene drawn by `camera`, with the desired goal's markers ([`crate::render::render_env`]).
+    pub(crate) fn picture(&self, camera: &crate::draw::Camera) -> Result<image::RgbImage, ManipError> {
+        let scene = self.scene().ok_or(cairn_env::EnvError::NotReset { call: "render_env" })?;
+        Ok(crate::draw::render(scene, &self.goal_blocks(), camera))
     }
 
     /// The configuration.
@@ -331,10 +329,10 @@ impl GoalEnv for ManipEnv {
     }
 
     /// The scene with the desired goal's markers, after a reset; from the front camera
-    /// ([`crate::render::Camera::front`], [`RENDER_WIDTH`] x [`RENDER_HEIGHT`]) unless [`ManipEnv::with_camera`]
+    /// ([`crate::draw::Camera::front`], [`RENDER_WIDTH`] x [`RENDER_HEIGHT`]) unless [`ManipEnv::with_camera`]
     /// chose another.
     fn render(&self) -> Option<Frame> {
-        let image = crate::render::render_env(self, &self.camera).ok()?;
+        let image = self.picture(&self.camera).ok()?;
         Some(Frame::Rgb { width: image.width(), height: image.height(), pixels: image.into_raw() })
     }
 }

@@ -40,10 +40,12 @@
 
 pub mod bench;
 mod config;
+mod draw;
 mod env;
 mod error;
 pub mod geometry;
 mod moves;
+mod placement;
 pub mod render;
 pub mod robustness;
 pub mod scene;

@@ -118,7 +118,13 @@ impl ScriptedSolver {
         let Some(scene) = env.scene() else {
             return Err(cairn_env::EnvError::NotReset { call: "ScriptedSolver::act" }.into());
         };
-        let step = crate::tasks::Move { k: self.subgoal, goal: &self.scratch, env, scene };
+        let step = crate::tasks::Move {
+            k: self.subgoal,
+            goal: &self.scratch,
+            goal_layout: &env.spec().goal_layout,
+            block_order: env.block_order(),
+            scene,
+        };
         let (target, fingers) = self.task.definition().act(&step)?;
         let tip = scene.tip();
         let d = sub(target, tip);

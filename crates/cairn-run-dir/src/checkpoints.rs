@@ -24,8 +24,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::RunDirError;
 use crate::disk::Disk;
-use crate::{Refusal, RunDirError};
+use crate::refusal::Refusal;
 
 /// The pointer file's name.
 pub const POINTER: &str = "LATEST";

@@ -46,6 +46,7 @@ mod name;
 mod powerloss;
 mod process_lock;
 mod provenance;
+mod refusal;
 mod run_dir;
 mod state;
 mod summary;
@@ -56,8 +57,9 @@ pub use checkpoints::Committed;
 pub use disk::Disk;
 pub use lease::{Holder, Lease};
 pub use process_lock::ProcessLock;
+pub use refusal::Refusal;
 pub use run_dir::{RunDir, RunLock};
-pub use state::{Evidence, Fallback, Refusal, State};
+pub use state::{Evidence, Fallback, State};
 
 pub use metrics::{
     EpochMetrics, ExplorationColumns, Metrics, Row, TrainingEpisodes, WALL_CLOCK_COLUMNS, metrics_header,

@@ -7,7 +7,8 @@ use std::path::{Path, PathBuf};
 use crate::checkpoints::POINTER;
 use crate::disk::Disk;
 use crate::lease::Lease;
-use crate::{CHECKPOINTS, CONFIG, EVENTS, METRICS, ProcessLock, Refusal, RunDirError, SUMMARY};
+use crate::refusal::Refusal;
+use crate::{CHECKPOINTS, CONFIG, EVENTS, METRICS, ProcessLock, RunDirError, SUMMARY};
 
 /// A run directory (`docs/run-directory.md`), which need not exist yet.
 #[derive(Debug, Clone, PartialEq, Eq)]

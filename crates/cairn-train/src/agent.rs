@@ -16,7 +16,10 @@ use cairn_explore::Strategy;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::{Algo, OwnExploration, TrainError};
+use crate::TrainError;
+pub use crate::actions::Actions;
+use crate::algo::Algo;
+use crate::exploration::OwnExploration;
 
 /// The sizes a learner of `spec`'s env is built for: for a discrete env, `action_dim` is the number of actions.
 #[must_use]
@@ -26,32 +29,6 @@ pub fn shapes_of(spec: &EnvSpec) -> AgentShapes {
         ActionSpace::Box { .. } => spec.action_dim(),
     };
     AgentShapes { observation_dim: spec.observation_dim(), goal_dim: spec.goal_dim(), action_dim }
-}
-
-/// The actions a learner acts in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Actions {
-    /// One of `n` actions (DoorKey); the learner returns the index.
-    Discrete,
-    /// A box of continuous actions in `[-1, 1]` (the manipulation tasks).
-    Continuous,
-}
-
-impl Actions {
-    /// The kind of an env's action space.
-    #[must_use]
-    pub fn of(space: &ActionSpace) -> Self {
-        if space.is_discrete() { Self::Discrete } else { Self::Continuous }
-    }
-}
-
-impl fmt::Display for Actions {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::Discrete => "discrete",
-            Self::Continuous => "continuous",
-        })
-    }
 }
 
 /// The networks a learner allocates, for the memory check done before anything is allocated: the key that sizes
@@ -318,6 +295,8 @@ mod tests {
         assert_eq!(find(&Algo::DQN).unwrap().actions(), Actions::Discrete);
         let err = find(&"td3".parse().unwrap()).unwrap_err().to_string();
         assert!(err.contains("td3") && err.contains("dqn, ddpg, sac"), "{err}");
+        let names: Vec<Algo> = shipped().iter().map(|agent| agent.algo().clone()).collect();
+        assert_eq!(names, Algo::SHIPPED, "the names whose tables are kept are the shipped agents'");
     }
 
     #[test]

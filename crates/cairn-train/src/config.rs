@@ -4,76 +4,18 @@
 //! defaults, the profile's `[train]` table, a `--config` file, `--set key=value` pairs, and `--epochs`. Unknown keys
 //! are errors naming the key; ranges are checked before any work starts.
 
-use std::borrow::Cow;
 use std::collections::BTreeMap;
-use std::fmt;
 
 use cairn_demo::DemonstratorConfig;
 use cairn_explore::ExplorationConfig;
 use cairn_her::HerConfig;
 use serde::{Deserialize, Serialize};
 
-use crate::agent::{self, Actions, Agent};
+use crate::actions::Actions;
+use crate::agent::{self, Agent};
+use crate::algo::{Algo, SECTIONS};
+use crate::exploration::OwnExploration;
 use crate::{DemonstrationsConfig, TrainError};
-
-/// The name of a learning algorithm, as `run.algo` and run names spell it: lowercase letters, digits and single
-/// dashes (`ddpg`, `my-learner`). The [`Agent`](crate::Agent) of that name is what trains; the shipped ones are
-/// [`Algo::DQN`], [`Algo::DDPG`] and [`Algo::SAC`] ([`agent::shipped`](crate::agent::shipped)).
-#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(try_from = "String", into = "String")]
-pub struct Algo(Cow<'static, str>);
-
-impl Algo {
-    /// Double DQN (discrete actions: DoorKey).
-    pub const DQN: Self = Self(Cow::Borrowed("dqn"));
-    /// DDPG with a critic ensemble (continuous actions).
-    pub const DDPG: Self = Self(Cow::Borrowed("ddpg"));
-    /// Soft actor-critic (continuous actions).
-    pub const SAC: Self = Self(Cow::Borrowed("sac"));
-
-    /// The name used on the command line and in run names.
-    #[must_use]
-    pub fn name(&self) -> &str {
-        &self.0
-    }
-}
-
-impl fmt::Display for Algo {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-/// Whether `s` can name a configuration table (an algorithm's, an own exploration's): lowercase letters and digits,
-/// words joined by single dashes, at most 64 characters.
-pub(crate) fn is_table_name(s: &str) -> bool {
-    let word = |w: &str| !w.is_empty() && w.bytes().all(|b| b.is_ascii_lowercase() || b.is_ascii_digit());
-    s.len() <= 64 && s.split('-').all(word)
-}
-
-impl std::str::FromStr for Algo {
-    type Err = TrainError;
-    fn from_str(s: &str) -> Result<Self, TrainError> {
-        if is_table_name(s) {
-            Ok(Self(Cow::Owned(s.to_string())))
-        } else {
-            Err(TrainError::InvalidAlgorithmName { name: s.to_string() })
-        }
-    }
-}
-
-impl TryFrom<String> for Algo {
-    type Error = TrainError;
-    fn try_from(s: String) -> Result<Self, TrainError> {
-        s.parse()
-    }
-}
-
-impl From<Algo> for String {
-    fn from(algo: Algo) -> Self {
-        algo.0.into_owned()
-    }
-}
 
 /// Which of the paper's ideas a run uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -254,10 +196,6 @@ impl Default for LearnerSection {
         Self { backend: "flex".into() }
     }
 }
-
-/// The sections of a configuration that are not an agent's table.
-pub(crate) const SECTIONS: [&str; 7] =
-    ["run", "schedule", "her", "demonstrator", "demonstrations", "exploration", "learner"];
 
 /// Everything a run needs, fully resolved; written to the run directory as `config.toml`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -551,7 +489,7 @@ impl TrainConfig {
     /// (which configurations written before agents were values hold).
     fn check_agent_tables(&self, agent: &Agent) -> Result<(), TrainError> {
         let shipped = agent::shipped();
-        let own = agent.own_exploration().map(crate::OwnExploration::name);
+        let own = agent.own_exploration().map(OwnExploration::name);
         for (name, value) in &self.agents {
             let known = name == self.run.algo.name()
                 || own == Some(name.as_str())

@@ -95,7 +95,7 @@ pub enum TrainError {
         /// The algorithm.
         algo: String,
         /// The actions it learns.
-        learns: crate::Actions,
+        learns: crate::actions::Actions,
         /// The task.
         task: String,
         /// The env's action space, in words.

@@ -119,13 +119,13 @@ impl OwnExploration {
 
 fn check_name(name: &str) -> Result<(), TrainError> {
     let invalid = |why: &str| Err(TrainError::InvalidTableName { name: name.to_string(), why: why.to_string() });
-    if !crate::config::is_table_name(name) {
+    if !crate::algo::is_table_name(name) {
         return invalid("lowercase letters and digits, words joined by single dashes, at most 64 characters");
     }
-    if crate::config::SECTIONS.contains(&name) {
+    if crate::algo::SECTIONS.contains(&name) {
         return invalid("it is a section of every configuration");
     }
-    if crate::agent::shipped().iter().any(|agent| agent.algo().name() == name) {
+    if crate::algo::Algo::SHIPPED.iter().any(|algo| algo.name() == name) {
         return invalid("it is a shipped algorithm's table");
     }
     Ok(())

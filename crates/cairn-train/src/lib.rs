@@ -62,7 +62,9 @@
 
 #![warn(missing_docs)]
 
+mod actions;
 pub mod agent;
+mod algo;
 mod config;
 mod demonstrations;
 mod error;
@@ -72,13 +74,12 @@ mod profile;
 mod trainer;
 
 pub use agent::{Actions, Agent, AgentConfig, LearnerInputs, Networks};
+pub use algo::Algo;
 pub use cairn_agents::FloatMode;
 pub use cairn_demo::Task;
 pub use cairn_explore::Exploration;
 pub use cairn_run_dir::{EpochMetrics, Fallback, Refusal, Summary};
-pub use config::{
-    Algo, LearnerSection, MAX_TEST_EPISODES, RunConfig, ScheduleConfig, TrainConfig, Variant, read_config,
-};
+pub use config::{LearnerSection, MAX_TEST_EPISODES, RunConfig, ScheduleConfig, TrainConfig, Variant, read_config};
 pub use demonstrations::{DemonstrationsConfig, MAX_DEMONSTRATION_EPISODES};
 pub use error::TrainError;
 pub use exploration::{ExplorationInputs, ExplorationTable, OwnExploration};

@@ -69,11 +69,16 @@ pub fn run(args: &BenchArgs) -> Result<()> {
         }
     }
     if matches!(args.which, Which::Replay | Which::All) {
-        let options = cairn_her::bench::BenchOptions::default();
-        for batch in [128, 256] {
+        for (batch, n_step) in [(128, 1), (256, 1), (128, 3)] {
+            let options = cairn_her::bench::BenchOptions { n_step, ..cairn_her::bench::BenchOptions::default() };
             let timing = cairn_her::bench::bench_sampling(&options, batch)?;
             let us = timing.per_batch.as_secs_f64() * 1e6;
-            rows.push(Row { name: format!("HER sample, batch {batch} (1e6 buffer)"), min_us: us, median_us: us });
+            let steps = if n_step > 1 { format!(", {n_step}-step") } else { String::new() };
+            rows.push(Row {
+                name: format!("HER sample, batch {batch}{steps} (1e6 buffer)"),
+                min_us: us,
+                median_us: us,
+            });
         }
     }
     if matches!(args.which, Which::Training) {

@@ -8,9 +8,9 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{Family, Move, Setup};
 use crate::ManipError;
-use crate::env::sample_apart;
 use crate::geometry::{BLOCK_HALF, BLOCK_REST_Z, GRIPPER_START, MAX_WIDTH, STACK_BLOCK_AREA, TARGET_SEPARATION};
 use crate::moves::{SAFE_Z, TOWER_CLEARANCE, grasp_from, place};
+use crate::placement::sample_apart;
 use crate::scene::ChestKind;
 
 /// The names of the blocks' roles in BlockStack's goal (the block that goes down first is `first_block`), up to
@@ -88,7 +88,7 @@ impl Family for BlockStack {
     }
 
     fn act(&self, step: &Move<'_>) -> Result<([f32; 3], f32), ManipError> {
-        let (scene, order) = (step.scene, step.env.block_order());
+        let (scene, order) = (step.scene, step.block_order);
         let role = step.k / 2;
         let block = scene.block(order[role]);
         if step.k.is_multiple_of(2) {

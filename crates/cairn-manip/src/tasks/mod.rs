@@ -5,11 +5,11 @@
 
 use std::borrow::Cow;
 
-use cairn_env::GoalEnv;
+use cairn_env::Layout;
 use rand_chacha::ChaCha8Rng;
 
+use crate::ManipError;
 use crate::scene::{ChestKind, Scene};
-use crate::{ManipEnv, ManipError};
 
 pub(crate) mod block_stack;
 pub(crate) mod chest_pick;
@@ -45,8 +45,10 @@ pub(crate) struct Move<'a> {
     pub k: usize,
     /// The subgoal's goal vector, as the task's goal layout orders it.
     pub goal: &'a [f32],
-    /// The env (its layout, its blocks' order).
-    pub env: &'a ManipEnv,
+    /// The env's goal layout, which names the goal's components.
+    pub goal_layout: &'a Layout,
+    /// The physical block playing each block role (BlockStack's random order).
+    pub block_order: &'a [usize],
     /// The env's scene.
     pub scene: &'a Scene,
 }
@@ -54,7 +56,7 @@ pub(crate) struct Move<'a> {
 impl Move<'_> {
     /// The position the subgoal asks for of goal component `name` (a block, the gripper).
     pub fn part(&self, name: &str) -> Result<[f32; 3], ManipError> {
-        Ok(crate::moves::v3(self.env.spec().goal_layout.slice(self.goal, name)?))
+        Ok(crate::moves::v3(self.goal_layout.slice(self.goal, name)?))
     }
 
     /// The tip's position.

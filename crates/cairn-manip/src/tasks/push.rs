@@ -7,8 +7,8 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{Family, Move, Setup};
 use crate::ManipError;
-use crate::env::sample_apart;
 use crate::geometry::{BLOCK_REST_Z, CHEST_BLOCK_AREA, GRIPPER_START_LOW};
+use crate::placement::sample_apart;
 use crate::scene::ChestKind;
 
 /// The decomposition of Push (one subgoal: the final goal).
