@@ -184,3 +184,36 @@ def test_motion_level_demonstrations_train_from_python_and_a_discrete_learner_re
     assert "weight = 10.0" in (run.dir / "config.toml").read_text()
     with pytest.raises(cairn_rl.errors.ConfigError, match="run.variant"):
         cairn_rl.train("door-key-15", "dqn", "mo", profile="smoke", out=tmp_path)
+
+
+def test_a_run_another_process_trains_is_busy_and_left_alone(tmp_path):
+    child = subprocess.Popen(
+        [sys.executable, "-c", TERM_SCRIPT, str(tmp_path)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=dict(os.environ, RAYON_NUM_THREADS="1"),
+    )
+    try:
+        line = child.stderr.readline()  # the first epoch's line: the child holds the run
+        assert "epoch" in line, line
+        with pytest.raises(cairn_rl.errors.RunBusy, match=str(child.pid)) as caught:
+            cairn_rl.resume(tmp_path / NAME, epochs=1)
+        assert isinstance(caught.value, OSError) and isinstance(caught.value, cairn_rl.CairnError)
+    finally:
+        child.send_signal(signal.SIGTERM)
+        child.communicate(timeout=120)
+    assert child.returncode == 130, "the busy run's own process stopped as asked, with its checkpoint"
+    assert (tmp_path / NAME / "checkpoints" / "LATEST").is_file()
+
+
+def test_a_rust_panic_reaching_python_is_an_internal_error_that_except_exception_catches():
+    from cairn_rl import training
+
+    class PanicException(BaseException):  # what pyo3 raises for a Rust panic: not an Exception
+        pass
+
+    def panicking():
+        raise PanicException("index out of bounds: the len is 3 but the index is 7")
+
+    with pytest.raises(cairn_rl.errors.InternalError, match="the index is 7") as caught:
+        training._native_call(panicking)
+    assert isinstance(caught.value, RuntimeError) and isinstance(caught.value, Exception)
+    assert isinstance(caught.value.__cause__, PanicException)
