@@ -425,7 +425,7 @@ mod tests {
                     expected += scale * r;
                     scale *= 0.9;
                     m += 1;
-                    let terminated = marker as usize % 2 == 0 && batch.goal_sources()[i].is_none();
+                    let terminated = (marker as usize).is_multiple_of(2) && batch.goal_sources()[i].is_none();
                     done = (terminated && t + m == len) || (terminal_on_success && r == 0.0);
                 }
                 assert_eq!(batch.return_steps()[i] as usize, m, "row {i}");

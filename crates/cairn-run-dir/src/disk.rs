@@ -133,9 +133,8 @@ impl Disk {
         self.step(&format!("append to {} (first half)", tail(path)));
         file.write_all(head.as_bytes()).map_err(|e| RunDirError::file(path, e))?;
         self.step(&format!("append to {} (second half) and fsync", tail(path)));
-        file.write_all(rest.as_bytes()).and_then(|()| file.sync_data()).map_err(|e| RunDirError::file(path, e))?;
-        #[cfg(feature = "fault-injection")]
-        self.cache.synced_file(path);
+        file.write_all(rest.as_bytes()).map_err(|e| RunDirError::file(path, e))?;
+        self.fsync_file(&file, path)?;
         if existed { Ok(()) } else { self.sync_parent(path) }
     }
 
@@ -232,7 +231,17 @@ impl Disk {
         #[cfg(feature = "fault-injection")]
         self.cache.writing(path);
         let mut file = fs::File::create(path).map_err(|e| RunDirError::file(path, e))?;
-        file.write_all(bytes).and_then(|()| file.sync_all()).map_err(|e| RunDirError::file(path, e))
+        file.write_all(bytes).map_err(|e| RunDirError::file(path, e))?;
+        self.fsync_file(&file, path)
+    }
+
+    /// Fsyncs an open file's content (and tells the page-cache model, in `fault-injection` builds: a write whose
+    /// fsync is left out stays pending there, and a power cut empties it).
+    fn fsync_file(&self, file: &fs::File, path: &Path) -> Result<(), RunDirError> {
+        file.sync_all().map_err(|e| RunDirError::file(path, e))?;
+        #[cfg(feature = "fault-injection")]
+        self.cache.synced_file(path);
+        Ok(())
     }
 
     /// Fsyncs every file and directory under `dir`, and `dir` itself.
@@ -242,7 +251,8 @@ impl Disk {
             if path.is_dir() {
                 self.sync_tree(&path)?;
             } else {
-                fs::File::open(&path).and_then(|f| f.sync_all()).map_err(|e| RunDirError::file(&path, e))?;
+                let file = fs::File::open(&path).map_err(|e| RunDirError::file(&path, e))?;
+                self.fsync_file(&file, &path)?;
             }
         }
         sync_dir(dir)?;

@@ -25,6 +25,9 @@ enum Change {
     Removed { path: PathBuf, backup: PathBuf },
     /// Bytes appended to an existing file past `len`, not yet fsynced.
     Appended { path: PathBuf, len: u64 },
+    /// A file's content written, not yet fsynced; `old` is what it held before (`None`: a new file, empty after a
+    /// power cut even where its name survives).
+    Written { path: PathBuf, old: Option<Vec<u8>> },
 }
 
 impl Change {
@@ -32,7 +35,7 @@ impl Change {
     fn directory(&self) -> Option<&Path> {
         match self {
             Self::Created(path) | Self::Removed { path, .. } | Self::Renamed { to: path, .. } => path.parent(),
-            Self::Appended { .. } => None,
+            Self::Appended { .. } | Self::Written { .. } => None,
         }
     }
 
@@ -55,6 +58,11 @@ impl Change {
                 remove(backup)
             }
             Self::Appended { path, len } => fs::OpenOptions::new().write(true).open(path)?.set_len(*len),
+            Self::Written { path, old } => match old {
+                Some(bytes) => fs::write(path, bytes),
+                None if path.exists() => fs::OpenOptions::new().write(true).open(path)?.set_len(0),
+                None => Ok(()),
+            },
         }
     }
 
@@ -78,11 +86,14 @@ impl PageCache {
         self.changes.borrow_mut().push(change);
     }
 
-    /// Before `path` is created and written (and fsynced): a new name, if it is one.
+    /// Before `path` is created and written (and fsynced): a new name, if it is one, and its content, which only
+    /// the file's own fsync makes durable.
     pub(crate) fn writing(&self, path: &Path) {
+        let old = if path.is_file() { fs::read(path).ok() } else { None };
         if !path.exists() {
             self.push(Change::Created(path.to_path_buf()));
         }
+        self.push(Change::Written { path: path.to_path_buf(), old });
     }
 
     /// Before a line is appended to `path`.
@@ -121,12 +132,17 @@ impl PageCache {
     pub(crate) fn written_under(&self, root: &Path, before: &BTreeSet<PathBuf>) {
         for path in tree(root).difference(before) {
             self.push(Change::Created(path.clone()));
+            if path.is_file() {
+                self.push(Change::Written { path: path.clone(), old: None });
+            }
         }
     }
 
     /// After `path`'s content was fsynced.
     pub(crate) fn synced_file(&self, path: &Path) {
-        self.changes.borrow_mut().retain(|c| !matches!(c, Change::Appended { path: p, .. } if p == path));
+        self.changes.borrow_mut().retain(
+            |c| !matches!(c, Change::Appended { path: p, .. } | Change::Written { path: p, .. } if same(p, path)),
+        );
     }
 
     /// After the directory `dir` was fsynced: the names made, renamed or removed in it are durable.
@@ -192,5 +208,42 @@ fn copy_tree(from: &Path, to: &Path) -> std::io::Result<()> {
         Ok(())
     } else {
         fs::copy(from, to).map(|_| ())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_whose_directory_was_fsynced_but_not_itself_is_empty_after_a_power_cut() {
+        let dir = tempfile::tempdir().unwrap();
+        let (unsynced, synced) = (dir.path().join("unsynced"), dir.path().join("synced"));
+        let cache = PageCache::default();
+        for path in [&unsynced, &synced] {
+            cache.writing(path);
+            fs::write(path, b"the checkpoint").unwrap();
+        }
+        cache.synced_file(&synced);
+        cache.synced_dir(dir.path());
+        assert_eq!(cache.lose(), 1, "only the unsynced content was pending");
+        assert_eq!(fs::read(&unsynced).unwrap(), b"", "its name survived, its content did not");
+        assert_eq!(fs::read(&synced).unwrap(), b"the checkpoint");
+    }
+
+    #[test]
+    fn an_overwrite_not_yet_fsynced_gives_the_old_content_back_and_a_name_not_yet_fsynced_goes() {
+        let dir = tempfile::tempdir().unwrap();
+        let (old, new) = (dir.path().join("old"), dir.path().join("new"));
+        fs::write(&old, b"before").unwrap();
+        let cache = PageCache::default();
+        cache.writing(&old);
+        fs::write(&old, b"after").unwrap();
+        cache.writing(&new);
+        fs::write(&new, b"fresh").unwrap();
+        cache.synced_file(&new);
+        assert_eq!(cache.lose(), 2, "the overwrite and the new name");
+        assert_eq!(fs::read(&old).unwrap(), b"before");
+        assert!(!new.exists(), "its directory was never fsynced");
     }
 }
