@@ -123,13 +123,12 @@ impl ReplayBuffer {
                 header_hash.finish()
             )));
         }
-        let header = Header::parse(&mut fields).map_err(corrupt)?;
+        let mut header = Header::parse(&mut fields).map_err(corrupt)?;
 
         if header.shapes != shapes {
             return Err(HerError::ShapeMismatch { path: path.to_path_buf(), expected: shapes, found: header.shapes });
         }
         // `n_step` shapes sampling only and is not stored: the expected configuration's is taken.
-        let mut header = header;
         if let Some(expected) = config {
             header.config.n_step = expected.n_step;
             if *expected != header.config {

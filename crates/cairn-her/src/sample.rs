@@ -139,9 +139,15 @@ impl ReplayBuffer {
             let meta = self.meta[row];
             let t = meta.step as usize;
             let len = meta.episode_len as usize;
-            let next = self.ring(row + 1);
             let relabel = strategy != GoalStrategy::None && rng.random_range(0..=k) != 0;
             let source = if relabel { strategy.relabel_source(t, len, rng) } else { None };
+            let relabelled_row = source.map(|s| {
+                let start = if row >= t { row - t } else { row + capacity - t };
+                self.ring(start + s)
+            });
+            // The state the row bootstraps from: s_{t+1}, or s_{t+m} for an n-step row (its reward and end with it).
+            let n_step = (self.config.n_step > 1).then(|| self.n_step_return(row, relabelled_row, reward));
+            let next = n_step.as_ref().map_or_else(|| self.ring(row + 1), |n| n.last);
 
             let current = &self.values[row * width..(row + 1) * width];
             let following = &self.values[next * width..(next + 1) * width];
@@ -149,10 +155,6 @@ impl ReplayBuffer {
             batch.next_observations[i * o..(i + 1) * o].copy_from_slice(&following[..o]);
             batch.next_achieved_goals[i * g..(i + 1) * g].copy_from_slice(&following[achieved..achieved + g]);
             batch.actions[i * a..(i + 1) * a].copy_from_slice(&current[action..action + a]);
-            let relabelled_row = source.map(|s| {
-                let start = if row >= t { row - t } else { row + capacity - t };
-                self.ring(start + s)
-            });
             match relabelled_row {
                 Some(source_row) => {
                     let goal = &self.values[source_row * width + achieved..source_row * width + achieved + g];
@@ -168,20 +170,17 @@ impl ReplayBuffer {
             batch.episode_ids[i] = meta.episode_id;
             batch.steps[i] = meta.step;
             batch.goal_sources[i] = source.map(|s| s as u32);
-            batch.return_steps[i] = 1;
-            // Termination counts only for the original goal: a relabelled goal ends nothing by itself.
-            batch.dones[i] = source.is_none() && meta.terminated && t + 1 == len;
-            if self.config.n_step > 1 {
-                let n_step = self.n_step_return(row, relabelled_row, reward);
-                let last = &self.values[n_step.last * width..(n_step.last + 1) * width];
-                batch.next_observations[i * o..(i + 1) * o].copy_from_slice(&last[..o]);
-                batch.next_achieved_goals[i * g..(i + 1) * g].copy_from_slice(&last[achieved..achieved + g]);
-                if relabelled_row.is_none() {
-                    batch.next_goals[i * g..(i + 1) * g].copy_from_slice(&last[desired..desired + g]);
+            match n_step {
+                Some(n_step) => {
+                    batch.rewards[i] = n_step.reward;
+                    batch.dones[i] = n_step.done;
+                    batch.return_steps[i] = n_step.steps;
                 }
-                batch.rewards[i] = n_step.reward;
-                batch.dones[i] = n_step.done;
-                batch.return_steps[i] = n_step.steps;
+                None => {
+                    batch.return_steps[i] = 1;
+                    // Termination counts only for the original goal: a relabelled goal ends nothing by itself.
+                    batch.dones[i] = source.is_none() && meta.terminated && t + 1 == len;
+                }
             }
         }
         if self.config.n_step > 1 {
