@@ -212,6 +212,13 @@ impl Context<'_> {
         self.components[c].range.len()
     }
 
+    /// Whether the final task is met at state `t` of episode `e`, by the env's own test: the whole achieved goal
+    /// within the success threshold of the final goal.
+    pub(crate) fn task_met(&self, e: usize, t: usize) -> bool {
+        let episode = self.episodes[e];
+        distance(&episode.achieved_goals[t], episode.final_goal()) <= self.threshold
+    }
+
     /// Whether component `c` keeps its value at `t` of episode `e` over the next `HOLD` states (held from a
     /// settling or a contact on: the fingers closed on the block at the grasp), or with `up_to`, over the `HOLD`
     /// before it (held up to a via-point: still closed on the block at the carry's end, where the next step lets go).

@@ -25,6 +25,11 @@
 //! quorum of them, is `{ now = .. }`; any other `now`.
 //! Consecutive identical subgoals are one; two within [`MERGE`] of the episode are one where the later asks for
 //! all the earlier did, or where they ask for different components (their union); the final task ends the list.
+//! A keyframe at whose state the final task is already met (the whole goal within the env's threshold) in a quorum
+//! of the episodes is the final task, and ends the list there: ChestPick's release (the block in, the finger open)
+//! with the gripper already within the threshold of its final place is the hand-written file's last subgoal, and
+//! a subgoal of its own before the final task, differing only by the gripper's few centimetres, would leave the
+//! final goal nothing to learn but that step (its direct test from the reset state then lags).
 
 use cairn_demo::{Decomposition, Source, Subgoal};
 
@@ -207,6 +212,13 @@ fn relative(cx: &Context<'_>, k: &Keyframe, c: usize) -> Option<Source> {
     Some(if offset.iter().all(|o| *o == 0.0) { source } else { source.with_offset(offset) })
 }
 
+/// In how many episodes the final task is already met at keyframe `k`'s state, where that is a quorum of them: the
+/// keyframe is then the final task's own.
+fn completes_task(cx: &Context<'_>, k: &Keyframe) -> Option<usize> {
+    let met: Vec<Option<usize>> = k.times.iter().enumerate().map(|(e, t)| t.filter(|&t| cx.task_met(e, t))).collect();
+    cx.quorate(&met).then(|| met.iter().flatten().count())
+}
+
 fn subgoals(cx: &Context<'_>, keyframes: &[Keyframe], task: Option<String>) -> (Decomposition, Vec<Evidence>) {
     let final_task: Subgoal = Subgoal {
         name: Some("final".into()),
@@ -217,6 +229,7 @@ fn subgoals(cx: &Context<'_>, keyframes: &[Keyframe], task: Option<String>) -> (
     // A component once asked to be at its final value stays there: the subgoals are a sequence, and a later one
     // that let it go would undo an earlier (an episode whose object settled late says otherwise; the order wins).
     let mut finished: std::collections::BTreeSet<String> = std::collections::BTreeSet::new();
+    let mut completed_by: Option<(&Keyframe, usize)> = None;
     for k in keyframes {
         let mut subgoal = subgoal_at(cx, k);
         for (c, source) in &mut subgoal.goal {
@@ -226,6 +239,10 @@ fn subgoals(cx: &Context<'_>, keyframes: &[Keyframe], task: Option<String>) -> (
         }
         if subgoal.goal == final_task.goal || subgoals.last().is_some_and(|s| s.goal == subgoal.goal) {
             continue;
+        }
+        if let Some(met) = completes_task(cx, k) {
+            completed_by = Some((k, met));
+            break;
         }
         let mut shares = cx.shares(&k.times);
         // Moments after the last one: if this one asks for all the last did, it replaces it; if the two ask for
@@ -254,13 +271,15 @@ fn subgoals(cx: &Context<'_>, keyframes: &[Keyframe], task: Option<String>) -> (
         finished.extend(subgoal.goal.iter().filter(|(c, s)| s.is_final_of_itself(c)).map(|(c, _)| c.clone()));
         subgoals.push(subgoal);
     }
-    evidence.push(Evidence {
-        what: "the final task: every component at its final value".into(),
-        episodes: cx.episodes.len(),
-        of: cx.episodes.len(),
-        at: 1.0,
-        spread: 0.0,
-    });
+    let what = match completed_by {
+        Some((k, met)) => format!(
+            "the final task: every component at its final value (met already as {}, in {met} of {})",
+            k.what,
+            cx.episodes.len()
+        ),
+        None => "the final task: every component at its final value".into(),
+    };
+    evidence.push(Evidence { what, episodes: cx.episodes.len(), of: cx.episodes.len(), at: 1.0, spread: 0.0 });
     for (i, subgoal) in subgoals.iter_mut().enumerate() {
         subgoal.name = Some(format!("step-{}", i + 1));
     }
@@ -328,6 +347,51 @@ mod tests {
         let elsewhere = goal(&[("agent", Source::constant(vec![0.5, 0.0])), ("pressed", Source::now())]);
         assert!(union(&at_button, &elsewhere).is_none(), "two places for the agent");
         assert!(implies(&both, &at_button) && !implies(&at_button, &both));
+    }
+
+    /// Three width-1 components: the door settles at state 2, the block at 6, and the gripper, 0.08 from its final
+    /// value until the last state (beyond one component's tolerance, within the env's threshold on the whole goal),
+    /// at 9. The block's settling meets the final task already: it is the final task, not a subgoal before it.
+    #[test]
+    fn a_stage_at_which_the_task_is_already_met_is_the_final_task() {
+        let state = |t: usize| {
+            let door = if t >= 2 { 1.0 } else { 0.5 * t as f32 };
+            let block = if t >= 6 { 2.0 } else { 0.0 };
+            let gripper = if t >= 9 { 3.0 } else { 3.08 };
+            vec![door, block, gripper]
+        };
+        let episode = RecordedEpisode {
+            observations: vec![vec![9.0]; 10],
+            achieved_goals: (0..10).map(state).collect(),
+            desired_goals: vec![vec![1.0, 2.0, 3.0]; 10],
+            actions: Vec::new(),
+        };
+        let episodes = Episodes {
+            task: None,
+            observation_layout: Layout::new([("x", 1)]).unwrap(),
+            goal_layout: Layout::new([("door", 1), ("block", 1), ("gripper", 1)]).unwrap(),
+            success_threshold: 0.1,
+            action_dim: None,
+            episodes: vec![episode],
+        };
+        let inferred = infer(&episodes).unwrap();
+        let subgoals = &inferred.decomposition.subgoals;
+        assert_eq!(subgoals.len(), 2, "{subgoals:?}");
+        assert_eq!(subgoals[0].goal["door"], Source::final_goal());
+        assert_eq!(subgoals[0].goal["block"], Source::now());
+        let last = inferred.evidence.last().unwrap();
+        assert!(last.what.contains("met already as block settle(s) at the final value, in 1 of 1"), "{}", last.what);
+        // The gripper 0.2 off instead: the task is not met as the block settles, which stays a stage of its own.
+        let mut far = episodes.clone();
+        for goal in &mut far.episodes[0].achieved_goals[..9] {
+            goal[2] = 3.2;
+        }
+        let kept = infer(&far).unwrap().decomposition.subgoals;
+        assert_eq!(kept.len(), 3, "{kept:?}");
+        assert_eq!(
+            (kept[1].goal["block"].clone(), kept[1].goal["gripper"].clone()),
+            (Source::final_goal(), Source::now())
+        );
     }
 
     #[test]

@@ -31,7 +31,7 @@ fn every_shipped_task_gets_a_decomposition_that_binds() {
 }
 
 /// ChestPick from three noisy episodes (noise 0.1): the hand-written four stages (open the lid, grasp, carry over
-/// the chest, release) are all there, the carry within the success threshold of the hand-written point, though
+/// the chest, release as the final task) are all there and no more, the carry within the success threshold of the hand-written point, though
 /// the noisy carries pass over the chest 4 cm apart in height and one sets the block down 2 cm off the centre.
 #[test]
 fn noisy_chest_pick_episodes_keep_the_carry_over_the_chest() {
@@ -57,9 +57,11 @@ fn noisy_chest_pick_episodes_keep_the_carry_over_the_chest() {
     assert_eq!(carrying.goal["finger"], cairn_demo::Source::constant(vec![0.03]), "{text}");
     assert!(matches!(&carrying.goal["gripper"].origin, cairn_demo::Origin::Now(Some(of)) if of == "block"), "{text}");
     assert!(text.contains("gripper at block as it moves: in 3 of 3"), "the grasp in every episode:\n{text}");
-    // The release: the block and the finger settle together, at about the same time in every episode.
-    let release = inferred.evidence.iter().find(|e| e.what.contains("block settle")).expect(&text);
-    assert!(release.spread <= 0.15, "settling spread {}:\n{text}", release.spread);
+    // The release is the final task, as in the hand-written file: the block and the finger settle with the
+    // gripper already within the threshold of its final place, so no subgoal stands between the carry and it.
+    assert_eq!(subgoals.len(), 4, "open the lid, grasp, carry, the final task:\n{text}");
+    let last = inferred.evidence.last().unwrap();
+    assert!(last.what.contains("met already as") && last.what.contains("block settle"), "{text}");
 }
 
 /// ChestPush from three episodes with noise 0.3 on every action, recorded in closed loop (the solver decides each
