@@ -28,8 +28,9 @@
 //! A keyframe at whose state the final task is already met (the whole goal within the env's threshold) in a quorum
 //! of the episodes is the final task, and ends the list there: ChestPick's release (the block in, the finger open)
 //! with the gripper already within the threshold of its final place is the hand-written file's last subgoal, and
-//! a subgoal of its own before the final task, differing only by the gripper's few centimetres, would leave the
-//! final goal nothing to learn but that step (its direct test from the reset state then lags).
+//! a subgoal of its own before the final task, differing only by the gripper's few centimetres, gives the final
+//! goal only once the block is in (the runs with such a file tested lower on the final goal from the reset state;
+//! `docs/decompose.md`).
 
 use cairn_demo::{Decomposition, Source, Subgoal};
 
