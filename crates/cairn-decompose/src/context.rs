@@ -215,8 +215,7 @@ impl Context<'_> {
     /// Whether the final task is met at state `t` of episode `e`, by the env's own test: the whole achieved goal
     /// within the success threshold of the final goal.
     pub(crate) fn task_met(&self, e: usize, t: usize) -> bool {
-        let episode = self.episodes[e];
-        distance(&episode.achieved_goals[t], episode.final_goal()) <= self.threshold
+        task_met(self.episodes[e], t, self.threshold)
     }
 
     /// Whether component `c` keeps its value at `t` of episode `e` over the next `HOLD` states (held from a
@@ -227,6 +226,12 @@ impl Context<'_> {
         let states = if up_to { t.saturating_sub(HOLD)..=t } else { t..=(t + HOLD).min(self.steps(e)) };
         states.into_iter().all(|s| distance(self.goal(e, s, c), at) <= self.tol)
     }
+}
+
+/// Whether the final task is met at state `t` of `episode`: the whole achieved goal within `threshold` of the final
+/// goal (the env's own test of success).
+pub(crate) fn task_met(episode: &RecordedEpisode, t: usize, threshold: f64) -> bool {
+    distance(&episode.achieved_goals[t], episode.final_goal()) <= threshold
 }
 
 /// A component's track in one episode. It settles at the value it ends at, not at the desired goal's: a successful

@@ -35,7 +35,7 @@
 use cairn_demo::{Decomposition, Source, Subgoal};
 
 use crate::context::{
-    Component, Context, Keyframe, Relation, centimetres, consensus, distance, median, rounded, track,
+    Component, Context, Keyframe, Relation, centimetres, consensus, median, rounded, task_met, track,
 };
 use crate::keyframes::{contacts, observation_references, settlings, via_points};
 use crate::{DecomposeError, Episodes, RecordedEpisode};
@@ -83,11 +83,8 @@ pub fn infer(episodes: &Episodes) -> Result<Inferred, DecomposeError> {
         .iter()
         .map(|c| Component { name: c.name.clone(), range: episodes.goal_layout.range(&c.name).unwrap() })
         .collect();
-    let used: Vec<&RecordedEpisode> = episodes
-        .episodes
-        .iter()
-        .filter(|e| distance(&e.achieved_goals[e.len() - 1], e.final_goal()) <= threshold)
-        .collect();
+    let used: Vec<&RecordedEpisode> =
+        episodes.episodes.iter().filter(|e| task_met(e, e.len() - 1, threshold)).collect();
     if used.is_empty() {
         return Err(DecomposeError::NoSuccessfulEpisode { episodes: episodes.episodes.len() });
     }
