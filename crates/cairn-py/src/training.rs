@@ -18,7 +18,7 @@ pub struct TrainOptions {
     pub variant: String,
     /// Seed of everything random in the run (default 11).
     pub seed: u64,
-    /// Schedule profile: `smoke`, `quick`, `paper` (the default), `fast`, or a `.toml` path.
+    /// Schedule profile: `smoke`, `quick`, `paper` (the default), `fast`, `faster`, or a `.toml` path.
     pub profile: String,
     /// A TOML file of overrides, merged after the profile.
     pub config: Option<PathBuf>,

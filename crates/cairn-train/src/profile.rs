@@ -3,7 +3,9 @@
 //! A profile has a `description`, a `[train]` table merged into every run's configuration, an `[epochs]` table
 //! giving the epochs of each task, and an optional `[ablate]` table read by `cargo xtask ablate` (its default
 //! matrix). The files of `profiles/` are compiled into the binary, so `--profile quick` works anywhere; a path to a
-//! `.toml` file works too.
+//! `.toml` file works too. A profile may name another in `extends = "fast"`: it is then that profile with its own
+//! `[train]` keys, `[epochs]` lines and `[ablate]` table laid over it, and a task it does not list runs the task's own
+//! budget for the profile it extends.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -20,7 +22,11 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ("quick", include_str!("../../../profiles/quick.toml")),
     ("paper", include_str!("../../../profiles/paper.toml")),
     ("fast", include_str!("../../../profiles/fast.toml")),
+    ("faster", include_str!("../../../profiles/faster.toml")),
 ];
+
+/// How deep `extends` may chain before it is taken for a cycle.
+const MAX_EXTENDS: usize = 8;
 
 /// A parsed profile.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -28,16 +34,24 @@ pub const BUILTIN: &[(&str, &str)] = &[
 pub struct Profile {
     /// What the profile is for.
     pub description: String,
+    /// The profile this one is laid over (a built-in name or a `.toml` path), if any. After loading, its tables are
+    /// already merged into this one's.
+    #[serde(default)]
+    pub extends: Option<String>,
     /// Overrides merged into every run's configuration.
     #[serde(default)]
     pub train: toml::Table,
     /// Epochs per task name.
+    #[serde(default)]
     pub epochs: BTreeMap<String, usize>,
     /// The default matrix of `cargo xtask ablate` (not read by the trainer).
     #[serde(default)]
     pub ablate: toml::Table,
     #[serde(skip)]
     name: String,
+    /// The names of the profiles this one extends, nearest first: where a task's own budget is looked up.
+    #[serde(skip)]
+    ancestors: Vec<String>,
 }
 
 impl Profile {
@@ -46,11 +60,15 @@ impl Profile {
     /// # Errors
     /// [`TrainError::UnknownProfile`] for an unknown name.
     pub fn builtin(name: &str) -> Result<Self, TrainError> {
+        Self::builtin_at(name, 0)
+    }
+
+    fn builtin_at(name: &str, depth: usize) -> Result<Self, TrainError> {
         let (_, text) = BUILTIN.iter().find(|(n, _)| *n == name).ok_or_else(|| TrainError::UnknownProfile {
             name: name.to_string(),
             known: BUILTIN.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", "),
         })?;
-        Self::parse(text, name)
+        Self::parse(text, name, depth)
     }
 
     /// The names of the built-in profiles, in the order of `profiles/`'s documentation.
@@ -64,19 +82,47 @@ impl Profile {
     /// # Errors
     /// An unknown name, an unreadable file or a malformed profile.
     pub fn load(spec: &str) -> Result<Self, TrainError> {
+        Self::load_at(spec, 0)
+    }
+
+    fn load_at(spec: &str, depth: usize) -> Result<Self, TrainError> {
         if Path::new(spec).extension().is_some_and(|e| e == "toml") {
             let text = std::fs::read_to_string(spec).map_err(|e| TrainError::io(spec, e))?;
-            Self::parse(&text, spec)
+            Self::parse(&text, spec, depth)
         } else {
-            Self::builtin(spec)
+            Self::builtin_at(spec, depth)
         }
     }
 
-    fn parse(text: &str, name: &str) -> Result<Self, TrainError> {
+    fn parse(text: &str, name: &str, depth: usize) -> Result<Self, TrainError> {
         let mut profile: Self =
             toml::from_str(text).map_err(|e| TrainError::malformed(format!("profile `{name}`"), e))?;
         profile.name = name.to_string();
-        Ok(profile)
+        let Some(parent) = profile.extends.clone() else { return Ok(profile) };
+        if depth >= MAX_EXTENDS {
+            return Err(TrainError::malformed(
+                format!("profile `{name}`"),
+                format!("`extends` chains more than {MAX_EXTENDS} profiles deep (a cycle?)"),
+            ));
+        }
+        let base = Self::load_at(&parent, depth + 1)?;
+        Ok(profile.laid_over(base))
+    }
+
+    /// This profile's tables laid over `base`'s: `[train]` key by key (nested tables merged), `[epochs]` line by
+    /// line, `[ablate]` whole when this one has it.
+    fn laid_over(mut self, base: Self) -> Self {
+        let mut train = base.train;
+        merge_tables(&mut train, std::mem::take(&mut self.train));
+        self.train = train;
+        let mut epochs = base.epochs;
+        epochs.append(&mut self.epochs);
+        self.epochs = epochs;
+        if self.ablate.is_empty() {
+            self.ablate = base.ablate;
+        }
+        self.ancestors = std::iter::once(base.name).chain(base.ancestors).collect();
+        self
     }
 
     /// The profile's name (or path).
@@ -102,7 +148,8 @@ impl Profile {
     /// # Errors
     /// [`TrainError::NoEpochs`] when neither gives one.
     pub fn epochs_for(&self, task: &Task) -> Result<usize, TrainError> {
-        self.epochs(task.name()).or_else(|e| task.epochs(&self.name).ok_or(e))
+        self.epochs(task.name())
+            .or_else(|e| std::iter::once(&self.name).chain(&self.ancestors).find_map(|name| task.epochs(name)).ok_or(e))
     }
 
     /// This profile with `task`'s own budget for it ([`Task::with_epochs`]) added to its `[epochs]` table, where
@@ -114,6 +161,18 @@ impl Profile {
             self.epochs.insert(task.name().to_string(), epochs);
         }
         self
+    }
+}
+
+/// Lays `over` onto `base`, key by key: a table in both is merged the same way, anything else in `over` replaces.
+fn merge_tables(base: &mut toml::Table, over: toml::Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(toml::Value::Table(below)), toml::Value::Table(above)) => merge_tables(below, above),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
     }
 }
 
@@ -191,7 +250,56 @@ mod tests {
         assert_eq!(paper.epochs("door-key-15").unwrap(), 31);
         assert_eq!(paper.epochs("door-key-35").unwrap(), 71);
         assert_eq!(Profile::builtin("fast").unwrap().epochs("chest-push").unwrap(), 20);
-        assert!(Profile::builtin("fastest").unwrap_err().to_string().contains("smoke, quick, paper, fast"));
+        assert!(Profile::builtin("fastest").unwrap_err().to_string().contains("smoke, quick, paper, fast, faster"));
+    }
+
+    #[test]
+    fn a_profile_that_extends_another_is_that_one_with_its_own_keys_laid_over() {
+        let fast = Profile::builtin("fast").unwrap();
+        let faster = Profile::builtin("faster").unwrap();
+        assert_eq!(faster.extends.as_deref(), Some("fast"));
+        assert_eq!(faster.epochs, fast.epochs, "the budgets are fast's");
+        assert_eq!(faster.ablate, fast.ablate);
+        let train = |p: &Profile, section: &str, key: &str| p.train[section][key].clone();
+        assert_eq!(train(&faster, "schedule", "updates_per_episode"), train(&fast, "schedule", "updates_per_episode"));
+        assert_eq!(train(&faster, "her", "capacity"), train(&fast, "her", "capacity"));
+        let width = toml::Value::Array(vec![toml::Value::Integer(128); 3]);
+        assert_eq!(faster.train["ddpg"]["learner"]["hidden"], width);
+        assert_eq!(faster.train["sac"]["learner"]["hidden"], width);
+        // A task's own budget for the extended profile serves the one that extends it.
+        let own = Task::single_goal("my-reach", || Box::new(cairn_env::envs::PointReach::new())).with_epochs("fast", 7);
+        assert_eq!(faster.epochs_for(&own).unwrap(), 7);
+        // And it resolves to a run of the narrower networks under fast's schedule.
+        let run = RunConfig::new("chest-push", crate::Algo::DDPG, crate::Variant::Ad, 11, "");
+        let config = resolve(run, &faster, None, &[], None).unwrap();
+        assert_eq!(config.run.profile, "faster");
+        assert_eq!(config.run.epochs, 20);
+    }
+
+    #[test]
+    fn a_file_profile_overrides_the_one_it_extends_and_a_cycle_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("mine.toml");
+        std::fs::write(
+            &path,
+            "description = \"mine\"\nextends = \"fast\"\n[train]\nschedule.updates_per_episode = 4\n\
+             [epochs]\nchest-push = 3\n",
+        )
+        .unwrap();
+        let mine = Profile::load(path.to_str().unwrap()).unwrap();
+        assert_eq!(mine.epochs("chest-push").unwrap(), 3);
+        assert_eq!(mine.epochs("block-stack").unwrap(), 120, "the others are fast's");
+        assert_eq!(mine.train["schedule"]["updates_per_episode"], toml::Value::Integer(4));
+        assert_eq!(mine.train["schedule"]["cycles_per_epoch"], toml::Value::Integer(20));
+        let cycle = dir.path().join("cycle.toml");
+        std::fs::write(&cycle, format!("description = \"c\"\nextends = {:?}\n", cycle.to_str().unwrap())).unwrap();
+        let err = Profile::load(cycle.to_str().unwrap()).unwrap_err().to_string();
+        assert!(err.contains("cycle"), "{err}");
+        let unknown = dir.path().join("unknown.toml");
+        std::fs::write(&unknown, "description = \"u\"\nextends = \"fastest\"\n").unwrap();
+        assert!(
+            Profile::load(unknown.to_str().unwrap()).unwrap_err().to_string().contains("unknown profile `fastest`")
+        );
     }
 
     #[test]

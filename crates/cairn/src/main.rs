@@ -76,7 +76,7 @@ struct TrainArgs {
     /// Seed of everything random in the run (the paper's seeds: 11, 22, 33, ...).
     #[arg(long, default_value_t = 11)]
     seed: u64,
-    /// Schedule profile: smoke (seconds, CI), quick (the README's ablation), paper (the paper's), fast (tuned to wall time), or a .toml path.
+    /// Schedule profile: smoke (seconds, CI), quick (the README's ablation), paper (the paper's), fast (tuned to wall time), faster (fast with 128-wide networks), or a .toml path.
     #[arg(long, default_value = "paper")]
     profile: String,
     /// A TOML file of configuration overrides, merged after the profile.

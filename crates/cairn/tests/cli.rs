@@ -58,7 +58,8 @@ fn tasks_json_is_machine_readable() {
     assert_eq!(door["views"], serde_json::json!([]));
     // A sanity task's budgets come from its catalogue entry, not from the profiles' tables.
     let point = v.as_array().unwrap().iter().find(|t| t["name"] == "point-reach").unwrap();
-    assert_eq!(point["epochs"], serde_json::json!({"fast": 5, "paper": 10, "quick": 3, "smoke": 2}));
+    // `faster` extends `fast`, so it takes the task's budget for `fast`.
+    assert_eq!(point["epochs"], serde_json::json!({"fast": 5, "faster": 5, "paper": 10, "quick": 3, "smoke": 2}));
     assert_eq!(point["scripted"], false);
 }
 
