@@ -13,6 +13,13 @@ pub enum Plan {
     /// An episode that is not demonstrated: the final goal (the last subgoal) throughout, with the last subtask
     /// index.
     FinalGoal,
+    /// A demonstrated episode that starts where subgoals `0 .. subtask` are already achieved, in a state of a
+    /// scripted demonstration ([`crate::Rollout::start_after`]): subgoals `subtask, subtask + 1, ...` in order,
+    /// switching as in [`Plan::Demonstrated`], up to the last one.
+    DemonstratedFrom {
+        /// The first subgoal handed over.
+        subtask: usize,
+    },
     /// Subgoals `0 ..= up_to` in order, switching as in [`Plan::Demonstrated`] but never past `up_to`: the chained
     /// test mode for subtask `up_to`.
     Chained {
@@ -32,12 +39,13 @@ impl Plan {
         let last = count - 1;
         let (first, stop) = match self {
             Self::Demonstrated => (0, last),
+            Self::DemonstratedFrom { subtask } => (subtask, last),
             Self::FinalGoal => (last, last),
             Self::Chained { up_to } => (0, up_to),
             Self::Direct { subtask } => (subtask, subtask),
         };
-        if stop > last {
-            return Err(DemoError::SubgoalIndex { index: stop, count });
+        if stop > last || first > stop {
+            return Err(DemoError::SubgoalIndex { index: stop.max(first), count });
         }
         Ok((first, stop))
     }
@@ -164,10 +172,11 @@ impl EpisodeTracker {
         self.plan
     }
 
-    /// Whether the episode is demonstrated ([`Plan::Demonstrated`]).
+    /// Whether the episode is demonstrated ([`Plan::Demonstrated`], or [`Plan::DemonstratedFrom`] a
+    /// demonstration's state).
     #[must_use]
     pub fn is_demonstrated(&self) -> bool {
-        self.plan == Plan::Demonstrated
+        matches!(self.plan, Plan::Demonstrated | Plan::DemonstratedFrom { .. })
     }
 
     /// Steps taken so far.

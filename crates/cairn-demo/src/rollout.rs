@@ -92,8 +92,77 @@ impl Rollout {
         seed: u64,
         recording: Recording,
     ) -> Result<Self, DemoError> {
+        let observation = env.reset(seed);
+        let final_goal = observation.desired_goal.clone();
+        Self::begin(env, demonstrator, plan, observation, final_goal, recording)
+    }
+
+    /// Resets `env` with `seed` and plays `actions` (a scripted solver's for that seed, in the env's units) while a
+    /// demonstrated plan hands its subgoals over, until subgoal `until` is current (subgoals `0 .. until` achieved
+    /// in order) or the actions run out; then starts `plan` in the state reached. The episode, and what it records,
+    /// begins there; the env's own step count goes on from the prefix (its time limit counts the prefix's steps).
+    /// [`Plan::Demonstrated`] becomes [`Plan::DemonstratedFrom`] the subgoal reached; any other plan is kept. Returns
+    /// the rollout and the subgoal reached (`until`, or fewer). A prefix that ends the episode is dropped: the env is
+    /// reset with `seed` again and `plan` starts there (subgoal 0 reached). Nothing of the prefix is recorded: this
+    /// is a start in a demonstration's state (Nair et al. 2018's resets to demonstration states).
+    ///
+    /// # Errors
+    /// [`DemoError::SubgoalIndex`] for an `until` the decomposition does not have; as [`Rollout::start`]; the env's
+    /// error for a bad action.
+    pub fn start_after<E: GoalEnv + ?Sized>(
+        env: &mut E,
+        demonstrator: &Demonstrator,
+        plan: Plan,
+        seed: u64,
+        actions: &[Vec<f32>],
+        until: usize,
+        recording: Recording,
+    ) -> Result<(Self, usize), DemoError> {
         let mut observation = env.reset(seed);
         let final_goal = observation.desired_goal.clone();
+        let mut prefix = demonstrator.start_plan(
+            Plan::Chained { up_to: until },
+            &final_goal,
+            &observation.achieved_goal,
+            &observation.observation,
+        )?;
+        env.set_desired_goal(prefix.desired_goal())?;
+        for action in actions {
+            if prefix.subtask() == until {
+                break;
+            }
+            let step = env.step(action)?;
+            if step.terminated || step.truncated {
+                return Ok((Self::start(env, demonstrator, plan, seed, recording)?, 0));
+            }
+            observation = step.observation;
+            let reward = &env.spec().reward;
+            demonstrator.step(
+                &mut prefix,
+                reward,
+                &final_goal,
+                &observation.achieved_goal,
+                &observation.observation,
+            )?;
+            env.set_desired_goal(prefix.desired_goal())?;
+        }
+        let reached = prefix.subtask();
+        let plan = match plan {
+            Plan::Demonstrated if reached > 0 => Plan::DemonstratedFrom { subtask: reached },
+            other => other,
+        };
+        Ok((Self::begin(env, demonstrator, plan, observation, final_goal, recording)?, reached))
+    }
+
+    /// Starts `plan` in `observation`, the env's current state, aiming at `final_goal`.
+    fn begin<E: GoalEnv + ?Sized>(
+        env: &mut E,
+        demonstrator: &Demonstrator,
+        plan: Plan,
+        mut observation: GoalObservation,
+        final_goal: Vec<f32>,
+        recording: Recording,
+    ) -> Result<Self, DemoError> {
         let tracker =
             demonstrator.start_plan(plan, &final_goal, &observation.achieved_goal, &observation.observation)?;
         env.set_desired_goal(tracker.desired_goal())?;

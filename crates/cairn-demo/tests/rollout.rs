@@ -89,3 +89,86 @@ fn a_file_that_fails_validation_is_named() {
     assert!(err.starts_with(&format!("`{}`: the decomposition has no subgoal", path.display())), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The env actions of a demonstrated episode from `seed`, and the step at which its first subgoal was achieved.
+fn scripted(demo: &Demonstrator, seed: u64) -> (Vec<Vec<f32>>, usize) {
+    let mut env = PointReach::new();
+    let mut rollout = Rollout::start(&mut env, demo, Plan::Demonstrated, seed, Recording::On).unwrap();
+    let mut actions = Vec::new();
+    while !rollout.is_done() {
+        let action = towards_goal(rollout.observation());
+        rollout.step(&mut env, demo, &action).unwrap();
+        actions.push(action);
+    }
+    (actions, rollout.tracker().switches()[0])
+}
+
+#[test]
+fn a_start_after_a_demonstration_goes_on_from_the_state_where_its_subgoals_were_achieved() {
+    let demo = demonstrator();
+    let (actions, switch) = scripted(&demo, 4);
+    // The same episode stepped by hand: the state right after the first subgoal was achieved.
+    let mut env = PointReach::new();
+    env.reset(4);
+    let mut expected = None;
+    for action in &actions[..switch] {
+        expected = Some(env.step(action).unwrap().observation);
+    }
+    let expected = expected.unwrap();
+
+    let mut env = PointReach::new();
+    let (mut rollout, reached) =
+        Rollout::start_after(&mut env, &demo, Plan::Demonstrated, 4, &actions, 1, Recording::On).unwrap();
+    assert_eq!(reached, 1);
+    assert_eq!(rollout.tracker().plan(), Plan::DemonstratedFrom { subtask: 1 });
+    assert!(rollout.tracker().is_demonstrated());
+    assert_eq!(rollout.subtask(), 1);
+    assert_eq!(rollout.observation().achieved_goal, expected.achieved_goal);
+    assert_eq!(rollout.observation().desired_goal, rollout.final_goal(), "the final goal is handed over");
+    assert_eq!(env.observe().unwrap().desired_goal, rollout.final_goal());
+    while !rollout.is_done() {
+        let action = towards_goal(rollout.observation());
+        rollout.step(&mut env, &demo, &action).unwrap();
+    }
+    // The prefix is not recorded, and the env's time limit counted its steps.
+    assert_eq!(rollout.episode().unwrap().len(), env.spec().max_episode_steps - switch);
+    assert_eq!(rollout.episode().unwrap().observations[..2], expected.observation[..2]);
+    let stored = rollout.finish(&demo).unwrap();
+    assert_eq!(stored.len(), 1, "one subgoal was left: the episode labelled with it");
+    assert_eq!(stored[0].desired_goal(0), rollout.final_goal());
+
+    // Subgoal 0 asked for, or no actions: a plain demonstrated start, as `Rollout::start` makes it.
+    for (actions, until) in [(&actions[..], 0), (&[][..], 1)] {
+        let mut env = PointReach::new();
+        let (rollout, reached) =
+            Rollout::start_after(&mut env, &demo, Plan::Demonstrated, 4, actions, until, Recording::On).unwrap();
+        assert_eq!(reached, 0);
+        assert_eq!(
+            rollout,
+            Rollout::start(&mut PointReach::new(), &demo, Plan::Demonstrated, 4, Recording::On).unwrap()
+        );
+    }
+    // A plan that is not demonstrated keeps its subgoal; a subgoal the decomposition lacks is an error.
+    let (final_goal, _) =
+        Rollout::start_after(&mut PointReach::new(), &demo, Plan::FinalGoal, 4, &actions, 1, Recording::Off).unwrap();
+    assert_eq!(final_goal.tracker().plan(), Plan::FinalGoal);
+    let err = Rollout::start_after(&mut PointReach::new(), &demo, Plan::Demonstrated, 4, &actions, 2, Recording::Off)
+        .unwrap_err();
+    assert!(err.to_string().contains("subgoal index 2"), "{err}");
+    let err = Rollout::start(&mut PointReach::new(), &demo, Plan::DemonstratedFrom { subtask: 2 }, 4, Recording::Off)
+        .unwrap_err();
+    assert!(err.to_string().contains("subgoal index 2"), "{err}");
+}
+
+#[test]
+fn a_prefix_that_ends_the_episode_is_dropped_for_a_fresh_start() {
+    let demo = demonstrator();
+    // Standing still for the whole time limit never reaches the centre (seed 4 does not start there).
+    let still = vec![vec![0.0, 0.0]; PointReach::new().spec().max_episode_steps + 5];
+    let mut env = PointReach::new();
+    let (rollout, reached) =
+        Rollout::start_after(&mut env, &demo, Plan::Demonstrated, 4, &still, 1, Recording::On).unwrap();
+    assert_eq!(reached, 0);
+    assert!(!rollout.is_done());
+    assert_eq!(rollout, Rollout::start(&mut PointReach::new(), &demo, Plan::Demonstrated, 4, Recording::On).unwrap());
+}

@@ -44,11 +44,25 @@ pub struct DemonstrationsConfig {
     /// replaying its plan with `noise` added; the same episodes without noise (default off: the plan, as recorded
     /// before the option existed).
     pub closed_loop: bool,
+    /// The share of training episodes that start in a state of a scripted demonstration instead of the reset
+    /// state (Nair et al. 2018's resets to demonstration states; 0, the default: every episode from the reset, as
+    /// the paper). Such an episode's reset is replayed under the task's scripted solver (never the file's
+    /// episodes, whose env states cannot be restored) until a subgoal drawn uniformly from the second to the last
+    /// is current; the agent goes on from there, demonstrated episodes handed the subgoals from that one on.
+    pub starts: f64,
 }
 
 impl Default for DemonstrationsConfig {
     fn default() -> Self {
-        Self { episodes: 100, batch_share: 0.125, noise: 0.0, first_seed: 1_000_000, from: None, closed_loop: false }
+        Self {
+            episodes: 100,
+            batch_share: 0.125,
+            noise: 0.0,
+            first_seed: 1_000_000,
+            from: None,
+            closed_loop: false,
+            starts: 0.0,
+        }
     }
 }
 
@@ -73,6 +87,9 @@ impl DemonstrationsConfig {
         }
         if !(0.0..=1.0).contains(&self.noise) {
             return Err(TrainError::out_of_range("demonstrations.noise", self.noise, "0 to 1"));
+        }
+        if !(0.0..=1.0).contains(&self.starts) {
+            return Err(TrainError::out_of_range("demonstrations.starts", self.starts, "0 to 1"));
         }
         Ok(())
     }
@@ -116,6 +133,13 @@ impl Demonstrations {
         subtask: u16,
     ) -> Result<Self, TrainError> {
         let fail = |message: String| TrainError::Demonstrations { message };
+        if config.starts > 0.0 && !task.has_scripted() {
+            return Err(fail(format!(
+                "`demonstrations.starts` = {} needs a scripted solver to replay, and task `{}` has none",
+                config.starts,
+                task.name()
+            )));
+        }
         let (mut recorded, source) = match &config.from {
             Some(file) => (read(Path::new(file), spec).map_err(fail)?, format!("the file {file}")),
             None => {
@@ -204,6 +228,8 @@ mod tests {
             (DemonstrationsConfig { batch_share: 1.0, ..config.clone() }, "demonstrations.batch_share"),
             (DemonstrationsConfig { batch_share: f64::NAN, ..config.clone() }, "demonstrations.batch_share"),
             (DemonstrationsConfig { noise: -0.1, ..config.clone() }, "demonstrations.noise"),
+            (DemonstrationsConfig { starts: 1.5, ..config.clone() }, "demonstrations.starts"),
+            (DemonstrationsConfig { starts: f64::NAN, ..config.clone() }, "demonstrations.starts"),
         ] {
             assert!(bad.validate().unwrap_err().to_string().contains(key), "{key}");
         }

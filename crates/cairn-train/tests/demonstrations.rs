@@ -54,6 +54,42 @@ fn mo_and_admo_replay_the_solvers_episodes_clone_them_and_resume_to_the_same_met
 }
 
 #[test]
+fn starts_in_demonstration_states_are_counted_and_resume_to_the_same_metrics() {
+    let sets = ["demonstrations.episodes=2", "demonstrations.starts=0.5", "run.epochs=2"];
+    let c = config("block-stack", Algo::DDPG, Variant::Admo, &sets);
+    let straight = tempfile::tempdir().unwrap();
+    let mut trainer = Trainer::create(task(&c), c.clone(), straight.path()).unwrap();
+    assert!(trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap().finished);
+    let dir = trainer.dir().to_path_buf();
+    let episodes = c.demonstrator.episodes_per_cycle * c.schedule.cycles_per_epoch;
+    for epoch in events(&dir).iter().filter(|e| e["event"] == "epoch") {
+        // About half the episodes, drawn by the run's generator: well inside (0, all) for the smoke epoch's.
+        let starts = epoch["demonstration_starts"].as_u64().expect("counted");
+        assert!(starts > 0 && starts < episodes as u64, "{starts} of {episodes}: {epoch}");
+    }
+    let written = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(written.contains("starts = 0.5"), "{written}");
+    // Without the share the same run is another one: the starts change what is learnt.
+    let without = config("block-stack", Algo::DDPG, Variant::Admo, &[sets[0], sets[2]]);
+    let plain = tempfile::tempdir().unwrap();
+    let mut trainer = Trainer::create(task(&without), without, plain.path()).unwrap();
+    trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert_ne!(metrics_without_wall_time(trainer.dir()), metrics_without_wall_time(&dir));
+
+    let broken = tempfile::tempdir().unwrap();
+    let mut trainer = Trainer::create(task(&c), c, broken.path()).unwrap();
+    let stop = AtomicBool::new(false);
+    let err = trainer.run(&mut StopAfterFirstCycle(&stop), &stop).unwrap_err();
+    assert!(matches!(err, TrainError::Interrupted { .. }), "{err}");
+    let resumed_dir = trainer.dir().to_path_buf();
+    drop(trainer);
+    let read = cairn_train::read_config(&resumed_dir).unwrap();
+    let mut resumed = Trainer::resume(task(&read), &resumed_dir).unwrap();
+    resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    assert_eq!(metrics_without_wall_time(&resumed_dir), metrics_without_wall_time(&dir));
+}
+
+#[test]
 fn demonstrations_from_a_file_train_and_a_changed_file_refuses_the_resume() {
     let files = tempfile::tempdir().unwrap();
     let file = files.path().join("demonstrations.jsonl");
@@ -114,6 +150,10 @@ fn demonstrations_are_refused_where_they_cannot_apply_naming_the_key() {
     assert!(typo.contains("episods"), "{typo}");
     let missing = refusal("chest-push", Algo::DDPG, Variant::Mo, &["demonstrations.from=\"/no/such/file.jsonl\""]);
     assert!(missing.contains("/no/such/file.jsonl"), "{missing}");
+    let starts = refusal("chest-push", Algo::DDPG, Variant::Admo, &["demonstrations.starts=-0.5"]);
+    assert!(starts.contains("demonstrations.starts"), "{starts}");
+    let solver = refusal("point-reach", Algo::DDPG, Variant::Mo, &["demonstrations.starts=0.5"]);
+    assert!(solver.contains("demonstrations.starts") && solver.contains("`point-reach` has none"), "{solver}");
 }
 
 #[test]

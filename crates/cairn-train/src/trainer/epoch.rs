@@ -94,6 +94,9 @@ impl Trainer {
                 "accepted": mean(acc.cloning_accepted, acc.cloning_updates),
             });
         }
+        if acc.demonstration_starts > 0 {
+            fields["demonstration_starts"] = serde_json::json!(acc.demonstration_starts);
+        }
         self.paths.event(&self.disk, metrics.wall_seconds, "epoch", fields)?;
         Ok(metrics)
     }

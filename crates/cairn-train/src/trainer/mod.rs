@@ -65,6 +65,10 @@ struct Accumulator {
     /// Training episodes by plan and how many reached the final goal (absent from checkpoints written before it).
     #[serde(default)]
     training: TrainingEpisodes,
+    /// Training episodes started in a state of a scripted demonstration (`demonstrations.starts`; absent from
+    /// checkpoints written before it).
+    #[serde(default)]
+    demonstration_starts: u64,
 }
 
 /// Where a run stands; saved in every checkpoint.

@@ -178,10 +178,52 @@ impl Trainer {
         Ok(())
     }
 
+    /// Starts the training episodes of `plans` in `envs`: from fresh seeds, each in the reset state or, for a share
+    /// `demonstrations.starts`, in a state of the scripted solver's episode from that seed
+    /// ([`Rollout::start_after`]). At share 0 the draws are [`Trainer::start_slots`]'s, so runs without it are
+    /// unchanged.
+    fn start_training_slots(&mut self, envs: &mut [Box<dyn GoalEnv>], plans: &[Plan]) -> Result<Vec<Slot>, TrainError> {
+        let share = if self.demonstrations.is_some() { self.config.demonstrations.starts } else { 0.0 };
+        if share <= 0.0 {
+            return Self::start_slots(envs, plans, &self.demonstrator, &mut self.rng, Recording::On);
+        }
+        let subgoals = self.demonstrator.decomposition().num_subgoals();
+        envs.iter_mut()
+            .zip(plans)
+            .map(|(env, &plan)| {
+                let seed: u64 = self.rng.random();
+                let replay = subgoals > 1 && self.rng.random_bool(share);
+                let rollout = if replay {
+                    let until = self.rng.random_range(1..subgoals);
+                    // A seed the solver fails on starts from its reset state, as every episode without the share.
+                    match self.task.scripted(seed) {
+                        Ok(actions) => {
+                            let started = Rollout::start_after(
+                                env.as_mut(),
+                                &self.demonstrator,
+                                plan,
+                                seed,
+                                &actions,
+                                until,
+                                Recording::On,
+                            )?;
+                            self.progress.accumulator.demonstration_starts += 1;
+                            started.0
+                        }
+                        Err(_) => Rollout::start(env.as_mut(), &self.demonstrator, plan, seed, Recording::On)?,
+                    }
+                } else {
+                    Rollout::start(env.as_mut(), &self.demonstrator, plan, seed, Recording::On)?
+                };
+                Ok(Slot { rollout, hits: 0, reached_final: false })
+            })
+            .collect()
+    }
+
     /// Runs one episode per plan side by side, stores them, and updates.
     fn train_group(&mut self, plans: &[Plan]) -> Result<(), TrainError> {
         let mut envs = std::mem::take(&mut self.train_envs);
-        let started = Self::start_slots(&mut envs, plans, &self.demonstrator, &mut self.rng, Recording::On);
+        let started = self.start_training_slots(&mut envs, plans);
         self.train_envs = envs;
         let mut slots = started?;
         loop {
