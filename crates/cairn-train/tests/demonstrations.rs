@@ -14,6 +14,19 @@ fn events(dir: &Path) -> Vec<serde_json::Value> {
     text.lines().map(|l| serde_json::from_str(l).unwrap()).collect()
 }
 
+/// The run of `c` in `out`, stopped after its first cycle as by Ctrl-C, then resumed to its end; its directory.
+fn interrupted_and_resumed(c: cairn_train::TrainConfig, out: &Path) -> std::path::PathBuf {
+    let mut trainer = Trainer::create(task(&c), c, out).unwrap();
+    let stop = AtomicBool::new(false);
+    let err = trainer.run(&mut StopAfterFirstCycle(&stop), &stop).unwrap_err();
+    assert!(matches!(err, TrainError::Interrupted { .. }), "{err}");
+    let dir = trainer.dir().to_path_buf();
+    drop(trainer);
+    let read = cairn_train::read_config(&dir).unwrap();
+    Trainer::resume(task(&read), &dir).unwrap().run(&mut Quiet, &AtomicBool::new(false)).unwrap();
+    dir
+}
+
 #[test]
 fn mo_and_admo_replay_the_solvers_episodes_clone_them_and_resume_to_the_same_metrics() {
     for (task_name, algo, variant) in
@@ -40,16 +53,8 @@ fn mo_and_admo_replay_the_solvers_episodes_clone_them_and_resume_to_the_same_met
         assert!(written.contains("[demonstrations]") && written.contains("episodes = 4"), "{written}");
 
         let broken = tempfile::tempdir().unwrap();
-        let mut trainer = Trainer::create(task(&c), c, broken.path()).unwrap();
-        let stop = AtomicBool::new(false);
-        let err = trainer.run(&mut StopAfterFirstCycle(&stop), &stop).unwrap_err();
-        assert!(matches!(err, TrainError::Interrupted { .. }), "{err}");
-        let resumed_dir = trainer.dir().to_path_buf();
-        drop(trainer);
-        let read = cairn_train::read_config(&resumed_dir).unwrap();
-        let mut resumed = Trainer::resume(task(&read), &resumed_dir).unwrap();
-        resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
-        assert_eq!(metrics_without_wall_time(&resumed_dir), metrics_without_wall_time(&dir), "{task_name}");
+        let resumed = interrupted_and_resumed(c, broken.path());
+        assert_eq!(metrics_without_wall_time(&resumed), metrics_without_wall_time(&dir), "{task_name}");
     }
 }
 
@@ -77,16 +82,7 @@ fn starts_in_demonstration_states_are_counted_and_resume_to_the_same_metrics() {
     assert_ne!(metrics_without_wall_time(trainer.dir()), metrics_without_wall_time(&dir));
 
     let broken = tempfile::tempdir().unwrap();
-    let mut trainer = Trainer::create(task(&c), c, broken.path()).unwrap();
-    let stop = AtomicBool::new(false);
-    let err = trainer.run(&mut StopAfterFirstCycle(&stop), &stop).unwrap_err();
-    assert!(matches!(err, TrainError::Interrupted { .. }), "{err}");
-    let resumed_dir = trainer.dir().to_path_buf();
-    drop(trainer);
-    let read = cairn_train::read_config(&resumed_dir).unwrap();
-    let mut resumed = Trainer::resume(task(&read), &resumed_dir).unwrap();
-    resumed.run(&mut Quiet, &AtomicBool::new(false)).unwrap();
-    assert_eq!(metrics_without_wall_time(&resumed_dir), metrics_without_wall_time(&dir));
+    assert_eq!(metrics_without_wall_time(&interrupted_and_resumed(c, broken.path())), metrics_without_wall_time(&dir));
 }
 
 #[test]
