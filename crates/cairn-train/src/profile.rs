@@ -55,7 +55,7 @@ pub struct Profile {
 }
 
 impl Profile {
-    /// A profile shipped with Cairn (`smoke`, `quick`, `paper`).
+    /// A profile shipped with Cairn (`smoke`, `quick`, `paper`, `fast`, `faster`).
     ///
     /// # Errors
     /// [`TrainError::UnknownProfile`] for an unknown name.
@@ -105,6 +105,13 @@ impl Profile {
                 format!("`extends` chains more than {MAX_EXTENDS} profiles deep (a cycle?)"),
             ));
         }
+        // A relative path is the file's neighbour when this profile is a file itself.
+        let parent = match Path::new(name).parent() {
+            Some(dir) if name.ends_with(".toml") && parent.ends_with(".toml") && Path::new(&parent).is_relative() => {
+                dir.join(&parent).to_string_lossy().into_owned()
+            }
+            _ => parent,
+        };
         let base = Self::load_at(&parent, depth + 1)?;
         Ok(profile.laid_over(base))
     }
@@ -295,6 +302,10 @@ mod tests {
         std::fs::write(&cycle, format!("description = \"c\"\nextends = {:?}\n", cycle.to_str().unwrap())).unwrap();
         let err = Profile::load(cycle.to_str().unwrap()).unwrap_err().to_string();
         assert!(err.contains("cycle"), "{err}");
+        // A file extending a file by a relative path: the path is the first file's neighbour.
+        std::fs::write(dir.path().join("child.toml"), "description = \"child\"\nextends = \"mine.toml\"\n").unwrap();
+        let child = Profile::load(dir.path().join("child.toml").to_str().unwrap()).unwrap();
+        assert_eq!(child.epochs("chest-push").unwrap(), 3);
         let unknown = dir.path().join("unknown.toml");
         std::fs::write(&unknown, "description = \"u\"\nextends = \"fastest\"\n").unwrap();
         assert!(
