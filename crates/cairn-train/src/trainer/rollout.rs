@@ -193,27 +193,28 @@ impl Trainer {
             .map(|(env, &plan)| {
                 let seed: u64 = self.rng.random();
                 let replay = subgoals > 1 && self.rng.random_bool(share);
-                let rollout = if replay {
+                // A seed the solver fails on starts from its reset state, as every episode without the share.
+                let scripted = if replay {
                     let until = self.rng.random_range(1..subgoals);
-                    // A seed the solver fails on starts from its reset state, as every episode without the share.
-                    match self.task.scripted(seed) {
-                        Ok(actions) => {
-                            let started = Rollout::start_after(
-                                env.as_mut(),
-                                &self.demonstrator,
-                                plan,
-                                seed,
-                                &actions,
-                                until,
-                                Recording::On,
-                            )?;
-                            self.progress.accumulator.demonstration_starts += 1;
-                            started.0
-                        }
-                        Err(_) => Rollout::start(env.as_mut(), &self.demonstrator, plan, seed, Recording::On)?,
-                    }
+                    self.task.scripted(seed).ok().map(|actions| (actions, until))
                 } else {
-                    Rollout::start(env.as_mut(), &self.demonstrator, plan, seed, Recording::On)?
+                    None
+                };
+                let rollout = match scripted {
+                    Some((actions, until)) => {
+                        let (rollout, _) = Rollout::start_after(
+                            env.as_mut(),
+                            &self.demonstrator,
+                            plan,
+                            seed,
+                            &actions,
+                            until,
+                            Recording::On,
+                        )?;
+                        self.progress.accumulator.demonstration_starts += 1;
+                        rollout
+                    }
+                    None => Rollout::start(env.as_mut(), &self.demonstrator, plan, seed, Recording::On)?,
                 };
                 Ok(Slot { rollout, hits: 0, reached_final: false })
             })
