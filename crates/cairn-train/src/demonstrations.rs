@@ -50,6 +50,41 @@ pub struct DemonstrationsConfig {
     /// episodes, whose env states cannot be restored) until a subgoal drawn uniformly from the second to the last
     /// is current; the agent goes on from there, demonstrated episodes handed the subgoals from that one on.
     pub starts: f64,
+    /// Which subgoals such a start hands over at (`"uniform"`, the default: any from the second to the last).
+    pub starts_from: StartsFrom,
+    /// Under `starts_from = "front"`, the chained test success below which a subgoal is the chain's front (0.9,
+    /// the success the runs aim at and `schedule.early_stop_success`'s default).
+    pub front_success: f64,
+}
+
+/// `demonstrations.starts_from`: where in the chain the starts in demonstration states hand over.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StartsFrom {
+    /// At a subgoal drawn uniformly from the second to the last.
+    #[default]
+    Uniform,
+    /// At a subgoal drawn uniformly from the chain's front to the last: the front is the first subgoal whose
+    /// chained test at the end of the last epoch was below `demonstrations.front_success` (the second subgoal at
+    /// the least, and before the first test; the last when every test is above). The starts follow the chain as
+    /// it closes, practising the subgoals the agent's own episodes seldom reach (a reverse curriculum, as Florensa
+    /// et al. 2017 grow theirs backwards from the goal).
+    Front,
+}
+
+impl StartsFrom {
+    /// The first subgoal a start may hand over at, of `subgoals` (at least two), given the last epoch's chained
+    /// test success per subgoal (`chained`, empty before the first test) and the front's threshold.
+    #[must_use]
+    pub fn first_subgoal(self, chained: &[f32], front_success: f64, subgoals: usize) -> usize {
+        let last = subgoals.saturating_sub(1).max(1);
+        match self {
+            Self::Uniform => 1,
+            Self::Front if chained.is_empty() => 1,
+            // Compared as the test's own f32, so that 27 of 30 is at 0.9.
+            Self::Front => chained.iter().position(|&s| s < front_success as f32).unwrap_or(last).clamp(1, last),
+        }
+    }
 }
 
 impl Default for DemonstrationsConfig {
@@ -62,6 +97,8 @@ impl Default for DemonstrationsConfig {
             from: None,
             closed_loop: false,
             starts: 0.0,
+            starts_from: StartsFrom::Uniform,
+            front_success: 0.9,
         }
     }
 }
@@ -90,6 +127,9 @@ impl DemonstrationsConfig {
         }
         if !(0.0..=1.0).contains(&self.starts) {
             return Err(TrainError::out_of_range("demonstrations.starts", self.starts, "0 to 1"));
+        }
+        if !(0.0..=1.0).contains(&self.front_success) {
+            return Err(TrainError::out_of_range("demonstrations.front_success", self.front_success, "0 to 1"));
         }
         Ok(())
     }
@@ -230,8 +270,34 @@ mod tests {
             (DemonstrationsConfig { noise: -0.1, ..config.clone() }, "demonstrations.noise"),
             (DemonstrationsConfig { starts: 1.5, ..config.clone() }, "demonstrations.starts"),
             (DemonstrationsConfig { starts: f64::NAN, ..config.clone() }, "demonstrations.starts"),
+            (DemonstrationsConfig { front_success: 1.1, ..config.clone() }, "demonstrations.front_success"),
         ] {
             assert!(bad.validate().unwrap_err().to_string().contains(key), "{key}");
         }
+    }
+
+    #[test]
+    fn the_front_is_the_first_subgoal_tested_below_its_threshold() {
+        let front = |chained: &[f32], threshold: f64| StartsFrom::Front.first_subgoal(chained, threshold, 6);
+        assert_eq!(front(&[1.0, 0.93, 0.9, 0.6, 0.1, 0.0], 0.9), 3);
+        // 27 of 30 is at 0.9, not below it.
+        assert_eq!(front(&[27.0 / 30.0, 0.5, 0.0, 0.0, 0.0, 0.0], 0.9), 1);
+        // The first subgoal is never handed over at: the reset state is its start.
+        assert_eq!(front(&[0.2, 0.0, 0.0, 0.0, 0.0, 0.0], 0.9), 1);
+        assert_eq!(front(&[1.0; 6], 0.9), 5);
+        assert_eq!(front(&[0.0; 6], 0.0), 5);
+        assert_eq!(front(&[], 0.9), 1);
+        for chained in [vec![0.95, 0.2, 0.1, 0.0, 0.0, 0.0], vec![]] {
+            assert_eq!(StartsFrom::Uniform.first_subgoal(&chained, 0.9, 6), 1);
+        }
+        assert_eq!(StartsFrom::Front.first_subgoal(&[1.0, 1.0], 0.9, 2), 1);
+    }
+
+    #[test]
+    fn starts_from_reads_its_names_and_refuses_others() {
+        let read = |text: &str| toml::from_str::<DemonstrationsConfig>(text);
+        assert_eq!(read("starts_from = \"front\"").unwrap().starts_from, StartsFrom::Front);
+        assert_eq!(read("").unwrap().starts_from, StartsFrom::Uniform);
+        assert!(read("starts_from = \"back\"").unwrap_err().to_string().contains("back"));
     }
 }

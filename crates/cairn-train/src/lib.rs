@@ -80,7 +80,7 @@ pub use cairn_demo::Task;
 pub use cairn_explore::Exploration;
 pub use cairn_run_dir::{EpochMetrics, Fallback, Refusal, Summary};
 pub use config::{LearnerSection, MAX_TEST_EPISODES, RunConfig, ScheduleConfig, TrainConfig, Variant, read_config};
-pub use demonstrations::{DemonstrationsConfig, MAX_DEMONSTRATION_EPISODES};
+pub use demonstrations::{DemonstrationsConfig, MAX_DEMONSTRATION_EPISODES, StartsFrom};
 pub use error::TrainError;
 pub use exploration::{ExplorationInputs, ExplorationTable, OwnExploration};
 pub use profile::{Profile, resolve, resolve_for};

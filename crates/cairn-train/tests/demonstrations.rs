@@ -86,6 +86,41 @@ fn starts_in_demonstration_states_are_counted_and_resume_to_the_same_metrics() {
 }
 
 #[test]
+fn starts_from_the_front_follow_the_last_chained_test_and_resume_to_the_same_metrics() {
+    // A front threshold of 0: no subgoal is ever below it, so after the first test every start hands over at the
+    // last subgoal; before it (epoch 1) at any from the second on, as uniform starts.
+    let sets = [
+        "demonstrations.episodes=2",
+        "demonstrations.starts=0.5",
+        "demonstrations.starts_from=front",
+        "demonstrations.front_success=0",
+        "run.epochs=2",
+    ];
+    let c = config("block-stack", Algo::DDPG, Variant::Admo, &sets);
+    let subgoals = task(&c).decomposition().subgoals.len();
+    assert!(subgoals > 2, "the test needs a chain with more than one subgoal to hand over at");
+    let straight = tempfile::tempdir().unwrap();
+    let mut trainer = Trainer::create(task(&c), c.clone(), straight.path()).unwrap();
+    assert!(trainer.run(&mut Quiet, &AtomicBool::new(false)).unwrap().finished);
+    let dir = trainer.dir().to_path_buf();
+    let at: Vec<Vec<u64>> = events(&dir)
+        .iter()
+        .filter(|e| e["event"] == "epoch")
+        .map(|e| serde_json::from_value(e["demonstration_starts_at"].clone()).expect("counted per subgoal"))
+        .collect();
+    assert_eq!(at.len(), 2);
+    assert_eq!(at[0][0], 0, "the first subgoal is never handed over at: {at:?}");
+    assert!(at[0][1..subgoals - 1].iter().sum::<u64>() > 0, "epoch 1 draws from the second subgoal on: {at:?}");
+    let (before_last, last) = at[1].split_at(subgoals - 1);
+    assert!(before_last.iter().all(|&n| n == 0) && last[0] > 0, "epoch 2 hands over at the last only: {at:?}");
+    let written = std::fs::read_to_string(dir.join("config.toml")).unwrap();
+    assert!(written.contains("starts_from = \"front\""), "{written}");
+
+    let broken = tempfile::tempdir().unwrap();
+    assert_eq!(metrics_without_wall_time(&interrupted_and_resumed(c, broken.path())), metrics_without_wall_time(&dir));
+}
+
+#[test]
 fn demonstrations_from_a_file_train_and_a_changed_file_refuses_the_resume() {
     let files = tempfile::tempdir().unwrap();
     let file = files.path().join("demonstrations.jsonl");

@@ -51,6 +51,7 @@ impl Trainer {
             (0..k_count).map(|k| self.explorer.parameters(k, self.progress.env_steps)).collect::<Result<_, _>>()?;
         let exploration = ExplorationColumns { names: self.explorer.columns(), values };
         self.explorer.update(&tests.chained)?;
+        self.progress.chained.clone_from(&tests.chained);
         let acc = std::mem::take(&mut self.progress.accumulator);
         let mean = |sum: f64, n: u64| (n > 0).then(|| (sum / n as f64) as f32);
         self.progress.epoch += 1;
@@ -96,6 +97,7 @@ impl Trainer {
         }
         if acc.demonstration_starts > 0 {
             fields["demonstration_starts"] = serde_json::json!(acc.demonstration_starts);
+            fields["demonstration_starts_at"] = serde_json::json!(acc.demonstration_starts_at);
         }
         self.paths.event(&self.disk, metrics.wall_seconds, "epoch", fields)?;
         Ok(metrics)

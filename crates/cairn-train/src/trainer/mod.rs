@@ -69,6 +69,10 @@ struct Accumulator {
     /// checkpoints written before it).
     #[serde(default)]
     demonstration_starts: u64,
+    /// Of those, how many handed over at each subgoal (indexed by subgoal; absent from checkpoints written before
+    /// it).
+    #[serde(default)]
+    demonstration_starts_at: Vec<u64>,
 }
 
 /// Where a run stands; saved in every checkpoint.
@@ -98,6 +102,10 @@ pub struct Progress {
     /// (absent from checkpoints written before it: 0).
     #[serde(default)]
     pub held: usize,
+    /// The chained test success per subgoal at the end of the last epoch (empty before the first test; absent from
+    /// checkpoints written before it: empty until the next test).
+    #[serde(default)]
+    pub chained: Vec<f32>,
     accumulator: Accumulator,
 }
 

@@ -295,6 +295,7 @@ impl Trainer {
             epochs: config.run.epochs,
             cycles_per_epoch: config.schedule.cycles_per_epoch,
             held: 0,
+            chained: Vec::new(),
             accumulator: Accumulator::default(),
         };
         Ok(Self {

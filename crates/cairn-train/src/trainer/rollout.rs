@@ -180,14 +180,16 @@ impl Trainer {
 
     /// Starts the training episodes of `plans` in `envs`: from fresh seeds, each in the reset state or, for a share
     /// `demonstrations.starts`, in a state of the scripted solver's episode from that seed
-    /// ([`Rollout::start_after`]). At share 0 the draws are [`Trainer::start_slots`]'s, so runs without it are
-    /// unchanged.
+    /// ([`Rollout::start_after`]), handed over at a subgoal drawn from those `demonstrations.starts_from` allows.
+    /// At share 0 the draws are [`Trainer::start_slots`]'s, so runs without it are unchanged.
     fn start_training_slots(&mut self, envs: &mut [Box<dyn GoalEnv>], plans: &[Plan]) -> Result<Vec<Slot>, TrainError> {
         let share = if self.demonstrations.is_some() { self.config.demonstrations.starts } else { 0.0 };
         if share <= 0.0 {
             return Self::start_slots(envs, plans, &self.demonstrator, &mut self.rng, Recording::On);
         }
         let subgoals = self.demonstrator.decomposition().num_subgoals();
+        let d = &self.config.demonstrations;
+        let first = d.starts_from.first_subgoal(&self.progress.chained, d.front_success, subgoals);
         envs.iter_mut()
             .zip(plans)
             .map(|(env, &plan)| {
@@ -195,7 +197,7 @@ impl Trainer {
                 let replay = subgoals > 1 && self.rng.random_bool(share);
                 // A seed the solver fails on starts from its reset state, as every episode without the share.
                 let scripted = if replay {
-                    let until = self.rng.random_range(1..subgoals);
+                    let until = self.rng.random_range(first..subgoals);
                     self.task.scripted(seed).ok().map(|actions| (actions, until))
                 } else {
                     None
@@ -211,6 +213,9 @@ impl Trainer {
                             until,
                             Recording::On,
                         )?;
+                        let counts = &mut self.progress.accumulator.demonstration_starts_at;
+                        counts.resize(subgoals, 0);
+                        counts[until] += 1;
                         self.progress.accumulator.demonstration_starts += 1;
                         rollout
                     }
