@@ -69,8 +69,8 @@ struct Accumulator {
     /// checkpoints written before it).
     #[serde(default)]
     demonstration_starts: u64,
-    /// Of those, how many handed over at each subgoal (indexed by subgoal; absent from checkpoints written before
-    /// it).
+    /// Of those, how many were drawn to hand over at each subgoal (indexed by subgoal; a replay that runs out of
+    /// actions hands over sooner; absent from checkpoints written before it).
     #[serde(default)]
     demonstration_starts_at: Vec<u64>,
 }
