@@ -10,6 +10,7 @@ use serde::Serialize;
 use crate::checkpoint::{self, Writer};
 use crate::cloning::Demonstrations;
 use crate::critic::CriticCore;
+use crate::fused::Workspace;
 use crate::inputs::{InputStage, bootstrap_discounts, column, to_vec};
 use crate::learner::check_rows;
 use crate::policy::{DeterministicPolicy, GaussianPolicy, Policy};
@@ -34,6 +35,8 @@ pub struct ActorCritic<P: Policy> {
     device: Device,
     train: Device,
     updates: u64,
+    /// The fused update's buffers, made at its first update.
+    workspace: Option<Box<Workspace>>,
 }
 
 /// DDPG with a critic ensemble (the reference's TD3-like DDPG).
@@ -85,7 +88,7 @@ where
         let core = CriticCore::new(critics, input, &learner.hidden, learner.learning_rate, &train, &mut rng);
         let policy = P::new(&config, &shapes, &train, &mut rng);
         let stage = InputStage::new(shapes, learner.normalizer_clip, learner.normalizer_epsilon);
-        Self { shapes, config, learner, cloning, stage, core, policy, rng, device, train, updates: 0 }
+        Self { shapes, config, learner, cloning, stage, core, policy, rng, device, train, updates: 0, workspace: None }
     }
 
     /// The learner's configuration.
@@ -96,6 +99,34 @@ where
     /// SAC's temperature (`None` for DDPG).
     pub fn temperature(&self) -> Option<f32> {
         self.policy.temperature()
+    }
+
+    /// The update off the graph (`ddpg.fused`, `sac.fused`), when the policy has it on and no cloning term is due;
+    /// `None` when the graph's update is to run.
+    fn update_fused(&mut self, batch: &TransitionBatch<'_>) -> Result<Option<UpdateStats>, AgentError> {
+        if batch.demonstrations > 0 && self.cloning.weight > 0.0 {
+            return Ok(None);
+        }
+        let Some(policy) = self.policy.fused(self.updates) else {
+            return Ok(None);
+        };
+        let workspace = self.workspace.get_or_insert_with(Box::default);
+        let learner = (&mut self.stage, &self.learner);
+        let Some(update) = workspace.update(learner, &mut self.core, policy, batch, &mut self.rng)? else {
+            return Ok(None);
+        };
+        self.core.soft_update(self.learner.polyak);
+        self.policy.soft_update(self.learner.polyak);
+        self.updates += 1;
+        Ok(Some(UpdateStats {
+            critic_loss: update.critic.loss,
+            q_mean: update.critic.q_mean,
+            actor_loss: update.actor_loss,
+            temperature: self.policy.temperature(),
+            temperature_loss: update.temperature_loss,
+            cloning_loss: None,
+            cloning_accepted: None,
+        }))
     }
 
     fn bootstrap_target(&mut self, batch: &TransitionBatch<'_>) -> Tensor<2> {
@@ -148,6 +179,9 @@ where
 
     fn update(&mut self, batch: &TransitionBatch<'_>) -> Result<UpdateStats, AgentError> {
         batch.validate(&self.shapes, self.shapes.action_dim)?;
+        if let Some(stats) = self.update_fused(batch)? {
+            return Ok(stats);
+        }
         let target = self.bootstrap_target(batch);
         let state_action = self.stage.tensor(
             batch.observations,
@@ -245,5 +279,54 @@ where
         self.updates = meta.updates;
         self.rng = rng;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use burn::tensor::Device;
+
+    use super::*;
+
+    fn update_on(learner: &mut impl Learner) {
+        let batch = TransitionBatch {
+            len: 2,
+            observations: &[0.1, 0.2, -0.3, 0.4],
+            goals: &[1.0, -1.0],
+            actions: &[0.5, -0.5],
+            rewards: &[-1.0, 0.0],
+            next_observations: &[0.15, 0.15, -0.2, 0.3],
+            next_goals: &[1.0, -1.0],
+            dones: &[false, false],
+            demonstrations: 0,
+            return_steps: &[],
+        };
+        learner.update(&batch).unwrap();
+    }
+
+    /// The side-by-side tests in `tests/fused.rs` would pass if the fused update quietly fell back to the graph's:
+    /// this one checks that it ran, and only when asked for.
+    #[test]
+    fn the_fused_update_runs_when_switched_on_and_only_then() {
+        let shapes = AgentShapes { observation_dim: 2, goal_dim: 1, action_dim: 1 };
+        let mut config = DdpgConfig { fused: true, ..DdpgConfig::default() };
+        config.learner.hidden = vec![8];
+        let mut fused = Ddpg::new(shapes, config.clone(), 3, &Device::flex()).unwrap();
+        for _ in 0..3 {
+            update_on(&mut fused);
+        }
+        assert_eq!(fused.workspace.as_ref().map(|w| w.updates), Some(3));
+        let mut graph = Ddpg::new(shapes, DdpgConfig { fused: false, ..config }, 3, &Device::flex()).unwrap();
+        update_on(&mut graph);
+        assert!(graph.workspace.is_none());
+        let mut sac = SacConfig { fused: true, ..SacConfig::default() };
+        sac.learner.hidden = vec![8];
+        let mut fused = Sac::new(shapes, sac.clone(), 3, &Device::flex()).unwrap();
+        update_on(&mut fused);
+        update_on(&mut fused);
+        assert_eq!(fused.workspace.as_ref().map(|w| w.updates), Some(2));
+        let mut graph = Sac::new(shapes, SacConfig { fused: false, ..sac }, 3, &Device::flex()).unwrap();
+        update_on(&mut graph);
+        assert!(graph.workspace.is_none());
     }
 }

@@ -154,7 +154,8 @@ pub fn time_act(
 /// The learner benchmark of `cairn bench learner`: DDPG (1 critic, the peer's math; and 2, the reference's) and SAC
 /// updates at batch 128 and 256, and acting at batch 1 and 16, with the peer's shapes; then the paper's DDPG and SAC
 /// updates with ChestPush's shapes ([`PAPER_SHAPES`]), as the reference makes them, with issue 42's cheaper actor
-/// updates each alone, and with 16 demonstration rows. `cairn bench training` times the update inside a real run.
+/// updates each alone, with the updates off the autodiff graph (`ddpg.fused`, `sac.fused`) beside the graph's, at the `faster`
+/// profile's width (3 x 128), and with 16 demonstration rows. `cairn bench training` times the update inside a real run.
 ///
 /// # Errors
 /// A learner error.
@@ -162,7 +163,7 @@ pub fn learner_suite(device: &Device, rounds: usize, updates_per_round: usize) -
     let mut out = Vec::new();
     for critics in [1, 2] {
         let config = DdpgConfig { critics, ..DdpgConfig::default() };
-        let mut ddpg = Ddpg::new(PEER_SHAPES, config, 0, device)?;
+        let mut ddpg = Ddpg::new(PEER_SHAPES, config.clone(), 0, device)?;
         let name = format!("DDPG ({critics} critic{})", if critics > 1 { "s" } else { "" });
         for batch in [128, 256] {
             out.push(time_updates(&mut ddpg, &name, batch, rounds, updates_per_round)?);
@@ -172,6 +173,11 @@ pub fn learner_suite(device: &Device, rounds: usize, updates_per_round: usize) -
                 out.push(time_act(&mut ddpg, "DDPG", rows, rounds, 2000)?);
             }
         }
+        // The same update off the autodiff graph (`ddpg.fused`).
+        let mut fused = Ddpg::new(PEER_SHAPES, DdpgConfig { fused: true, ..config }, 0, device)?;
+        for batch in [128, 256] {
+            out.push(time_updates(&mut fused, &format!("{name}, fused"), batch, rounds, updates_per_round)?);
+        }
     }
     let mut sac = Sac::new(PEER_SHAPES, SacConfig::default(), 0, device)?;
     for batch in [128, 256] {
@@ -180,11 +186,28 @@ pub fn learner_suite(device: &Device, rounds: usize, updates_per_round: usize) -
     for rows in [1, 16] {
         out.push(time_act(&mut sac, "SAC", rows, rounds, 2000)?);
     }
+    let mut sac = Sac::new(PEER_SHAPES, SacConfig { fused: true, ..SacConfig::default() }, 0, device)?;
+    for batch in [128, 256] {
+        out.push(time_updates(&mut sac, "SAC (2 critics), fused", batch, rounds, updates_per_round)?);
+    }
     // The paper's own update, on ChestPush's shapes.
     let mut ddpg = Ddpg::new(PAPER_SHAPES, DdpgConfig::default(), 0, device)?;
     out.push(time_updates(&mut ddpg, "ChestPush DDPG (2 critics, paper)", 128, rounds, updates_per_round)?);
+    let fused = DdpgConfig { fused: true, ..DdpgConfig::default() };
+    let mut ddpg = Ddpg::new(PAPER_SHAPES, fused.clone(), 0, device)?;
+    out.push(time_updates(&mut ddpg, "ChestPush DDPG (2 critics, paper, fused)", 128, rounds, updates_per_round)?);
+    // The `faster` profile's 128-wide networks, with the graph's update and the fused one.
+    for (config, name) in [(DdpgConfig::default(), "graph"), (fused, "fused")] {
+        let mut narrow = config;
+        narrow.learner.hidden = vec![128, 128, 128];
+        let mut ddpg = Ddpg::new(PAPER_SHAPES, narrow, 0, device)?;
+        let name = format!("ChestPush DDPG (2 critics, 3 x 128, {name})");
+        out.push(time_updates(&mut ddpg, &name, 128, rounds, updates_per_round)?);
+    }
     let mut sac = Sac::new(PAPER_SHAPES, SacConfig::default(), 0, device)?;
     out.push(time_updates(&mut sac, "ChestPush SAC (2 critics, paper)", 128, rounds, updates_per_round)?);
+    let mut sac = Sac::new(PAPER_SHAPES, SacConfig { fused: true, ..SacConfig::default() }, 0, device)?;
+    out.push(time_updates(&mut sac, "ChestPush SAC (2 critics, paper, fused)", 128, rounds, updates_per_round)?);
     // Issue 42's cheaper updates, each alone: the actor every second update (TD3's delay), the actor through the
     // first critic only (TD3's Q1).
     let delayed = DdpgConfig { actor_interval: 2, ..DdpgConfig::default() };

@@ -154,6 +154,11 @@ pub struct DdpgConfig {
     pub actor_interval: u64,
     /// The value the actor climbs (reference: the critics' minimum).
     pub actor_value: ActorValue,
+    /// Run the update's passes on flat buffers off burn's autodiff graph (issue 42's cheaper update,
+    /// `docs/performance.md`): the same losses, gradients and Adam steps as the graph's, equal to float rounding,
+    /// with the same networks and checkpoints. On burn-flex, for batches without demonstration rows (those, and
+    /// other backends, keep the graph's update). Off by default, so every earlier run reproduces.
+    pub fused: bool,
 }
 
 impl Default for DdpgConfig {
@@ -165,6 +170,7 @@ impl Default for DdpgConfig {
             cloning: CloningConfig::default(),
             actor_interval: 1,
             actor_value: ActorValue::Min,
+            fused: false,
         }
     }
 }
@@ -213,6 +219,9 @@ pub struct SacConfig {
     pub cloning: CloningConfig,
     /// The value the actor climbs (reference: the critics' minimum).
     pub actor_value: ActorValue,
+    /// Run the update's passes off burn's autodiff graph, as `ddpg.fused` does for DDPG: the same update to float
+    /// rounding, the same noise drawn. Off by default.
+    pub fused: bool,
 }
 
 impl Default for SacConfig {
@@ -228,6 +237,7 @@ impl Default for SacConfig {
             log_std_max: 1.0,
             cloning: CloningConfig::default(),
             actor_value: ActorValue::Min,
+            fused: false,
         }
     }
 }

@@ -26,6 +26,11 @@ impl Critics {
         Self { nets: Vec::new() }
     }
 
+    /// The Q networks.
+    pub(crate) fn nets(&self) -> &[Mlp] {
+        &self.nets
+    }
+
     /// Every critic's value.
     ///
     /// # Shapes

@@ -134,20 +134,34 @@ impl InputStage {
         extra: Option<(&[f32], usize)>,
         device: &Device,
     ) -> Tensor<2> {
+        let width = self.fill(observations, goals, extra, None);
+        let rows = self.buffer.len() / width.max(1);
+        Tensor::from_data(TensorData::new(self.buffer.clone(), [rows, width]), device)
+    }
+
+    /// The rows [`Self::tensor`] makes, written into `out` (or the stage's own buffer when `None`); returns the
+    /// width of a row.
+    pub fn fill(
+        &mut self,
+        observations: &[f32],
+        goals: &[f32],
+        extra: Option<(&[f32], usize)>,
+        out: Option<&mut Vec<f32>>,
+    ) -> usize {
         let s = self.shapes;
         let rows = observations.len() / s.observation_dim.max(1);
-        let extra_dim = extra.map_or(0, |(_, d)| d);
-        let width = s.state_dim() + extra_dim;
-        self.buffer.clear();
-        self.buffer.resize(rows * width, 0.0);
-        self.observation.normalize_into(observations, &mut self.buffer, width, 0);
-        self.goal.normalize_into(goals, &mut self.buffer, width, s.observation_dim);
+        let width = s.state_dim() + extra.map_or(0, |(_, d)| d);
+        let out = out.unwrap_or(&mut self.buffer);
+        out.clear();
+        out.resize(rows * width, 0.0);
+        self.observation.normalize_into(observations, out, width, 0);
+        self.goal.normalize_into(goals, out, width, s.observation_dim);
         if let Some((values, dim)) = extra {
             for (r, row) in values.chunks_exact(dim).enumerate() {
-                self.buffer[r * width + s.state_dim()..(r + 1) * width].copy_from_slice(row);
+                out[r * width + s.state_dim()..(r + 1) * width].copy_from_slice(row);
             }
         }
-        Tensor::from_data(TensorData::new(self.buffer.clone(), [rows, width]), device)
+        width
     }
 
     /// Adds an episode's observations and goals to the statistics.
@@ -160,10 +174,14 @@ impl InputStage {
 /// `[rows, 1]`: the bootstrap's factor, 0 where the transition is terminal, else `gamma^m` for a row of `m` return
 /// steps (`gamma` for a one-step row).
 pub(crate) fn bootstrap_discounts(batch: &TransitionBatch<'_>, gamma: f32, device: &Device) -> Tensor<2> {
-    let steps = |i: usize| batch.return_steps.get(i).map_or(1, |&m| m as i32);
-    let values: Vec<f32> =
-        batch.dones.iter().enumerate().map(|(i, &d)| if d { 0.0 } else { gamma.powi(steps(i)) }).collect();
+    let values: Vec<f32> = discounts(batch, gamma).collect();
     Tensor::from_data(TensorData::new(values, [batch.dones.len(), 1]), device)
+}
+
+/// Each row's bootstrap factor, as [`bootstrap_discounts`] lays them out.
+pub(crate) fn discounts<'a>(batch: &'a TransitionBatch<'_>, gamma: f32) -> impl Iterator<Item = f32> + 'a {
+    let steps = |i: usize| batch.return_steps.get(i).map_or(1, |&m| m as i32);
+    batch.dones.iter().enumerate().map(move |(i, &d)| if d { 0.0 } else { gamma.powi(steps(i)) })
 }
 
 /// A column tensor `[rows, 1]` from a slice.

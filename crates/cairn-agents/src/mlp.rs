@@ -18,6 +18,11 @@ impl Mlp {
     pub(crate) fn empty() -> Self {
         Self { layers: Vec::new() }
     }
+
+    /// The layers, input side first.
+    pub(crate) fn layers(&self) -> &[Linear] {
+        &self.layers
+    }
 }
 
 /// Sizes of an [`Mlp`].

@@ -9,6 +9,7 @@ use rand_distr::StandardNormal;
 
 use crate::cloning::{CloningUpdate, Demonstrations};
 use crate::critic::Critics;
+use crate::fused::{DdpgActor, FusedPolicy, SacActor};
 use crate::inputs::scalar;
 use crate::{AgentError, AgentShapes, DdpgConfig, Mlp, MlpConfig, SacConfig, polyak_update};
 
@@ -54,6 +55,12 @@ pub(crate) trait Policy: Sized + Send {
     /// Actions for acting: deterministic, or (SAC) sampled with the policy's std scaled per row.
     fn act(&self, state: Tensor<2>, std_scale: Option<&[f32]>, device: &Device, rng: &mut ChaCha8Rng) -> Tensor<2>;
 
+    /// The actor's part of the update off the graph ([`crate::fused`]) when the policy has one and it is switched
+    /// on, marking whether the actor is stepped at `update`; `None` keeps the graph's update.
+    fn fused(&mut self, _update: u64) -> Option<FusedPolicy<'_>> {
+        None
+    }
+
     /// Moves the actor's targets (if any).
     fn soft_update(&mut self, tau: f32);
 
@@ -96,6 +103,8 @@ pub struct DeterministicPolicy {
     actor_value: crate::ActorValue,
     /// Whether the last update stepped the actor (its target then moves).
     stepped: bool,
+    /// `ddpg.fused`.
+    fused: bool,
 }
 
 impl Policy for DeterministicPolicy {
@@ -120,6 +129,7 @@ impl Policy for DeterministicPolicy {
             actor_interval: config.actor_interval,
             actor_value: config.actor_value,
             stepped: false,
+            fused: config.fused,
         }
     }
 
@@ -162,6 +172,22 @@ impl Policy for DeterministicPolicy {
         self.actor.valid().forward(state).tanh()
     }
 
+    fn fused(&mut self, update: u64) -> Option<FusedPolicy<'_>> {
+        if !self.fused {
+            return None;
+        }
+        self.stepped = update.is_multiple_of(self.actor_interval);
+        Some(FusedPolicy::Deterministic(DdpgActor {
+            actor: &mut self.actor,
+            target: &self.target,
+            optimizer: &mut self.optimizer,
+            learning_rate: self.learning_rate,
+            action_l2: self.action_l2,
+            value: self.actor_value,
+            due: self.stepped,
+        }))
+    }
+
     /// Moves the target actor after an update that stepped the actor (TD3 moves it with the delayed policy).
     fn soft_update(&mut self, tau: f32) {
         if !self.stepped {
@@ -199,7 +225,7 @@ impl Policy for DeterministicPolicy {
 /// SAC's learned temperature, stored as its logarithm.
 #[derive(Module, Debug)]
 pub struct Temperature {
-    log_alpha: Param<Tensor<1>>,
+    pub(crate) log_alpha: Param<Tensor<1>>,
 }
 
 impl Temperature {
@@ -207,7 +233,7 @@ impl Temperature {
         Self { log_alpha: Param::from_tensor(Tensor::from_data(TensorData::new(vec![initial.ln()], [1]), device)) }
     }
 
-    fn alpha(&self) -> f32 {
+    pub(crate) fn alpha(&self) -> f32 {
         scalar(self.log_alpha.val().without_autodiff()).exp()
     }
 }
@@ -225,6 +251,8 @@ pub struct GaussianPolicy {
     learn_temperature: bool,
     actor_interval: u64,
     actor_value: crate::ActorValue,
+    /// `sac.fused`.
+    fused: bool,
 }
 
 /// `log pi(tanh(u))` for `u = mean + exp(log_std) * noise`, with the tanh change-of-variables correction, summed
@@ -288,6 +316,7 @@ impl Policy for GaussianPolicy {
             learn_temperature: config.learn_temperature,
             actor_interval: config.actor_interval,
             actor_value: config.actor_value,
+            fused: config.fused,
         }
     }
 
@@ -356,6 +385,24 @@ impl Policy for GaussianPolicy {
                 (mean + log_std.exp() * noise).tanh()
             }
         }
+    }
+
+    fn fused(&mut self, update: u64) -> Option<FusedPolicy<'_>> {
+        if !self.fused {
+            return None;
+        }
+        Some(FusedPolicy::Gaussian(SacActor {
+            actor: &mut self.actor,
+            optimizer: &mut self.optimizer,
+            temperature: &mut self.temperature,
+            temperature_optimizer: &mut self.temperature_optimizer,
+            learning_rate: self.learning_rate,
+            log_std_range: self.log_std_range,
+            target_entropy: self.target_entropy,
+            learn_temperature: self.learn_temperature,
+            value: self.actor_value,
+            due: update.is_multiple_of(self.actor_interval),
+        }))
     }
 
     fn soft_update(&mut self, _: f32) {}
