@@ -10,7 +10,7 @@ use serde::Serialize;
 use crate::checkpoint::{self, Writer};
 use crate::cloning::Demonstrations;
 use crate::critic::CriticCore;
-use crate::fused::Workspace;
+use crate::fused::{Cloning, Workspace};
 use crate::inputs::{InputStage, bootstrap_discounts, column, to_vec};
 use crate::learner::check_rows;
 use crate::policy::{DeterministicPolicy, GaussianPolicy, Policy};
@@ -101,31 +101,33 @@ where
         self.policy.temperature()
     }
 
-    /// The update off the graph (`ddpg.fused`, `sac.fused`), when the policy has it on and no cloning term is due;
-    /// `None` when the graph's update is to run.
+    /// The update off the graph (`ddpg.fused`, `sac.fused`), when the policy has it on; `None` when the graph's
+    /// update is to run.
     fn update_fused(&mut self, batch: &TransitionBatch<'_>) -> Result<Option<UpdateStats>, AgentError> {
-        if batch.demonstrations > 0 && self.cloning.weight > 0.0 {
-            return Ok(None);
-        }
+        let cloning = (batch.demonstrations > 0 && self.cloning.weight > 0.0)
+            .then_some(Cloning { rows: batch.demonstrations, config: self.cloning });
         let Some(policy) = self.policy.fused(self.updates) else {
             return Ok(None);
         };
         let workspace = self.workspace.get_or_insert_with(Box::default);
         let learner = (&mut self.stage, &self.learner);
-        let Some(update) = workspace.update(learner, &mut self.core, policy, batch, &mut self.rng)? else {
+        let Some(update) = workspace.update(learner, &mut self.core, policy, (batch, cloning), &mut self.rng)? else {
             return Ok(None);
         };
         self.core.soft_update(self.learner.polyak);
         self.policy.soft_update(self.learner.polyak);
         self.updates += 1;
+        // burn-autodiff frees its bookkeeping of dropped tensors (every step's replaced weights: about 30 KB an
+        // update) only in a backward pass, which the fused update never runs: one of a single element does.
+        let _ = Tensor::<1>::zeros([1], &self.train).require_grad().sum().backward();
         Ok(Some(UpdateStats {
             critic_loss: update.critic.loss,
             q_mean: update.critic.q_mean,
             actor_loss: update.actor_loss,
             temperature: self.policy.temperature(),
             temperature_loss: update.temperature_loss,
-            cloning_loss: None,
-            cloning_accepted: None,
+            cloning_loss: update.cloning.map(|c| c.loss),
+            cloning_accepted: update.cloning.map(|c| c.accepted),
         }))
     }
 
@@ -289,6 +291,10 @@ mod tests {
     use super::*;
 
     fn update_on(learner: &mut impl Learner) {
+        update_with(learner, 0);
+    }
+
+    fn update_with(learner: &mut impl Learner, demonstrations: usize) {
         let batch = TransitionBatch {
             len: 2,
             observations: &[0.1, 0.2, -0.3, 0.4],
@@ -298,7 +304,7 @@ mod tests {
             next_observations: &[0.15, 0.15, -0.2, 0.3],
             next_goals: &[1.0, -1.0],
             dones: &[false, false],
-            demonstrations: 0,
+            demonstrations,
             return_steps: &[],
         };
         learner.update(&batch).unwrap();
@@ -315,7 +321,9 @@ mod tests {
         for _ in 0..3 {
             update_on(&mut fused);
         }
-        assert_eq!(fused.workspace.as_ref().map(|w| w.updates), Some(3));
+        // A batch with a demonstration row (the cloning term due) too.
+        update_with(&mut fused, 1);
+        assert_eq!(fused.workspace.as_ref().map(|w| w.updates), Some(4));
         let mut graph = Ddpg::new(shapes, DdpgConfig { fused: false, ..config }, 3, &Device::flex()).unwrap();
         update_on(&mut graph);
         assert!(graph.workspace.is_none());

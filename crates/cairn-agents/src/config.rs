@@ -156,8 +156,8 @@ pub struct DdpgConfig {
     pub actor_value: ActorValue,
     /// Run the update's passes on flat buffers off burn's autodiff graph (issue 42's cheaper update,
     /// `docs/performance.md`): the same losses, gradients and Adam steps as the graph's, equal to float rounding,
-    /// with the same networks and checkpoints. On burn-flex, for batches without demonstration rows (those, and
-    /// other backends, keep the graph's update). Off by default, so every earlier run reproduces.
+    /// with the same networks and checkpoints, the cloning term on demonstration rows included. On burn-flex (other
+    /// backends keep the graph's update). Off by default, so every earlier run reproduces bit for bit.
     pub fused: bool,
 }
 

@@ -1,6 +1,6 @@
 //! The fused update (`ddpg.fused`, `sac.fused`) against the graph's: the same learner, seed and batches give the
-//! same losses and the same policy to float rounding, in every setting the fused update covers; batches it does not
-//! cover (cloning rows) take the graph's update; and a fused learner's checkpoint resumes it exactly.
+//! same losses and the same policy to float rounding, in every setting, cloning rows and their Q-filter included;
+//! and a fused learner's checkpoint resumes it exactly.
 
 use burn::tensor::Device;
 use cairn_agents::{
@@ -93,6 +93,10 @@ fn same_stats(fused: &UpdateStats, graph: &UpdateStats, update: usize) {
         close(f, g, &format!("actor loss at update {update}"));
     }
     assert_eq!(fused.cloning_loss.is_some(), graph.cloning_loss.is_some());
+    if let (Some(f), Some(g)) = (fused.cloning_loss, graph.cloning_loss) {
+        close(f, g, &format!("cloning loss at update {update}"));
+    }
+    assert_eq!(fused.cloning_accepted, graph.cloning_accepted, "the Q-filter's share at update {update}");
     assert_eq!(fused.temperature_loss.is_some(), graph.temperature_loss.is_some());
     if let (Some(f), Some(g)) = (fused.temperature_loss, graph.temperature_loss) {
         close(f, g, &format!("temperature loss at update {update}"));
@@ -171,16 +175,20 @@ fn the_fused_update_follows_the_graphs_in_every_setting_it_covers() {
 }
 
 #[test]
-fn batches_with_cloning_rows_take_the_graphs_update_and_without_cloning_weight_the_fused() {
+fn the_cloning_term_on_demonstration_rows_follows_the_graphs_with_and_without_its_filter() {
     cairn_agents::flush_denormals();
     let (mut ddpg, mut sac) = (DdpgConfig::default(), SacConfig::default());
-    // Cloning due: both sides run the graph's update, so the cloning term is measured on both.
-    side_by_side(&small(ddpg.clone()), 8, 6);
-    side_by_side(&small_sac(sac.clone()), 8, 6);
-    // Demonstration rows with cloning weight 0 are plain experience: the fused update takes them.
-    ddpg.cloning.weight = 0.0;
+    for q_filter in [true, false] {
+        (ddpg.cloning.q_filter, sac.cloning.q_filter) = (q_filter, q_filter);
+        (ddpg.cloning.weight, sac.cloning.weight) = (2.0, 2.0);
+        for config in [small(ddpg.clone()), small_sac(sac.clone())] {
+            let (fused, graph) = side_by_side(&config, 10, 6);
+            assert_eq!(fused.updates(), graph.updates());
+        }
+    }
+    // Demonstration rows with cloning weight 0 are plain experience.
+    (ddpg.cloning.weight, sac.cloning.weight) = (0.0, 0.0);
     side_by_side(&small(ddpg), 8, 6);
-    sac.cloning.weight = 0.0;
     side_by_side(&small_sac(sac), 8, 6);
 }
 

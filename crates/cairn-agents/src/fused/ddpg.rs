@@ -2,7 +2,8 @@
 
 use burn::optim::{GradientsParams, ModuleOptimizer};
 
-use super::Workspace;
+use super::{Cloning, Workspace};
+use crate::cloning::CloningUpdate;
 use crate::dense::Net;
 use crate::{ActorValue, AgentError, Mlp};
 
@@ -27,14 +28,15 @@ impl Workspace {
         self.penalty.clear();
     }
 
-    /// One step of the actor on `-mean Q(s, tanh(pi(s))) + action_l2 mean tanh(pi(s))^2`, `Q` the value the actor
-    /// climbs, on the state in `self.state`.
+    /// One step of the actor on `-mean Q(s, tanh(pi(s))) + action_l2 mean tanh(pi(s))^2` (plus the cloning term
+    /// on demonstration rows), `Q` the value the actor climbs, on the state in `self.state`.
     pub(super) fn ddpg_actor_step(
         &mut self,
         critics: &[Net],
         (net, actor): (Net, DdpgActor<'_>),
+        cloning: Option<Cloning>,
         dims: (usize, usize),
-    ) -> Result<f32, AgentError> {
+    ) -> Result<(f32, Option<CloningUpdate>), AgentError> {
         let rows = self.state.len() / dims.0.max(1);
         net.forward(&self.state, rows, &mut self.actor_trace);
         self.action.clear();
@@ -48,6 +50,14 @@ impl Workspace {
         if actor.action_l2 > 0.0 {
             loss += actor.action_l2 * self.action.iter().map(|a| a * a).sum::<f32>() / entries;
         }
+        let measured = cloning.map(|cloning| {
+            let (action, values) = (std::mem::take(&mut self.action), std::mem::take(&mut self.values));
+            let measured = self.cloning_term(critics, actor.value, (cloning, &action, &values), dims);
+            (self.action, self.values) = (action, values);
+            loss += cloning.config.weight * measured.loss;
+            self.action_grad.iter_mut().zip(&self.cloning_grad).for_each(|(g, c)| *g += c);
+            measured
+        });
         if !loss.is_finite() {
             return Err(AgentError::Diverged { what: "actor", value: loss });
         }
@@ -65,6 +75,6 @@ impl Workspace {
         drop(net);
         let stepped = std::mem::replace(actor.actor, Mlp::empty());
         *actor.actor = actor.optimizer.step(actor.learning_rate, stepped, grads);
-        Ok(loss)
+        Ok((loss, measured))
     }
 }

@@ -5,15 +5,18 @@
 //! both side by side). SAC draws its noise from the learner's generator in the graph's order, so the two draw the
 //! same numbers.
 
+mod cloning;
 mod ddpg;
 mod sac;
 
 use burn::optim::GradientsParams;
 use rand_chacha::ChaCha8Rng;
 
+pub(crate) use cloning::Cloning;
 pub(crate) use ddpg::DdpgActor;
 pub(crate) use sac::SacActor;
 
+use crate::cloning::CloningUpdate;
 use crate::critic::{CriticCore, CriticUpdate, Critics};
 use crate::dense::{Gradients, Net, Scratch, Trace};
 use crate::inputs::{InputStage, discounts};
@@ -52,6 +55,8 @@ pub(crate) struct FusedUpdate {
     pub actor_loss: Option<f32>,
     /// SAC's temperature loss, when the temperature was stepped.
     pub temperature_loss: Option<f32>,
+    /// What the cloning term measured, when the actor was stepped on demonstration rows.
+    pub cloning: Option<CloningUpdate>,
 }
 
 /// The buffers of the fused update, kept from update to update.
@@ -70,7 +75,9 @@ pub(crate) struct Workspace {
     input_grad: Vec<f32>,
     action_grad: Vec<f32>,
     choice: Vec<usize>,
+    cloning_grad: Vec<f32>,
     actor_trace: Trace,
+    filter_trace: Trace,
     traces: Vec<Trace>,
     grads: Gradients,
     scratch: Scratch,
@@ -94,7 +101,8 @@ fn join(out: &mut Vec<f32>, state: &[f32], action: &[f32], (state_dim, action_di
 
 impl Workspace {
     /// One update: the critics towards the bootstrapped target, then (when due) the actor through the updated
-    /// critics, and SAC's temperature. Returns `None` (nothing changed, nothing drawn) when a network is not on
+    /// critics, with the cloning term on the batch's demonstration rows when `cloning` is given, and SAC's
+    /// temperature. Returns `None` (nothing changed, nothing drawn) when a network is not on
     /// burn-flex, for the graph's update to run instead.
     ///
     /// # Errors
@@ -104,7 +112,7 @@ impl Workspace {
         (stage, learner): (&mut InputStage, &LearnerConfig),
         core: &mut CriticCore,
         policy: FusedPolicy<'_>,
-        batch: &TransitionBatch<'_>,
+        (batch, cloning): (&TransitionBatch<'_>, Option<Cloning>),
         rng: &mut ChaCha8Rng,
     ) -> Result<Option<FusedUpdate>, AgentError> {
         let (Some(targets), Some(critics), Some(actor)) = (nets(&core.targets), nets(&core.critics), policy.actor())
@@ -129,7 +137,7 @@ impl Workspace {
         self.bootstrap_target(&targets, batch, learner, dims);
         drop((targets, target_actor));
         let critic = self.critic_step(critics, core, batch.len)?;
-        let (mut actor_loss, mut temperature_loss) = (None, None);
+        let (mut actor_loss, mut temperature_loss, mut cloned) = (None, None, None);
         if policy.due() {
             let critics = nets(&core.critics).expect("the optimiser's step keeps the critics on burn-flex");
             self.state.clear();
@@ -137,15 +145,19 @@ impl Workspace {
                 self.state.extend_from_slice(&row[..dims.0]);
             }
             match policy {
-                FusedPolicy::Deterministic(p) => actor_loss = Some(self.ddpg_actor_step(&critics, (actor, p), dims)?),
+                FusedPolicy::Deterministic(p) => {
+                    let (loss, measured) = self.ddpg_actor_step(&critics, (actor, p), cloning, dims)?;
+                    (actor_loss, cloned) = (Some(loss), measured);
+                }
                 FusedPolicy::Gaussian(p) => {
-                    let (loss, temperature) = self.sac_actor_step(&critics, (actor, p), dims, rng)?;
-                    (actor_loss, temperature_loss) = (Some(loss), temperature);
+                    let (loss, temperature, measured) =
+                        self.sac_actor_step(&critics, (actor, p), cloning, dims, rng)?;
+                    (actor_loss, temperature_loss, cloned) = (Some(loss), temperature, measured);
                 }
             }
         }
         self.updates += 1;
-        Ok(Some(FusedUpdate { critic, actor_loss, temperature_loss }))
+        Ok(Some(FusedUpdate { critic, actor_loss, temperature_loss, cloning: cloned }))
     }
 
     /// `target = clamp(r + gamma^m (1 - done) (min_c Q'_c(s', a') - penalty))` for the next action in

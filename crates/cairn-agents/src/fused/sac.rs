@@ -8,7 +8,8 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use super::Workspace;
+use super::{Cloning, Workspace};
+use crate::cloning::CloningUpdate;
 use crate::dense::Net;
 use crate::policy::Temperature;
 use crate::{ActorValue, AgentError, Mlp};
@@ -74,15 +75,17 @@ impl Workspace {
         self.penalty.iter_mut().for_each(|l| *l *= alpha);
     }
 
-    /// One step of the actor on `mean(alpha log pi(a|s) - Q(s, a))`, `a` sampled (the reparameterised draw), then
-    /// of the temperature on `-mean(log alpha (log pi + target entropy))` when it is learned. Returns both losses.
+    /// One step of the actor on `mean(alpha log pi(a|s) - Q(s, a))`, `a` sampled (the reparameterised draw), plus
+    /// the cloning term of the mean action `tanh(mean)` on demonstration rows, then of the temperature on
+    /// `-mean(log alpha (log pi + target entropy))` when it is learned. Returns both losses and what cloning measured.
     pub(super) fn sac_actor_step(
         &mut self,
         critics: &[Net],
         (net, p): (Net, SacActor<'_>),
+        cloning: Option<Cloning>,
         (state_dim, action_dim): (usize, usize),
         rng: &mut ChaCha8Rng,
-    ) -> Result<(f32, Option<f32>), AgentError> {
+    ) -> Result<(f32, Option<f32>, Option<CloningUpdate>), AgentError> {
         let rows = self.state.len() / state_dim.max(1);
         let alpha = p.temperature.alpha();
         net.forward(&self.state, rows, &mut self.actor_trace);
@@ -92,7 +95,25 @@ impl Workspace {
         self.action_grad.clear();
         self.action_grad.resize(rows * action_dim, 0.0);
         self.climb(critics, p.value, (state_dim, action_dim));
-        let loss = log_probs.iter().zip(&self.values).map(|(l, q)| alpha * l - q).sum::<f32>() / rows as f32;
+        let mut loss = log_probs.iter().zip(&self.values).map(|(l, q)| alpha * l - q).sum::<f32>() / rows as f32;
+        // The policy's mean action is cloned; the filter weighs the demonstrated action against the sampled one.
+        let mean_action: Vec<f32> = match cloning {
+            Some(_) => self
+                .actor_trace
+                .output()
+                .chunks_exact(2 * action_dim)
+                .flat_map(|row| row[..action_dim].iter().map(|m| m.tanh()))
+                .collect(),
+            None => Vec::new(),
+        };
+        let measured = cloning.map(|cloning| {
+            let values = std::mem::take(&mut self.values);
+            let measured =
+                self.cloning_term(critics, p.value, (cloning, &mean_action, &values), (state_dim, action_dim));
+            self.values = values;
+            loss += cloning.config.weight * measured.loss;
+            measured
+        });
         if !loss.is_finite() {
             (self.penalty, self.input_grad) = (log_probs, noise);
             return Err(AgentError::Diverged { what: "actor", value: loss });
@@ -112,7 +133,12 @@ impl Workspace {
                 let (low, high) = p.log_std_range;
                 let log_std = raw.clamp(low, high);
                 let inside = if (low..=high).contains(&raw) { 1.0 } else { 0.0 };
-                self.output_grad[r * 2 * action_dim + a] = du;
+                // Cloning pulls the mean action: d tanh(mean) / d mean = 1 - tanh(mean)^2.
+                let cloned = match mean_action.get(i) {
+                    Some(m) => self.cloning_grad[i] * (1.0 - m * m),
+                    None => 0.0,
+                };
+                self.output_grad[r * 2 * action_dim + a] = du + cloned;
                 self.output_grad[r * 2 * action_dim + action_dim + a] =
                     inside * (du * log_std.exp() * noise[i] - share);
             }
@@ -141,6 +167,6 @@ impl Workspace {
             -(value * gap)
         });
         (self.penalty, self.input_grad) = (log_probs, noise);
-        Ok((loss, temperature_loss))
+        Ok((loss, temperature_loss, measured))
     }
 }
