@@ -1,6 +1,6 @@
 //! DDPG's parts of the fused update: the target actor's next action and the actor's step.
 
-use burn::optim::{GradientsParams, ModuleOptimizer};
+use burn::optim::ModuleOptimizer;
 
 use super::{Cloning, Workspace};
 use crate::cloning::CloningUpdate;
@@ -63,18 +63,9 @@ impl Workspace {
         }
         // Through the tanh: d tanh(u) / du = 1 - tanh(u)^2.
         self.action_grad.iter_mut().zip(&self.action).for_each(|(g, a)| *g *= 1.0 - a * a);
-        net.backward(
-            (&self.state, &self.actor_trace),
-            &self.action_grad,
-            Some(&mut self.grads),
-            None,
-            &mut self.scratch,
-        );
-        let mut grads = GradientsParams::new();
-        net.gradients_into(&self.grads, &mut grads);
-        drop(net);
-        let stepped = std::mem::replace(actor.actor, Mlp::empty());
-        *actor.actor = actor.optimizer.step(actor.learning_rate, stepped, grads);
+        let grad = std::mem::take(&mut self.action_grad);
+        self.step_actor(net, &grad, (actor.actor, actor.optimizer, actor.learning_rate));
+        self.action_grad = grad;
         Ok((loss, measured))
     }
 }

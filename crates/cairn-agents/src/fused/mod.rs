@@ -9,7 +9,7 @@ mod cloning;
 mod ddpg;
 mod sac;
 
-use burn::optim::GradientsParams;
+use burn::optim::{GradientsParams, ModuleOptimizer};
 use rand_chacha::ChaCha8Rng;
 
 pub(crate) use cloning::Cloning;
@@ -20,7 +20,7 @@ use crate::cloning::CloningUpdate;
 use crate::critic::{CriticCore, CriticUpdate, Critics};
 use crate::dense::{Gradients, Net, Scratch, Trace};
 use crate::inputs::{InputStage, discounts};
-use crate::{ActorValue, AgentError, LearnerConfig, TransitionBatch};
+use crate::{ActorValue, AgentError, LearnerConfig, Mlp, TransitionBatch};
 
 /// What a policy lends the fused update.
 pub(crate) enum FusedPolicy<'a> {
@@ -84,6 +84,9 @@ pub(crate) struct Workspace {
     /// Updates this workspace ran to the end.
     pub updates: u64,
 }
+
+/// A network to step, its optimiser and its learning rate.
+type StepOf<'a> = (&'a mut Mlp, &'a mut ModuleOptimizer, f64);
 
 /// Every critic of `critics` read in place, or `None` off burn-flex.
 fn nets(critics: &Critics) -> Option<Vec<Net>> {
@@ -233,6 +236,17 @@ impl Workspace {
         let stepped = std::mem::replace(&mut core.critics, Critics::empty());
         core.critics = core.optimizer.step(core.learning_rate, stepped, grads);
         Ok(CriticUpdate { loss, q_mean })
+    }
+
+    /// The actor's backward pass on `self.state` from `output_grad` (the loss's gradient with respect to its
+    /// output) and its optimiser's step, the handles dropped first so that the step updates the weights in place.
+    fn step_actor(&mut self, net: Net, output_grad: &[f32], (actor, optimizer, learning_rate): StepOf<'_>) {
+        net.backward((&self.state, &self.actor_trace), output_grad, Some(&mut self.grads), None, &mut self.scratch);
+        let mut grads = GradientsParams::new();
+        net.gradients_into(&self.grads, &mut grads);
+        drop(net);
+        let stepped = std::mem::replace(actor, Mlp::empty());
+        *actor = optimizer.step(learning_rate, stepped, grads);
     }
 
     /// The critics' value of `(self.state, self.action)` the actor climbs, per row into `self.values` (the

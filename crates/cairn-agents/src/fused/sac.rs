@@ -143,18 +143,9 @@ impl Workspace {
                     inside * (du * log_std.exp() * noise[i] - share);
             }
         }
-        net.backward(
-            (&self.state, &self.actor_trace),
-            &self.output_grad,
-            Some(&mut self.grads),
-            None,
-            &mut self.scratch,
-        );
-        let mut grads = GradientsParams::new();
-        net.gradients_into(&self.grads, &mut grads);
-        drop(net);
-        let stepped = std::mem::replace(p.actor, Mlp::empty());
-        *p.actor = p.optimizer.step(p.learning_rate, stepped, grads);
+        let grad = std::mem::take(&mut self.output_grad);
+        self.step_actor(net, &grad, (p.actor, p.optimizer, p.learning_rate));
+        self.output_grad = grad;
         let temperature_loss = p.learn_temperature.then(|| {
             let gap = log_probs.iter().map(|l| l + p.target_entropy).sum::<f32>() / rows as f32;
             let log_alpha = p.temperature.log_alpha.val();
