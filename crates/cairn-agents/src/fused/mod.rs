@@ -1,5 +1,5 @@
 //! The continuous learners' update off burn's autodiff graph (`ddpg.fused`, `sac.fused`: issue 42's cheaper
-//! update): the losses, gradients and steps of the graph's update (`actor_critic.rs`, `critic.rs`, `policy.rs`),
+//! update): the losses, gradients and steps of the graph's update (`actor_critic.rs`, `critic.rs`, `policy/`),
 //! term for term, on flat buffers through [`crate::dense`]. The networks, their optimisers and their checkpoints
 //! are the graph's; only the passes between them differ, so the two agree to float rounding (`tests/fused.rs` runs
 //! both side by side). SAC draws its noise from the learner's generator in the graph's order, so the two draw the
