@@ -176,13 +176,15 @@ impl Net {
         }
     }
 
-    /// Registers the gradients in `weights` in `grads`, burn's form for this net's module and its optimiser, on the
-    /// parameters' device.
-    pub fn gradients_into(&self, weights: &Gradients, grads: &mut GradientsParams) {
-        for (layer, (weight, bias)) in self.layers.iter().zip(&weights.layers) {
+    /// Moves the gradients in `weights` into `grads`, burn's form for this net's module and its optimiser, on the
+    /// parameters' device (no copy: the next backward pass refills `weights`).
+    pub fn gradients_into(&self, weights: &mut Gradients, grads: &mut GradientsParams) {
+        for (layer, (weight, bias)) in self.layers.iter().zip(&mut weights.layers) {
             let (device, shape) = (&layer.device, [layer.inputs, layer.outputs]);
-            grads.register(layer.ids.0, Tensor::<2>::from_data(TensorData::new(weight.clone(), shape), device));
-            grads.register(layer.ids.1, Tensor::<1>::from_data(TensorData::new(bias.clone(), [layer.outputs]), device));
+            let weight = TensorData::new(std::mem::take(weight), shape);
+            grads.register(layer.ids.0, Tensor::<2>::from_data(weight, device));
+            let bias = TensorData::new(std::mem::take(bias), [layer.outputs]);
+            grads.register(layer.ids.1, Tensor::<1>::from_data(bias, device));
         }
     }
 }
@@ -299,8 +301,12 @@ mod tests {
         let (mut grads, mut input_grad, mut scratch) = (Gradients::default(), Vec::new(), Scratch::default());
         net.backward((&x, &trace), &upstream, Some(&mut grads), Some(&mut input_grad), &mut scratch);
         close(&input_grad, &burn_input_grad, "input gradient");
+        // Only weights: the same gradients, and no input gradient asked for.
+        let mut again = Gradients::default();
+        net.backward((&x, &trace), &upstream, Some(&mut again), None, &mut scratch);
+        assert_eq!(again.layers, grads.layers);
         let mut ours = GradientsParams::new();
-        net.gradients_into(&grads, &mut ours);
+        net.gradients_into(&mut grads, &mut ours);
         let mut compared = 0;
         for linear in mlp.layers() {
             let pick2 = |g: &GradientsParams, id| g.get::<2>(id).unwrap().into_data().try_to_vec::<f32>().unwrap();
@@ -311,9 +317,5 @@ mod tests {
             compared += 1;
         }
         assert_eq!(compared, 3);
-        // Only weights: the same gradients, and no input gradient asked for.
-        let mut again = Gradients::default();
-        net.backward((&x, &trace), &upstream, Some(&mut again), None, &mut scratch);
-        assert_eq!(again.layers, grads.layers);
     }
 }

@@ -134,8 +134,9 @@ impl Workspace {
         stage.fill(batch.observations, batch.goals, Some((batch.actions, dims.1)), Some(&mut self.state_action));
         match (&policy, &target_actor) {
             (FusedPolicy::Gaussian(p), _) => self.gaussian_next_action(&actor, p, batch.len, rng),
-            (FusedPolicy::Deterministic(_), Some(target)) => self.deterministic_next_action(target, batch.len),
-            (FusedPolicy::Deterministic(_), None) => {}
+            (_, Some(target)) => self.deterministic_next_action(target, batch.len),
+            // DDPG without its target actor returned above.
+            (FusedPolicy::Deterministic(_), None) => return Ok(None),
         }
         self.bootstrap_target(&targets, batch, learner, dims);
         drop((targets, target_actor));
@@ -226,7 +227,7 @@ impl Workspace {
                 None,
                 &mut self.scratch,
             );
-            net.gradients_into(&self.grads, &mut grads);
+            net.gradients_into(&mut self.grads, &mut grads);
         }
         if !loss.is_finite() {
             return Err(AgentError::Diverged { what: "critic", value: loss });
@@ -243,7 +244,7 @@ impl Workspace {
     fn step_actor(&mut self, net: Net, output_grad: &[f32], (actor, optimizer, learning_rate): StepOf<'_>) {
         net.backward((&self.state, &self.actor_trace), output_grad, Some(&mut self.grads), None, &mut self.scratch);
         let mut grads = GradientsParams::new();
-        net.gradients_into(&self.grads, &mut grads);
+        net.gradients_into(&mut self.grads, &mut grads);
         drop(net);
         let stepped = std::mem::replace(actor, Mlp::empty());
         *actor = optimizer.step(learning_rate, stepped, grads);
